@@ -78,7 +78,8 @@ class AffineGainReference:
 class MjSystem:
     """A loaded, checked MJCF model with its ξ actions and time-varying parameters.
 
-    Attributes: nx, nu, nxi (sizes of x, u, ξ), state_names, control_names, ctrl_lo, ctrl_hi.
+    Attributes: nx, nu, nxi (sizes of x, u, ξ), state_names, control_names, ctrl_lo, ctrl_hi,
+    state_lo, state_hi (`smooth_state_range`).
     """
 
     def __init__(self, model_path, disturbances: Sequence = (), reference: Optional[AffineGainReference] = None,
@@ -110,6 +111,7 @@ class MjSystem:
         self.ctrl_hi = np.where(limited, m.actuator_ctrlrange[:, 1], np.inf)
         # state index of each actuator's activation, −1 for an actuator without one
         self.act_index = np.where(m.actuator_actnum > 0, m.nq + m.nv + m.actuator_actadr, -1)
+        self.state_lo, self.state_hi = self.smooth_state_range()
         self._batch = None
 
     # -- loading ------------------------------------------------------------------------------
@@ -169,6 +171,28 @@ class MjSystem:
             raise ModelError(f"{self.model_path.name} has plugin or history state, outside x = (qpos, qvel, act)")
         if np.any(m.actuator_actnum > 1):
             raise ModelError("actuators with more than one activation variable are not supported")
+
+    def smooth_state_range(self):
+        """(lo, hi), each (nx,): the box of states in which MuJoCo's drift is smooth.
+
+        qpos of a limited joint: its range (outside it the limit constraint switches on); the
+        activation of a muscle: [0, 1] (MuJoCo clamps act there in the muscle's time constants), or
+        actrange where the actuator is actlimited. Unbounded (±inf) elsewhere.
+        """
+        m = self.model
+        lo, hi = np.full(self.nx, -np.inf), np.full(self.nx, np.inf)
+        for j in range(m.njnt):
+            if m.jnt_limited[j]:
+                lo[m.jnt_qposadr[j]], hi[m.jnt_qposadr[j]] = m.jnt_range[j]
+        for i in range(m.nu):
+            a = self.act_index[i]
+            if a < 0:
+                continue
+            if m.actuator_actlimited[i]:
+                lo[a], hi[a] = m.actuator_actrange[i]
+            elif m.actuator_dyntype[i] == int(mujoco.mjtDyn.mjDYN_MUSCLE):
+                lo[a], hi[a] = 0.0, 1.0
+        return lo, hi
 
     def _setup_reference(self, ref: AffineGainReference):
         m = self.model

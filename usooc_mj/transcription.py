@@ -4,7 +4,14 @@ Decision variables at the K = N + 1 nodes t_k = k·h, h = T/N:
     m_k (nx), vech(P_k) (nx(nx+1)/2), vec(D_k) (nx·nxi), u_k (nu).
 Constraints: the trapezoidal defects of m (Eq. 3, first line) and the Gillis–Diehl defects of
 (P, D) (`moments.covariance_defect`) on every interval, m_0 = m0, P_0 = P0, D_0 = 0, the terminal
-means, and the ctrlrange bounds on u. Cost: Eq. 7, its integral by the same trapezoidal rule.
+means, the ctrlrange bounds on u, the dynamics' state range on m (`state_lo`, `state_hi`: joint
+limits, muscle activations in [0, 1]), and diag P_k ≥ 0. Cost: Eq. 7, its integral by the same
+trapezoidal rule.
+
+The last two hold at any solution; they keep Ipopt's iterates where the model is smooth (a mean
+across a joint limit breaks the finite differences) and where P is a covariance: at an infeasible
+iterate the defects do not tie P to the dynamics, and a negative variance lowers the cost without
+bound (seen on the arm and the inverted pendulum).
 
 The dynamics enter through one function of all nodes, (X, U) ↦ (F, A, C, G) at ξ = μ, supplied by
 the backend (MuJoCo finite differences in a callback, or CasADi expressions). The per-interval
@@ -88,6 +95,8 @@ def transcribe(problem: Problem) -> Transcription:
     for i, value in problem.terminal_mean.items():
         opti.subject_to(M[i, K - 1] == value)
     _control_bounds(opti, U, dyn)
+    _state_bounds(opti, M, dyn)
+    opti.subject_to(ca.vec(Pv[_vech_diagonal(nx), 1:]) >= 0)
 
     running, terminal = cost_functions(problem)
     cost = terminal(M[:, -1], Pv[:, -1]) + running.map(K)(M, Pv, U, Y, Cy) @ quadrature_weights(problem)
@@ -102,6 +111,20 @@ def _control_bounds(opti, U, dyn):
             opti.subject_to(U[j, :] >= lo[j])
         if np.isfinite(hi[j]):
             opti.subject_to(U[j, :] <= hi[j])
+
+
+def _state_bounds(opti, X, dyn):
+    """state_lo ≤ X ≤ state_hi row by row, where the bound is finite."""
+    for i in range(dyn.nx):
+        if np.isfinite(dyn.state_lo[i]):
+            opti.subject_to(X[i, :] >= dyn.state_lo[i])
+        if np.isfinite(dyn.state_hi[i]):
+            opti.subject_to(X[i, :] <= dyn.state_hi[i])
+
+
+def _vech_diagonal(n):
+    """Rows of vech(P) (column-major lower triangle) that hold the diagonal P_ii."""
+    return [int(i * n - i * (i - 1) // 2) for i in range(n)]
 
 
 def quadrature_weights(problem: Problem):
@@ -175,6 +198,7 @@ def transcribe_ensemble(problem: Problem) -> EnsembleTranscription:
         Ys.append(Y)
         opti.subject_to(ca.vec(defect(Xj[:, :-1], F[:, :-1], Xj[:, 1:], F[:, 1:])) == 0)
         opti.subject_to(Xj[:, 0] == problem.m0)
+        _state_bounds(opti, Xj, dyn)
     for i, value in problem.terminal_mean.items():
         opti.subject_to(sum(wj * Xj[i, K - 1] for wj, Xj in zip(w, X)) == value)
     _control_bounds(opti, U, dyn)

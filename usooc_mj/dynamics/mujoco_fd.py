@@ -7,9 +7,11 @@ block-diagonal sparsity declared (each node's outputs depend on that node's x an
 
 Differences are centred, with step eps·max(1, |z|) (eps = 1e-5 ≈ ∛(machine ε), the step that balances
 truncation and round-off for centred differences, for first derivatives; 1e-4 for
-the derivatives of A, C, G). A control at or near its ctrlrange bound is differenced on a stencil
-shifted inward, so that no evaluation leaves ctrlrange (where MuJoCo would clamp it and return a
-zero or halved slope).
+the derivatives of A, C, G). A control at or near its ctrlrange bound, and a state at or near the
+edge of the model's smooth range (a joint limit, a muscle activation at 0 or 1:
+`MjSystem.smooth_state_range`), is differenced on a stencil shifted inward, so that no evaluation
+crosses the point where MuJoCo clamps or switches on a constraint (which would return a zero,
+halved or spurious slope).
 """
 
 import casadi as ca
@@ -58,13 +60,14 @@ class FiniteDifferenceDynamics:
         self.nx, self.nu, self.nxi, self.ny = system.nx, system.nu, system.nxi, system.ny
         self.nw = 2 * system.nu
         self.ctrl_lo, self.ctrl_hi = system.ctrl_lo, system.ctrl_hi
+        self.state_lo, self.state_hi = system.state_lo, system.state_hi
         self.state_names = system.state_names
         self.control_names = system.control_names
         self._callbacks = []
 
     def _bounds(self, with_xi):
-        lo = np.concatenate([np.full(self.nx, -np.inf), self.ctrl_lo, np.full(self.nxi if with_xi else 0, -np.inf)])
-        hi = np.concatenate([np.full(self.nx, np.inf), self.ctrl_hi, np.full(self.nxi if with_xi else 0, np.inf)])
+        lo = np.concatenate([self.state_lo, self.ctrl_lo, np.full(self.nxi if with_xi else 0, -np.inf)])
+        hi = np.concatenate([self.state_hi, self.ctrl_hi, np.full(self.nxi if with_xi else 0, np.inf)])
         return lo, hi
 
     def linear_model(self, t, x, u, xi, control_derivatives=True):

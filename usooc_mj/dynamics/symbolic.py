@@ -22,13 +22,16 @@ class SymbolicDynamics:
                  drift: Callable, diffusion: Callable,
                  ctrl_lo: Sequence[float], ctrl_hi: Sequence[float],
                  state_names: Sequence[str], control_names: Sequence[str], noise=None,
-                 output: Optional[Callable] = None):
+                 output: Optional[Callable] = None, state_lo=None, state_hi=None):
         """`noise` describes what `diffusion` implements (recorded with results); `output(x, u, t)`
-        gives the outputs y that costs may use (none by default)."""
+        gives the outputs y that costs may use (none by default); state_lo, state_hi the box the
+        mean state must stay in (unbounded by default), as MjSystem.smooth_state_range."""
         self.nx, self.nu, self.nxi, self.nw = nx, nu, nxi, nw
         self.noise = noise
         self.ctrl_lo, self.ctrl_hi = np.asarray(ctrl_lo, float), np.asarray(ctrl_hi, float)
         self.state_names, self.control_names = list(state_names), list(control_names)
+        self.state_lo = np.full(nx, -np.inf) if state_lo is None else np.asarray(state_lo, float)
+        self.state_hi = np.full(nx, np.inf) if state_hi is None else np.asarray(state_hi, float)
         x, u, xi, t = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("xi", nxi), ca.SX.sym("t")
         f = drift(x, u, t, xi)
         G = diffusion(x, u, t)
