@@ -10,6 +10,7 @@ import json
 import numpy as np
 import pytest
 
+from usooc_mj.results import compare_sweeps
 from usooc_mj.solver import solve, solve_ensemble
 from usooc_mj.studies import pendulum as pd
 from usooc_mj.studies.toy import chebyshev_extrema
@@ -149,7 +150,7 @@ def test_noise_free_against_the_exact_ensemble_over_the_sweep(tmp_path):
         progress=quiet)
     run(pd.STUDY, tmp_path / "ensemble", rollouts=100, backend="symbolic", transcription="ensemble", max_iter=1000,
         progress=quiet)
-    rows = pd.ensemble_table(tmp_path / "usooc", tmp_path / "ensemble")
+    rows = compare_sweeps(tmp_path / "usooc", tmp_path / "ensemble", ("usooc", "ensemble"))
     assert len(rows) == 11
     for row in rows:
         assert row["ensemble_converged"], row["alpha"]

@@ -51,7 +51,10 @@ def cmd_study(args):
     study = studies.get(args.name)
     out = Path(args.out or f"results/{study.name}")
     model = Path(args.model) if args.model else None
-    records = run(study, out, alphas=args.alpha, rollouts=args.rollouts, seed=args.seed, model_path=model,
+    alphas = list(study.alphas if args.alpha is None else args.alpha)
+    if args.reverse:
+        alphas.reverse()
+    records = run(study, out, alphas=alphas, rollouts=args.rollouts, seed=args.seed, model_path=model,
                   backend=args.backend, nodes=args.nodes, max_iter=args.max_iter, transcription=args.transcription,
                   noise_free=args.noise_free, progress=lambda msg: print(msg, flush=True))
     print()
@@ -89,6 +92,8 @@ def main(argv=None):
                    help="switch motor noise off and start from x0 = m0 exactly (the ensemble's setting)")
     p.add_argument("--nodes", type=int, help="collocation intervals N (default: the study's)")
     p.add_argument("--max-iter", type=int, default=3000, help="Ipopt iteration limit (default 3000)")
+    p.add_argument("--reverse", action="store_true",
+                   help="solve the α in reverse order (with warm starts, a check for hysteresis)")
     p.set_defaults(func=cmd_study)
 
     r = sub.add_parser("render", help="render a study's Monte Carlo replay as a video or a still")

@@ -12,34 +12,53 @@ from .solution import Solution
 from .transcription import transcribe, transcribe_ensemble
 
 CONVERGED = ("Solve_Succeeded",)
+# L-BFGS memory (Ipopt's default is 6). Measured on the arm (N = 30, α = 0, minimum-jerk guess):
+# with 6 it wandered for 600 iterations at 20× the optimal cost; with 30 or 60 it went down
+# several times faster (README of studies/arm).
+LBFGS_HISTORY = 30
 
 
-def initial_guess(problem: Problem, substeps: int = 10, xi=None):
-    """A dynamically consistent start: (m, P, D, u) on the grid from the continuous moment
-    equations (Eq. 3) integrated by explicit Euler, `substeps` per interval, under a constant
-    control 5 % into each bounded ctrlrange (0 where unbounded), at ξ = μ (or `xi`). Only the
-    terminal constraints are then violated, which Ipopt handles far better than a straight-line
-    guess (measured on the wrist: 35 instead of 129 exact-Hessian iterations; L-BFGS did not
-    converge without it).
+def initial_guess(problem: Problem, substeps: int = 10, xi=None, path=None):
+    """A start for Ipopt: (m, P, D, u) on the grid, P and D (and m) from the continuous moment
+    equations (Eq. 3) integrated by explicit Euler, `substeps` per interval, at ξ = μ (or `xi`).
+
+    Without `path`, m is integrated too, under a constant control 5 % into each bounded ctrlrange (0
+    where unbounded): dynamically consistent, only the terminal constraints are violated, which
+    Ipopt handles far better than a straight-line guess (measured on the wrist: 35 instead of 129
+    exact-Hessian iterations; L-BFGS did not converge without it). With `path` = (m (K, nx),
+    u (K, nu)) on the grid, the mean and the control are that path (linear between nodes) and P, D
+    are integrated along it: for a movement whose constant-command guess stays put (the arm), a
+    path that moves gives Ipopt the scale of the velocities and of the covariance it will meet.
     """
     dyn, t = problem.dynamics, problem.t
-    lo, hi = dyn.ctrl_lo, dyn.ctrl_hi
-    u = np.zeros(dyn.nu)
-    bounded, lower = np.isfinite(lo) & np.isfinite(hi), np.isfinite(lo) & ~np.isfinite(hi)
-    u[bounded] = lo[bounded] + 0.05 * (hi[bounded] - lo[bounded])
-    u[lower] = lo[lower]
+    if path is None:
+        lo, hi = dyn.ctrl_lo, dyn.ctrl_hi
+        u = np.zeros(dyn.nu)
+        bounded, lower = np.isfinite(lo) & np.isfinite(hi), np.isfinite(lo) & ~np.isfinite(hi)
+        u[bounded] = lo[bounded] + 0.05 * (hi[bounded] - lo[bounded])
+        u[lower] = lo[lower]
+        U, M_path = np.tile(u, (len(t), 1)), None
+    else:
+        M_path, U = (np.asarray(a, float) for a in path)
+        if M_path.shape != (len(t), dyn.nx) or U.shape != (len(t), dyn.nu):
+            raise ValueError(f"a guessed path must be m {(len(t), dyn.nx)} and u {(len(t), dyn.nu)} on the grid, "
+                             f"got {M_path.shape} and {U.shape}")
     mu, Sigma = (problem.xi.mean if xi is None else np.asarray(xi, float)), problem.xi.cov
     m, P, D = np.array(problem.m0, float), np.array(problem.P0, float), np.zeros((dyn.nx, dyn.nxi))
     out = [(m, P, D)]
     for k in range(len(t) - 1):
         dt = (t[k + 1] - t[k]) / substeps
         for s in range(substeps):
+            w = s / substeps
+            u = (1 - w) * U[k] + w * U[k + 1]
+            if M_path is not None:
+                m = (1 - w) * M_path[k] + w * M_path[k + 1]
             f, A, _, C, G = (a[0] for a in dyn.derivatives([t[k] + s * dt], m[None], u[None], mu[None]))
             P_dot, D_dot = moments.moment_rates(P, D, A, C, G, Sigma)
             m, P, D = m + dt * f, P + dt * np.asarray(P_dot), D + dt * np.asarray(D_dot)
-        out.append((m, P, D))
+        out.append((m if M_path is None else M_path[k + 1], P, D))
     M, Ps, Ds = (np.array(a) for a in zip(*out))
-    return M, Ps, Ds, np.tile(u, (len(t), 1))
+    return M, Ps, Ds, U
 
 
 def _row_scale(values):
@@ -60,9 +79,11 @@ def _run_ipopt(opti, dyn, max_iter, tol, hessian, verbose):
     if hessian is None:
         hessian = "exact" if getattr(dyn, "exact_hessian", False) else "limited-memory"
     tol = dyn.tolerance if tol is None else tol
-    opti.solver("ipopt", {"print_time": False},
-                {"max_iter": max_iter, "tol": tol, "hessian_approximation": hessian,
-                 "print_level": 5 if verbose else 0, "sb": "yes", "mu_strategy": "adaptive"})
+    options = {"max_iter": max_iter, "tol": tol, "hessian_approximation": hessian,
+               "print_level": 5 if verbose else 0, "sb": "yes", "mu_strategy": "adaptive"}
+    if hessian == "limited-memory":
+        options["limited_memory_max_history"] = LBFGS_HISTORY
+    opti.solver("ipopt", {"print_time": False}, options)
     start = time.perf_counter()
     try:
         value = opti.solve().value
@@ -82,9 +103,12 @@ def _set_guess(opti, var, value):
         opti.set_linear_scale(var, ca.repmat(ca.DM(_row_scale(value)), 1, value.shape[1]))
 
 
-def solve(problem: Problem, *, warm_start: Optional[Solution] = None, max_iter: int = 3000,
+def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
           tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False, info=None) -> Solution:
     """Transcribe Problem 1 (USOOC moments) and solve it.
+
+    The start is `warm_start` (a Solution of the same grid) if given, else `initial_guess` along
+    `guess` = (m (K, nx), u (K, nu)) if given, else `initial_guess` under a constant command.
 
     tol: Ipopt's tolerance; by default the backend's `tolerance` (1e-8 with exact derivatives,
     1e-6 with finite differences, whose accuracy bounds the reachable dual infeasibility).
@@ -96,7 +120,7 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, max_iter: 
     dyn = problem.dynamics
     tr = transcribe(problem)
     m, P, D, u = ((warm_start.m, warm_start.P, warm_start.D, warm_start.u) if warm_start is not None
-                  else initial_guess(problem))
+                  else initial_guess(problem, path=guess))
     _set_guess(tr.opti, tr.M, m.T)
     _set_guess(tr.opti, tr.Pv, np.stack([np.array(moments.vech(ca.DM(Pk))).ravel() for Pk in P], axis=1))
     _set_guess(tr.opti, tr.Dv, D[:, :, :tr.p].reshape(len(D), -1, order="F").T)
@@ -116,19 +140,19 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, max_iter: 
         control_names=list(dyn.control_names), info=dict(info or {}, transcription="usooc"))
 
 
-def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, max_iter: int = 3000,
+def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
                    tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False,
                    info=None) -> Solution:
     """Solve the exact ensemble transcription (G ≡ 0, deterministic x0, discrete ξ).
 
     The Solution holds the exact moments of the ensemble: m = Σ w_j x_j, P = Σ w_j (x_j − m)(x_j − m)ᵀ,
     D = Σ w_j (x_j − m)(ξ_j − μ)ᵀ. `warm_start` is accepted for a common signature and ignored (a
-    Solution does not hold the copies).
+    Solution does not hold the copies). `guess` = (m, u) as in `solve` starts every copy and u.
     """
     dyn = problem.dynamics
     tr = transcribe_ensemble(problem)
     for Xj, xj in zip(tr.X, tr.xi):
-        m, _, _, u = initial_guess(problem, xi=xj)
+        m, _, _, u = initial_guess(problem, xi=xj, path=guess)
         _set_guess(tr.opti, Xj, m.T)
     _set_guess(tr.opti, tr.U, u.T)
     value, status, iterations, converged, elapsed = _run_ipopt(tr.opti, dyn, max_iter, tol, hessian, verbose)

@@ -83,6 +83,12 @@ class Study:
     # more figures of the study's own: name (written as <name>.png in the output folder) → function
     # (StudyResults, path) that draws it from the converged α
     figures: Mapping[str, Callable] = field(default_factory=dict)
+    # the first solve's start: function (Problem) → (m (K, nx), u (K, nu)), see solver.initial_guess;
+    # by default the engine's constant-command guess
+    guess: Optional[Callable] = None
+    # more checks of the replay against the prediction: function (plant, Solution, MonteCarlo) → dict,
+    # merged into each record's "montecarlo" entry
+    replay_check: Optional[Callable] = None
 
 
 def versions():
@@ -115,6 +121,8 @@ def _record(study, alpha, sol: Solution, mc: Optional[MonteCarlo], plant, seed, 
     rec["predicted"] = {f"{key}_T_mean": float(sol.m[-1, i]), f"{key}_T_sd": float(sol.sd(i)[-1])}
     final = mc.final[:, i]
     rec["montecarlo"] = {"n": int(mc.n), f"{key}_T_mean": float(final.mean()), f"{key}_T_sd": float(final.std(ddof=1))}
+    if study.replay_check is not None:
+        rec["montecarlo"].update(study.replay_check(plant, sol, mc))
     if study.outcome.halfwidth is not None:
         rec["montecarlo"]["success_rate"] = float(np.mean(np.abs(final - study.outcome.target) <= study.outcome.halfwidth))
     return rec
@@ -164,10 +172,12 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
                 records.append(old)
                 previous = Solution.load(out / old["files"]["solution"])
                 continue
+        alpha_start = time.perf_counter()
         problem = study.problem(alpha, backend, model_path, nodes, noise_free)
         progress(f"[{n}/{len(alphas)}] α = {alpha:.4f}: solving ({transcription}, {backend} backend, N = {nodes})…")
-        sol = TRANSCRIPTIONS[transcription](problem, max_iter=max_iter,
-                                            warm_start=previous if study.warm_start else None,
+        warm = previous if study.warm_start else None
+        sol = TRANSCRIPTIONS[transcription](problem, max_iter=max_iter, warm_start=warm,
+                                            guess=study.guess(problem) if study.guess and warm is None else None,
                                             info={"study": study.name, "alpha": alpha})
         files = {"solution": f"{tag}.solution.npz"}
         sol.save(out / files["solution"])
@@ -183,6 +193,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
             progress(f"    NOT CONVERGED: {sol.solver_status} after {sol.iterations} iterations; "
                      "saved with converged = false, no Monte Carlo")
         rec = _record(study, alpha, sol, mc, plant, alpha_seed, files)
+        rec["wall_time_s"] = time.perf_counter() - alpha_start  # solve, replay and measures
         rec["inputs"] = fingerprint
         record_path.write_text(json.dumps(rec, indent=2))
         records.append(rec)

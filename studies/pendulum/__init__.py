@@ -178,31 +178,6 @@ def draw(results, path):
     plt.close(fig)
 
 
-def ensemble_table(usooc_folder, ensemble_folder):
-    """Rows per α comparing a noise-free Problem 1 sweep (`usooc study pendulum --noise-free`) with the
-    exact ensemble sweep (`--transcription ensemble`), read from their output folders.
-
-    relative_cost_difference = (J_usooc − J_ensemble)/J_ensemble, stiffness_difference = K_usooc − K_ensemble
-    (mean stiffness, N·m/rad); None where either did not converge."""
-    from usooc_mj.results import StudyResults
-
-    usooc, ensemble = StudyResults(usooc_folder), StudyResults(ensemble_folder)
-    rows = []
-    for a in usooc.alphas:
-        u, e = usooc.record(a), ensemble.record(a)
-        both = u["converged"] and e["converged"]
-        rows.append({
-            "alpha": a, "usooc_converged": u["converged"], "ensemble_converged": e["converged"],
-            "usooc_status": u["solver_status"], "ensemble_status": e["solver_status"],
-            "usooc_cost": u["cost"], "ensemble_cost": e["cost"],
-            "usooc_stiffness": u.get("mean_stiffness"), "ensemble_stiffness": e.get("mean_stiffness"),
-            "usooc_cocontraction": u.get("mean_cocontraction"), "ensemble_cocontraction": e.get("mean_cocontraction"),
-            "relative_cost_difference": (u["cost"] - e["cost"]) / e["cost"] if both and e["cost"] else None,
-            "stiffness_difference": u["mean_stiffness"] - e["mean_stiffness"] if both else None,
-        })
-    return rows
-
-
 STUDY = Study(
     name="pendulum",
     alphas=ALPHAS,
