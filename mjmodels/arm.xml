@@ -31,8 +31,10 @@
   damping 0.025 on each hinge plus the fixed tendon "joint_viscosity" (L = q_s + q_e) with
   damping 0.025: 0.025·I + 0.025·[1 1; 1 1] = B. (Eq. 21 of paper 001 omits it; its code has it.)
 
-  MUSCLES. MuJoCo's own <muscle> (rigid tendon, Hill-type FL/FV/FP curves of MuJoCo), each
-  pulling a spatial tendon. Actuator length L = tendon length; joint torque τ_j = (∂L/∂q_j)·F with
+  MUSCLES. MuJoCo's own muscle force (gaintype and biastype "muscle": rigid tendon, MuJoCo's
+  Hill-type FL/FV/FP curves, exactly the parameters a <muscle> element sets), each pulling a
+  spatial tendon, with the first-order activation of the USOOC paper (Berret et al. 2024, Eq. 27:
+  a' = (u - a)/ρ, ρ = 0.04 s; dyntype "filter"; class "muscle" below). Actuator length L = tendon length; joint torque τ_j = (∂L/∂q_j)·F with
   F ≤ 0 (MuJoCo sign), so the moment arm is r_j = -∂L/∂q_j (> 0: the muscle flexes joint j).
       name                  paper 001   F_ISO [N] (Table 3)
       shoulder_flexor       ANTDEL      700
@@ -44,10 +46,13 @@
   vmax = 10 L0/s (Table 3, ṽ_M,max = 10). Not representable: the fibre damping β = 0.01 of
   Table 3 (MuJoCo's muscle has none). MuJoCo defaults, written out: operating range of the
   normalised length at the two ends of the length range (0.75, 1.05); lmin 0.5, lmax 1.6,
-  fpmax 1.3, fvmax 1.2; activation/deactivation time constants (0.01, 0.04) s, smoothed across
-  the act/deact switch by tausmooth = 0.2 (set per element: 4.0.1 rejects it in <default>).
-  Paper 001 lumps a 150 ms excitation delay into its activation; that is not a muscle property
-  and is left to the controller. Length ranges are computed by the compiler (<lengthrange>,
+  fpmax 1.3, fvmax 1.2 (gainprm = biasprm = range, force, scale, lmin, lmax, vmax, fpmax, fvmax).
+  Why not MuJoCo's muscle activation (time constants (0.01, 0.04) s, scaled by 0.5 + 1.5 act):
+  at the low activations of this reach its rise time is 5 ms, too stiff for a collocation step
+  that the NLP can afford (the open-loop replay missed the target by 18 mm at h = 25 ms, where
+  Eq. 27's 40 ms is resolved), and MuJoCo clamps a muscle's ctrl to [0, 1] inside its dynamics, so
+  the control noise of Eq. 29 could not be replayed. Paper 001 lumps a 150 ms excitation delay
+  into its activation; that is not a muscle property and is left to the controller. Length ranges are computed by the compiler (<lengthrange>,
   mode "muscle") over the joint ranges below.
 
   MOMENT ARMS (what the paths are built to give). Paper 001 fits r = a + b cos(c q) to [20];
@@ -128,6 +133,9 @@
       <site size="0.003" group="5" rgba="0.2 0.9 0.9 1"/>
     </default>
     <tendon width="0.003" rgba="0.75 0.15 0.15 1"/>
+    <default class="muscle">
+      <general dyntype="filter" dynprm="0.04" gaintype="muscle" biastype="muscle" ctrlrange="0 1"/>
+    </default>
   </default>
 
   <asset>
@@ -245,24 +253,18 @@
   </tendon>
 
   <actuator>
-    <muscle name="shoulder_flexor" tendon="shoulder_flexor_tendon" force="700" vmax="10"
-            range="0.75 1.05" lmin="0.5" lmax="1.6" fpmax="1.3" fvmax="1.2"
-            timeconst="0.01 0.04" tausmooth="0.2" ctrlrange="0 1"/>
-    <muscle name="shoulder_extensor" tendon="shoulder_extensor_tendon" force="382" vmax="10"
-            range="0.75 1.05" lmin="0.5" lmax="1.6" fpmax="1.3" fvmax="1.2"
-            timeconst="0.01 0.04" tausmooth="0.2" ctrlrange="0 1"/>
-    <muscle name="elbow_flexor" tendon="elbow_flexor_tendon" force="572" vmax="10"
-            range="0.75 1.05" lmin="0.5" lmax="1.6" fpmax="1.3" fvmax="1.2"
-            timeconst="0.01 0.04" tausmooth="0.2" ctrlrange="0 1"/>
-    <muscle name="elbow_extensor" tendon="elbow_extensor_tendon" force="445" vmax="10"
-            range="0.75 1.05" lmin="0.5" lmax="1.6" fpmax="1.3" fvmax="1.2"
-            timeconst="0.01 0.04" tausmooth="0.2" ctrlrange="0 1"/>
-    <muscle name="biarticular_flexor" tendon="biarticular_flexor_tendon" force="159" vmax="10"
-            range="0.75 1.05" lmin="0.5" lmax="1.6" fpmax="1.3" fvmax="1.2"
-            timeconst="0.01 0.04" tausmooth="0.2" ctrlrange="0 1"/>
-    <muscle name="biarticular_extensor" tendon="biarticular_extensor_tendon" force="318" vmax="10"
-            range="0.75 1.05" lmin="0.5" lmax="1.6" fpmax="1.3" fvmax="1.2"
-            timeconst="0.01 0.04" tausmooth="0.2" ctrlrange="0 1"/>
+    <general name="shoulder_flexor" tendon="shoulder_flexor_tendon" class="muscle"
+             gainprm="0.75 1.05 700 200 0.5 1.6 10 1.3 1.2" biasprm="0.75 1.05 700 200 0.5 1.6 10 1.3 1.2"/>
+    <general name="shoulder_extensor" tendon="shoulder_extensor_tendon" class="muscle"
+             gainprm="0.75 1.05 382 200 0.5 1.6 10 1.3 1.2" biasprm="0.75 1.05 382 200 0.5 1.6 10 1.3 1.2"/>
+    <general name="elbow_flexor" tendon="elbow_flexor_tendon" class="muscle"
+             gainprm="0.75 1.05 572 200 0.5 1.6 10 1.3 1.2" biasprm="0.75 1.05 572 200 0.5 1.6 10 1.3 1.2"/>
+    <general name="elbow_extensor" tendon="elbow_extensor_tendon" class="muscle"
+             gainprm="0.75 1.05 445 200 0.5 1.6 10 1.3 1.2" biasprm="0.75 1.05 445 200 0.5 1.6 10 1.3 1.2"/>
+    <general name="biarticular_flexor" tendon="biarticular_flexor_tendon" class="muscle"
+             gainprm="0.75 1.05 159 200 0.5 1.6 10 1.3 1.2" biasprm="0.75 1.05 159 200 0.5 1.6 10 1.3 1.2"/>
+    <general name="biarticular_extensor" tendon="biarticular_extensor_tendon" class="muscle"
+             gainprm="0.75 1.05 318 200 0.5 1.6 10 1.3 1.2" biasprm="0.75 1.05 318 200 0.5 1.6 10 1.3 1.2"/>
   </actuator>
 
   <keyframe>

@@ -114,11 +114,13 @@ def test_six_muscles_by_name_with_table3_forces(model):
     assert m.nu == 6
     for name, f in F_ISO.items():
         a = m.actuator(name)
-        assert a.dyntype[0] == mujoco.mjtDyn.mjDYN_MUSCLE
+        assert a.dyntype[0] == mujoco.mjtDyn.mjDYN_FILTER
         assert a.gaintype[0] == mujoco.mjtGain.mjGAIN_MUSCLE
+        assert a.biastype[0] == mujoco.mjtBias.mjBIAS_MUSCLE
+        np.testing.assert_array_equal(a.gainprm[:9], a.biasprm[:9])
         assert a.gainprm[2] == f                      # F_ISO, Table 3
         assert a.gainprm[6] == 10                     # vmax = 10 L0/s, Table 3
-        np.testing.assert_array_equal(a.dynprm[:3], [0.01, 0.04, 0.2])  # timeconst, tausmooth
+        assert a.dynprm[0] == 0.04                    # ρ of Eq. 27 (Berret et al. 2024)
         np.testing.assert_array_equal(a.ctrlrange, [0, 1])
         assert m.tendon(a.trnid[0]).name == f"{name}_tendon"
 
@@ -270,18 +272,12 @@ def test_keyframes_start_and_end_a_25cm_forward_reach(model):
         assert Q_RANGE["elbow"][0] + 0.2 < q[1] < Q_RANGE["elbow"][1] - 0.2
 
 
-def test_activation_dynamics_are_smooth_across_the_act_deact_switch(model):
-    """tausmooth: the slope of act' in ctrl is continuous at ctrl = act (no kink)."""
+def test_activation_is_the_first_order_filter_of_eq27(model):
+    """a' = (u − a)/ρ, ρ = 40 ms, for every muscle, on both sides of u = a (no act/deact switch)."""
     m = model
     d = mujoco.MjData(m)
-    d.act[:] = 0.3
-    eps = 1e-7
-
-    def act_dot(u):
-        d.ctrl[:] = u
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        d.act[:], d.ctrl[:] = rng.random(m.na), rng.random(m.nu)
         mujoco.mj_forward(m, d)
-        return d.act_dot.copy()
-
-    left = (act_dot(0.3) - act_dot(0.3 - eps)) / eps
-    right = (act_dot(0.3 + eps) - act_dot(0.3)) / eps
-    np.testing.assert_allclose(left, right, rtol=1e-3)
+        np.testing.assert_allclose(d.act_dot, (d.ctrl - d.act) / 0.04, rtol=1e-12)
