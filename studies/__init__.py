@@ -8,6 +8,7 @@ STUDIES = {
     "toy": ("toy", "STUDY"),
     "toy_noisy": ("toy", "NOISY"),
     "pendulum": ("pendulum", "STUDY"),
+    "arm": ("arm", "STUDY"),
 }
 NAMES = tuple(STUDIES)
 

@@ -83,8 +83,8 @@ class Study:
     # more figures of the study's own: name (written as <name>.png in the output folder) → function
     # (StudyResults, path) that draws it from the converged α
     figures: Mapping[str, Callable] = field(default_factory=dict)
-    # the first solve's start: function (Problem) → (m (K, nx), u (K, nu)), see solver.initial_guess;
-    # by default the engine's constant-command guess
+    # the start of every solve that is not warm-started: function (Problem) → (m (K, nx), u (K, nu)),
+    # see solver.initial_guess; by default the engine's constant-command guess
     guess: Optional[Callable] = None
     # more checks of the replay against the prediction: function (plant, Solution, MonteCarlo) → dict,
     # merged into each record's "montecarlo" entry

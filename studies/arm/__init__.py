@@ -1,0 +1,255 @@
+"""Six-muscle planar arm reaching in a random force field (Berret et al. 2024, Fig 3-4).
+
+Reach 25 cm forward in T = 750 ms from the posture "reach_start" to "reach_end" (keyframes of
+mjmodels/arm.xml) while a lateral velocity-dependent force F_x = 1.5·ξ·ẏ acts at the hand, ξ ~
+Bernoulli(α) (Fig 3A caption). Cost: effort + Cartesian hand acceleration + endpoint variance, with
+additive motor noise on the activations. MuJoCo backend only (finite differences of the MJCF). Every
+parameter and its source is listed in README.md beside this file.
+"""
+
+from pathlib import Path
+from typing import Optional
+
+import mujoco
+import numpy as np
+
+from usooc_mj import metrics, mjmodels, profiles
+from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
+from usooc_mj.mjsystem import MjSystem, SiteOutput, SiteVelocityField
+from usooc_mj.noise import MotorNoise
+from usooc_mj.plant import MujocoPlant
+from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
+from usooc_mj.studies.toy import chebyshev_extrema
+from usooc_mj.sweep import Outcome, Panel, Study
+
+T = 0.75                 # s, "reach forward to a target (at a distance of 25 cm in 750 ms)" (Fig 3-4 text)
+N = 30                   # trapezoidal intervals: h = 25 ms, 50 MuJoCo steps of 0.5 ms (grid study: README)
+FIELD_GAIN = 1.5         # N·s/m: F_ξ = 1.5 ξ ẏ, pushing to the right (+x) (Fig 3A caption)
+HAND = "hand"
+PAIRS = (("shoulder_flexor", "shoulder_extensor"), ("elbow_flexor", "elbow_extensor"),
+         ("biarticular_flexor", "biarticular_extensor"))
+# Motor noise of Eq. 29 for the paper's first-order activation (a' = (u − a)/ρ, as the MJCF's):
+# σa = 0.02 % additive on each activation, σm = 2 % multiplicative on each command
+NOISE = MotorNoise(act_additive=2e-4, ctrl_multiplicative=2e-2)
+ACT0 = 1e-4              # initial activations, as the paper's m0 for the wrist (Methods, after Eq. 29)
+P0_SCALE = 1e-6          # P0 = 1e-6·I: a small initial covariance (sd 1 mrad, 1 mrad/s, 0.001 activation)
+# Cost weights (ours; the paper gives none for this task, README): effort Σu² with R = I; hand
+# acceleration (m/s²)² with 1e-3; endpoint variance of the hand position (m²) with 1e3.
+W_ACCELERATION = 1e-3
+W_ENDPOINT = 1e3
+# 31 values (issue 3: the Chebyshev extrema of order 30), each solved from `guess` (README)
+ALPHAS = chebyshev_extrema(30)
+
+
+def system(model_path: Optional[Path] = None) -> MjSystem:
+    """The MJCF arm with ξ as the lateral field at the hand and the hand's (x, y) acceleration as output."""
+    return MjSystem(model_path or mjmodels.path("arm"),
+                    disturbances=[SiteVelocityField(HAND, FIELD_GAIN, force_axis=0, velocity_axis=1)],
+                    outputs=[SiteOutput(HAND, "acceleration", axes=(0, 1))])
+
+
+def keyframe(system: MjSystem, name: str) -> np.ndarray:
+    """qpos of the MJCF keyframe `name` (rad)."""
+    key = mujoco.mj_name2id(system.model, mujoco.mjtObj.mjOBJ_KEY, name)
+    if key < 0:
+        raise ValueError(f"{system.model_path.name} has no keyframe {name!r}; the arm study needs "
+                         "'reach_start' and 'reach_end'")
+    return system.model.key_qpos[key].copy()
+
+
+def hand_kinematics(system: MjSystem, qpos):
+    """Hand (site) position in the horizontal plane (n, 2) m and its Jacobian ∂p/∂q (n, 2, nq) at each
+    row of qpos (n, nq), by MuJoCo's kinematics (mj_kinematics, mj_jacSite)."""
+    qpos = np.atleast_2d(qpos)
+    m, d = system.model, mujoco.MjData(system.model)
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, HAND)
+    p, J = np.empty((len(qpos), 2)), np.empty((len(qpos), 2, m.nv))
+    jacp = np.empty((3, m.nv))
+    for i, q in enumerate(qpos):
+        d.qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_jacSite(m, d, jacp, None, site)
+        p[i], J[i] = d.site_xpos[site, :2], jacp[:2]
+    return p, J
+
+
+def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = None, nodes: int = N,
+            noise_free: bool = False) -> Problem:
+    """Problem 1 for the reach at disturbance probability α.
+
+    J = E[w_e ‖J_h (q(T) − q_T)‖² + ∫ uᵀu + w_a ‖p̈_hand‖² dt] with E[q(T)] = q_T, E[q̇(T)] = 0:
+    with the mean pinned to the target, the terminal term is the endpoint variance tr(J_h P_qq J_hᵀ)
+    of the hand (m²) to first order, J_h the hand Jacobian at the target.
+    noise_free: no motor noise and x0 = m0 exactly (P0 = 0), for the exact-ensemble comparison.
+    """
+    if backend != "mujoco":
+        raise ValueError(f"the arm study runs on the MuJoCo backend only (its muscles are MuJoCo's), not {backend!r}")
+    sys_ = system(model_path)
+    dyn = FiniteDifferenceDynamics(sys_, MotorNoise() if noise_free else NOISE)
+    nq, nx = sys_.nq, sys_.nx
+    q0, qT = keyframe(sys_, "reach_start"), keyframe(sys_, "reach_end")
+    _, (J,) = hand_kinematics(sys_, qT)
+    Qf = np.zeros((nx, nx))
+    Qf[:nq, :nq] = W_ENDPOINT * J.T @ J
+    r = np.concatenate([qT, np.zeros(nx - nq)])
+    cost = QuadraticCost(R=np.eye(sys_.nu), Qf=Qf, r=r, Wy=W_ACCELERATION * np.eye(sys_.ny))
+    m0 = np.concatenate([q0, np.zeros(sys_.nv), np.full(sys_.na, ACT0)])
+    P0 = np.zeros((nx, nx)) if noise_free else P0_SCALE * np.eye(nx)
+    terminal = {i: float(qT[i]) for i in range(nq)} | {nq + i: 0.0 for i in range(sys_.nv)}
+    return Problem(dynamics=dyn, xi=Bernoulli(alpha), m0=m0, P0=P0, T=T, N=nodes, cost=cost,
+                   terminal_mean=terminal)
+
+
+def guess(problem: Problem):
+    """The first solve's start: the mean on the minimum-jerk joint path from m0's posture to the
+    terminal one (Flash & Hogan 1985), activations and commands at 5 % (see solver.initial_guess)."""
+    nq, nx = len(problem.terminal_mean) // 2, problem.dynamics.nx
+    q0 = np.asarray(problem.m0[:nq])
+    qT = np.array([problem.terminal_mean[i] for i in range(nq)])
+    q, q_dot = (np.stack(v, axis=1) for v in zip(*(profiles.minimum_jerk(problem.t, problem.T, a, b)
+                                                   for a, b in zip(q0, qT))))
+    act = np.full((len(problem.t), nx - 2 * nq), 0.05)
+    return np.concatenate([q, q_dot, act], axis=1), np.full((len(problem.t), problem.dynamics.nu), 0.05)
+
+
+def timecourses(system: MjSystem, solution):
+    """Fig 3B-D on the grid: the six mean activations, min(a_flexor, a_extensor) per pair, and the
+    joint stiffness −∂τ_j/∂q_j of the muscle torques at the mean state (N·m/rad), per joint."""
+    names = system.control_names
+    act = {n: solution.m[:, system.act_index[names.index(n)]] for n in names}
+    K = system.joint_stiffness(solution.t, solution.m)
+    joints = system.state_names[:system.nq]
+    return {"activation": act,
+            "cocontraction": {a.split("_")[0]: np.minimum(act[a], act[b]) for a, b in PAIRS},
+            "stiffness": {j: K[:, i, i] for i, j in enumerate(joints)}}
+
+
+def extra_measures(system: MjSystem, solution):
+    """Time means over [0, T] of each joint's stiffness (N·m/rad) and each pair's co-contraction."""
+    tc = timecourses(system, solution)
+    mean = lambda y: float(metrics.time_mean(solution.t, y))  # noqa: E731
+    out = {f"mean_stiffness_{j}": mean(k) for j, k in tc["stiffness"].items()}
+    out.update({f"mean_cocontraction_{p}": mean(c) for p, c in tc["cocontraction"].items()})
+    return out
+
+
+def plant(model_path: Optional[Path] = None) -> MujocoPlant:
+    return MujocoPlant(system(model_path), antagonists=PAIRS, extra=extra_measures)
+
+
+def replay_check(plant: MujocoPlant, solution, montecarlo):
+    """The hand at T, predicted against replayed: hand_T_error_mm, the distance between the sampled
+    mean hand position and the predicted one p(m(T)) (mm); the predicted and sampled sd of the hand's
+    x (lateral) and y (forward) position at T (mm), predicted as √(J P_qq Jᵀ) at m(T)."""
+    sys_ = plant.system
+    nq = sys_.nq
+    (p_pred,), (J,) = hand_kinematics(sys_, solution.m[-1, :nq])
+    cov = J @ solution.P[-1, :nq, :nq] @ J.T
+    p_mc = hand_kinematics(sys_, montecarlo.final[:, :nq])[0]
+    return {"hand_T_error_mm": 1e3 * float(np.linalg.norm(p_mc.mean(axis=0) - p_pred)),
+            "hand_T_predicted_mm": (1e3 * p_pred).tolist(), "hand_T_mean_mm": (1e3 * p_mc.mean(axis=0)).tolist(),
+            "hand_T_sd_predicted_mm": (1e3 * np.sqrt(np.diag(cov))).tolist(),
+            "hand_T_sd_mm": (1e3 * p_mc.std(axis=0, ddof=1)).tolist()}
+
+
+def log_fit(variance, stiffness):
+    """Least-squares fit K = a + b·ln(α(1 − α)) over 0 < α < 1 (Fig 4C): (a, b, R²)."""
+    x, y = np.log(np.asarray(variance, float)), np.asarray(stiffness, float)
+    b, a = np.polyfit(x, y, 1)
+    residual = y - (a + b * x)
+    return float(a), float(b), float(1 - residual @ residual / np.sum((y - y.mean()) ** 2))
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def draw_timecourses(results, path, alphas=(0.0, 0.2)):
+    """Fig 3B-D: activations of the six muscles, co-contraction per pair and joint stiffness over time,
+    for the converged α nearest to each of `alphas` (rows)."""
+    plt = _pyplot()
+    done = [r for r in results.records if r["converged"]]
+    sys_ = system(results.model_path if results.model_path.is_file() else None)
+    picked = list(dict.fromkeys(min(done, key=lambda r: abs(r["alpha"] - a))["alpha"] for a in alphas))
+    fig, axes = plt.subplots(len(picked), 3, figsize=(13, 3.6 * len(picked)), layout="constrained", squeeze=False)
+    for row, alpha in zip(axes, picked):
+        sol = results.solution(alpha)
+        tc = timecourses(sys_, sol)
+        for name, a in tc["activation"].items():
+            row[0].plot(sol.t, a, label=name.replace("_", " "), ls="-" if "flexor" in name else "--")
+        for name, c in tc["cocontraction"].items():
+            row[1].plot(sol.t, c, label=name)
+        for name, k in tc["stiffness"].items():
+            row[2].plot(sol.t, k, label=name)
+        for ax, ylabel, letter in zip(row, ("mean activation", "co-contraction min(a_f, a_e)",
+                                            "joint stiffness −∂τ/∂q (N·m/rad)"), "BCD"):
+            ax.set_xlabel("t (s)")
+            ax.set_ylabel(ylabel)
+            ax.set_title(f"{letter}  α = {alpha:.3f}", loc="left", fontweight="bold")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+    fig.suptitle("Planar arm reach in a random lateral force field F = 1.5 ξ ẏ (Fig 3B-D)")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def draw_impedance(results, path):
+    """Fig 4A-C: mean stiffness and co-contraction against α, and mean stiffness against α(1 − α) with
+    the logarithmic fit of `log_fit` over the interior α."""
+    plt = _pyplot()
+    done = sorted((r for r in results.records if r["converged"]), key=lambda r: r["alpha"])
+    alphas = np.array([r["alpha"] for r in done])
+    K = np.array([r["mean_stiffness"] for r in done])
+    C = np.array([r["mean_cocontraction"] for r in done])
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), layout="constrained")
+    for ax, y, label, letter in ((axes[0], K, "mean stiffness (N·m/rad)", "A"),
+                                 (axes[1], C, "mean co-contraction", "B")):
+        ax.plot(alphas, y, "o-", ms=4)
+        ax.set_xlabel("disturbance probability α")
+        ax.set_ylabel(label)
+        ax.set_title(letter, loc="left", fontweight="bold")
+        ax.grid(alpha=0.3)
+    var = alphas * (1 - alphas)
+    ax = axes[2]
+    ax.scatter(var, K, c=alphas, cmap="viridis", vmin=0, vmax=1, edgecolors="k", zorder=2)
+    inner = var > 0
+    if inner.sum() >= 3:
+        a, b, r2 = log_fit(var[inner], K[inner])
+        xs = np.linspace(var[inner].min(), 0.25, 200)
+        ax.plot(xs, a + b * np.log(xs), "r-", label=f"{a:.3f} + {b:.4f} ln α(1−α), R² = {r2:.3f}")
+        ax.legend(fontsize=8)
+    ax.set_xlabel("α(1 − α)")
+    ax.set_ylabel("mean stiffness (N·m/rad)")
+    ax.set_title("C", loc="left", fontweight="bold")
+    ax.grid(alpha=0.3)
+    fig.suptitle("Planar arm: impedance against the disturbance probability (Fig 4A-C)")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+STUDY = Study(
+    name="arm",
+    alphas=ALPHAS,
+    rollouts=1000,
+    problem=problem,
+    plant=plant,
+    # The elbow at T against its target; the hand at T is checked by `replay_check`.
+    outcome=Outcome(state="elbow", target=float(keyframe(system(), "reach_end")[1]), halfwidth=None, key="elbow",
+                    label="elbow (rad)"),
+    nodes=N,
+    disturbance_onset=0.0,  # the field acts over the whole reach
+    backends=("mujoco",),
+    warm_start=False,  # every α from `guess`: README, "Start of the solver"
+    panels=(Panel("mean_stiffness", "mean joint stiffness (N·m/rad)"),
+            Panel("mean_cocontraction", "mean co-contraction (3 pairs)"),
+            Panel("mean_stiffness", "mean joint stiffness (N·m/rad)", x="variance")),
+    figures={"timecourses": draw_timecourses, "impedance": draw_impedance},
+    guess=guess,
+    replay_check=replay_check,
+)

@@ -1,0 +1,135 @@
+"""Arm reaching study (Fig 3-4) on a reduced configuration; the full 31-α sweep is `slow`.
+
+Reduced: α = 0 and the Chebyshev nodes up to 0.2 that the warm-started sweep passes through are not
+all needed to check Fig 3's claim; the reduced sweep solves α = 0, 0.2 and 0.5 on a coarse grid
+(N = REDUCED_N), replays each 300 times in MuJoCo, and checks the must-hold points that three α can
+check. Independent references: the hand position by the arm's own forward kinematics (paper 001's
+segment lengths, not MuJoCo), and the Monte Carlo replay.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from usooc_mj.studies import arm
+from usooc_mj.sweep import run
+
+REDUCED = (0.0, 0.2, 0.5)
+REDUCED_N = 15
+L1, L2 = 0.30, 0.33  # paper 001 Table 3
+
+
+def by_alpha(records):
+    return {r["alpha"]: r for r in records}
+
+
+def check_fig4_must_hold(records):
+    """Issue 3's must-hold points on a sweep that includes α = 0 and interior α: impedance at the α
+    nearest 0.2 above that at α = 0; mean stiffness increasing and concave in α(1 − α), read as: the
+    logarithmic fit of Fig 4C rises (b > 0, a concave function) and explains the interior α better
+    than a straight line does."""
+    rec = by_alpha(records)
+    assert all(r["converged"] for r in rec.values()), [(a, r["solver_status"]) for a, r in rec.items()]
+    near = min(rec, key=lambda a: abs(a - 0.2))
+    for key in ("mean_stiffness", "mean_cocontraction"):
+        assert rec[near][key] > rec[0.0][key], key
+    inner = sorted(a for a in rec if 0 < a < 1)
+    var = np.array([a * (1 - a) for a in inner])
+    K = np.array([rec[a]["mean_stiffness"] for a in inner])
+    _, b, r2_log = arm.log_fit(var, K)
+    slope, intercept = np.polyfit(var, K, 1)
+    r2_line = 1 - np.sum((K - intercept - slope * var) ** 2) / np.sum((K - K.mean()) ** 2)
+    assert b > 0 and r2_log > r2_line, (b, r2_log, r2_line)
+    return b, r2_log, r2_line
+
+
+@pytest.fixture(scope="module")
+def reduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("arm")
+    records = run(arm.STUDY, out, alphas=REDUCED, rollouts=300, seed=5, nodes=REDUCED_N, progress=lambda msg: None)
+    return out, records
+
+
+def test_reduced_sweep_converges_and_reaches_the_target(reduced):
+    rec = by_alpha(reduced[1])
+    assert all(r["converged"] for r in rec.values()), [(a, r["solver_status"]) for a, r in rec.items()]
+    for r in rec.values():
+        x, y = r["montecarlo"]["hand_T_predicted_mm"]
+        q = arm.keyframe(arm.system(), "reach_end")
+        # the predicted hand is the target, by the arm's own kinematics
+        assert x == pytest.approx(1e3 * (L1 * math.cos(q[0]) + L2 * math.cos(q[0] + q[1])), abs=1e-3)
+        assert y == pytest.approx(1e3 * (L1 * math.sin(q[0]) + L2 * math.sin(q[0] + q[1])), abs=1e-3)
+
+
+def test_uncertainty_raises_stiffness_and_cocontraction(reduced):
+    """Fig 3: at α = 0.2 the mean stiffness and co-contraction exceed those at α = 0; Fig 4: more at 0.5."""
+    rec = by_alpha(reduced[1])
+    for key in ("mean_stiffness", "mean_cocontraction"):
+        assert rec[0.2][key] > rec[0.0][key] > 0, key
+        assert rec[0.5][key] > rec[0.2][key], key
+
+
+def test_joint_stiffness_is_the_model_derivative(reduced):
+    """mean_stiffness is the mean over both joints of −∂τ_j/∂q_j from the model, per joint recorded."""
+    for r in reduced[1]:
+        joints = (r["mean_stiffness_shoulder"], r["mean_stiffness_elbow"])
+        assert r["mean_stiffness"] == pytest.approx(np.mean(joints), rel=1e-9)
+        pairs = [r[f"mean_cocontraction_{p}"] for p in ("shoulder", "elbow", "biarticular")]
+        assert r["mean_cocontraction"] == pytest.approx(np.mean(pairs), rel=1e-9)
+
+
+def test_monte_carlo_spread_of_the_hand_matches_the_prediction(reduced):
+    """300 trials: the sampled sd of the hand at T against √(J P Jᵀ), both axes, and the mean hand
+    lands within a few mm of the prediction (the grid's discretisation error, see the README)."""
+    for r in reduced[1]:
+        mc = r["montecarlo"]
+        for pred, sampled in zip(mc["hand_T_sd_predicted_mm"], mc["hand_T_sd_mm"]):
+            assert sampled == pytest.approx(pred, rel=0.25), r["alpha"]
+        assert mc["hand_T_error_mm"] < 15, r["alpha"]
+
+
+def test_reduced_sweep_writes_the_study_outputs(reduced):
+    from usooc_mj.figures import study_figure
+    from usooc_mj.results import StudyResults
+
+    out, _ = reduced
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["inputs"]["seed"] == 5 and summary["inputs"]["noise"] == vars(arm.NOISE)
+    results = StudyResults(out)
+    study_figure(results, out / "figure.png", arm.STUDY.panels, arm.STUDY.outcome.state, arm.STUDY.outcome.label)
+    for name, draw in arm.STUDY.figures.items():
+        draw(results, out / f"{name}.png")
+        assert (out / f"{name}.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_full_sweep_has_the_fig4_properties_and_lands_where_predicted(tmp_path):
+    """The default study: 31 α, N = 30, 1000 trials each (about 1.5 h on two cores)."""
+    records = run(arm.STUDY, tmp_path, progress=lambda msg: None)
+    check_fig4_must_hold(records)
+    for r in records:
+        mc = r["montecarlo"]
+        assert mc["n"] >= 1000
+        assert mc["hand_T_error_mm"] < 3, r["alpha"]
+
+
+def test_log_fit_recovers_a_logarithm():
+    x = np.linspace(0.01, 0.25, 9)
+    a, b, r2 = arm.log_fit(x, 0.3 + 0.05 * np.log(x))
+    assert (a, b, r2) == pytest.approx((0.3, 0.05, 1.0))
+    assert arm.log_fit(x, x**2)[2] < 0.95
+
+
+def test_only_the_mujoco_backend_is_offered():
+    with pytest.raises(ValueError, match="MuJoCo backend only"):
+        arm.problem(0.0, backend="symbolic")
+
+
+def test_the_study_is_registered_for_the_command_line():
+    from usooc_mj import studies
+    from usooc_mj.studies.toy import chebyshev_extrema
+
+    assert studies.get("arm") is arm.STUDY
+    assert arm.STUDY.alphas == chebyshev_extrema(30) and arm.STUDY.rollouts >= 1000
