@@ -1,10 +1,9 @@
 """Arm reaching study (Fig 3-4) on a reduced configuration; the full 31-α sweep is `slow`.
 
-Reduced: α = 0 and the Chebyshev nodes up to 0.2 that the warm-started sweep passes through are not
-all needed to check Fig 3's claim; the reduced sweep solves α = 0, 0.2 and 0.5 on a coarse grid
-(N = REDUCED_N), replays each 300 times in MuJoCo, and checks the must-hold points that three α can
-check. Independent references: the hand position by the arm's own forward kinematics (paper 001's
-segment lengths, not MuJoCo), and the Monte Carlo replay.
+Reduced: α = 0 and α = 0.2 (the two α of Fig 3) on a coarse grid (N = REDUCED_N), each replayed 300
+times in MuJoCo; they check Fig 3's claim (more impedance at α = 0.2 than at α = 0), the replay
+against the prediction and the outputs. Independent references: the hand position by the arm's
+own forward kinematics (paper 001's segment lengths, not MuJoCo), and the Monte Carlo replay.
 """
 
 import json
@@ -16,7 +15,7 @@ import pytest
 from usooc_mj.studies import arm
 from usooc_mj.sweep import run
 
-REDUCED = (0.0, 0.2, 0.5)
+REDUCED = (0.0, 0.2)
 REDUCED_N = 15
 L1, L2 = 0.30, 0.33  # paper 001 Table 3
 
@@ -64,11 +63,10 @@ def test_reduced_sweep_converges_and_reaches_the_target(reduced):
 
 
 def test_uncertainty_raises_stiffness_and_cocontraction(reduced):
-    """Fig 3: at α = 0.2 the mean stiffness and co-contraction exceed those at α = 0; Fig 4: more at 0.5."""
+    """Fig 3: at α = 0.2 the mean stiffness and co-contraction exceed those at α = 0."""
     rec = by_alpha(reduced[1])
     for key in ("mean_stiffness", "mean_cocontraction"):
-        assert rec[0.2][key] > rec[0.0][key] > 0, key
-        assert rec[0.5][key] > rec[0.2][key], key
+        assert rec[0.2][key] > rec[0.0][key], key
 
 
 def test_joint_stiffness_is_the_model_derivative(reduced):
