@@ -63,3 +63,19 @@ def test_alpha_outside_unit_interval_is_rejected():
         wrist.problem(1.2)
     with pytest.raises(ValueError, match="α must lie in"):
         wrist.problem(-0.1)
+
+
+def test_a_guessed_path_gives_the_covariance_of_the_integrated_guess():
+    """P and D integrated along the default guess's own (m, u) match those integrated with m (to the
+    Euler scheme's accuracy); a path of the wrong shape is refused."""
+    from usooc_mj.solver import initial_guess
+
+    p = wrist.problem(0.5, "symbolic")
+    M, P, D, U = initial_guess(p)
+    M2, P2, D2, U2 = initial_guess(p, path=(M, U))
+    np.testing.assert_array_equal(M2, M)
+    np.testing.assert_array_equal(U2, U)
+    assert np.max(np.abs(P2 - P)) < 0.02 * np.max(np.abs(P))
+    assert np.max(np.abs(D2 - D)) < 0.02 * np.max(np.abs(D))
+    with pytest.raises(ValueError, match="guessed path"):
+        initial_guess(p, path=(M[:-1], U))
