@@ -5,7 +5,6 @@ import math
 
 import casadi as ca
 import numpy as np
-import pytest
 
 from usooc_mj import moments, mjmodels
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics

@@ -770,8 +770,10 @@ def cmd_render(args) -> int:
     if args.layout == "single" and len(alphas) > 1:
         raise RenderError(f"--layout single shows one α; for {alphas} use --layout grid")
     for a in alphas:  # every α must be there before anything is drawn
-        if not any(abs(a - b) < 1e-6 for b in results.alphas):
-            raise RenderError(f"{folder} has no results for α = {a:g}; it has α = {results.alphas}")
+        try:
+            results.record(a)
+        except KeyError as err:
+            raise RenderError(err.args[0]) from None
     panels = [panel_from_results(results, a, args.trials) for a in alphas]
     model_path = resolve_model(results)
     still = Path(args.still) if args.still else None

@@ -32,9 +32,10 @@ class StudyResults:
         return [r["alpha"] for r in self.records]
 
     def record(self, alpha: float) -> dict:
-        """The summary record of α (matched to 1e-6); KeyError naming the α values present."""
+        """The summary record of α, matched to the 4 decimals of its file names (so 0.2061 finds
+        0.20610737…); KeyError naming the α values present."""
         for r in self.records:
-            if abs(r["alpha"] - alpha) < 1e-6:
+            if abs(r["alpha"] - alpha) <= 5e-5:
                 return r
         raise KeyError(f"{self.folder} has no results for α = {alpha}; it has α = {self.alphas}")
 
