@@ -104,7 +104,7 @@ def test_reduced_sweep_writes_the_study_outputs(reduced):
 
 @pytest.mark.slow
 def test_full_sweep_has_the_fig4_properties_and_lands_where_predicted(tmp_path):
-    """The default study: 31 α, N = 30, 1000 trials each (about 1.5 h on two cores)."""
+    """The default study: 31 α, N = 30, 1000 trials each (about 2.5 h: 4-13 min per α)."""
     records = run(arm.STUDY, tmp_path, progress=lambda msg: None)
     check_fig4_must_hold(records)
     for r in records:
