@@ -12,9 +12,9 @@ from .solution import Solution
 from .transcription import transcribe, transcribe_ensemble
 
 CONVERGED = ("Solve_Succeeded",)
-# L-BFGS memory (Ipopt's default is 6). Measured on the arm (N = 30, α = 0, minimum-jerk guess):
-# with 6 it wandered for 600 iterations at 20× the optimal cost; with 30 or 60 it went down
-# several times faster (README of studies/arm).
+# L-BFGS memory (Ipopt's default is 6). Measured on the arm (N = 30, α = 0, from the engine's
+# constant-command guess): with 6 the cost was still 20× the optimum after 440 iterations; with 30
+# or 60 it was 5-7× after 100 and kept falling (studies/arm/README.md, "Start of the solver").
 LBFGS_HISTORY = 30
 
 
