@@ -14,7 +14,7 @@ from .transcription import transcribe, transcribe_ensemble
 CONVERGED = ("Solve_Succeeded",)
 # L-BFGS memory (Ipopt's default is 6). Measured on the arm (N = 30, α = 0, from the engine's
 # constant-command guess): with 6 the cost was still 20× the optimum after 440 iterations; with 30
-# or 60 it was 5-7× after 100 and kept falling (studies/arm/README.md, "Start of the solver").
+# or 60 it was 7-8× after 100 and kept falling (studies/arm/README.md, "Start of the solver").
 LBFGS_HISTORY = 30
 
 
