@@ -69,8 +69,9 @@ def test_uncertainty_raises_stiffness_and_cocontraction(reduced):
         assert rec[0.2][key] > rec[0.0][key], key
 
 
-def test_joint_stiffness_is_the_model_derivative(reduced):
-    """mean_stiffness is the mean over both joints of −∂τ_j/∂q_j from the model, per joint recorded."""
+def test_summary_measures_are_the_means_of_the_per_joint_and_per_pair_ones(reduced):
+    """mean_stiffness (metrics.joint_stiffness) is the mean of the two joints' recorded stiffness
+    (the study's time courses), mean_cocontraction that of the three pairs."""
     for r in reduced[1]:
         joints = (r["mean_stiffness_shoulder"], r["mean_stiffness_elbow"])
         assert r["mean_stiffness"] == pytest.approx(np.mean(joints), rel=1e-9)

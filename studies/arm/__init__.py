@@ -102,9 +102,9 @@ def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = 
 
 
 def guess(problem: Problem):
-    """The first solve's start: the mean on the minimum-jerk joint path from m0's posture to the
+    """Every solve's start: the mean on the minimum-jerk joint path from m0's posture to the
     terminal one (Flash & Hogan 1985), activations and commands at 5 % (see solver.initial_guess)."""
-    nq, nx = len(problem.terminal_mean) // 2, problem.dynamics.nx
+    nq, nx = problem.dynamics.system.nq, problem.dynamics.nx
     q0 = np.asarray(problem.m0[:nq])
     qT = np.array([problem.terminal_mean[i] for i in range(nq)])
     q, q_dot = (np.stack(v, axis=1) for v in zip(*(profiles.minimum_jerk(problem.t, problem.T, a, b)
