@@ -44,10 +44,15 @@ def test_rerun_reuses_finished_alphas(tmp_path, capsys):
     out = tmp_path / "wrist"
     assert run(capsys, "--alpha", "0,1", "--out", str(out), *FAST)[0] == 0
     stamp = (out / "alpha_0.0000.solution.npz").stat().st_mtime_ns
+    # a reused α's measures are recomputed from its saved solution, not copied from its record
+    record = out / "alpha_1.0000.json"
+    measured = json.loads(record.read_text())
+    record.write_text(json.dumps(measured | {"mean_stiffness": -1.0}))
     code, stdout, _ = run(capsys, "--alpha", "0,0.5,1", "--out", str(out), *FAST)
     assert code == 0
     assert stdout.count("already done") == 2
     assert (out / "alpha_0.0000.solution.npz").stat().st_mtime_ns == stamp
+    assert json.loads(record.read_text())["mean_stiffness"] == pytest.approx(measured["mean_stiffness"], rel=1e-12)
     assert [r["alpha"] for r in StudyResults(out).records] == [0.0, 0.5, 1.0]
     # other inputs (here the seed) mean other results: nothing is reused
     _, stdout, _ = run(capsys, "--alpha", "0", "--seed", "9", "--out", str(out), *FAST)
@@ -106,3 +111,4 @@ def test_edited_model_is_used(wrist_xml, tmp_path, capsys):
 def test_symbolic_backend_refuses_an_edited_model(wrist_xml, tmp_path, capsys):
     code, _, err = run(capsys, "--backend", "symbolic", "--model", str(wrist_xml), "--out", str(tmp_path / "x"), *FAST)
     assert code == 2 and "backend='mujoco'" in err
+

@@ -9,7 +9,8 @@ Outputs in the study's folder (`out`):
     figure.png                  the study's figure
 
 A sweep that is interrupted keeps every finished α: run again with the same inputs and it picks up
-where it stopped (a record is reused only if it converged and its inputs match).
+where it stopped (a record is reused only if it converged and its inputs match; its solution and
+replay are reused and its measures recomputed from them).
 """
 
 import hashlib
@@ -169,8 +170,14 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
             old = json.loads(record_path.read_text())
             if old.get("converged") and old.get("inputs") == fingerprint:
                 progress(f"[{n}/{len(alphas)}] α = {alpha:.4f}: already done, reusing {record_path.name}")
-                records.append(old)
+                # the solve and the replay are reused; the measures are taken anew from them, so a
+                # measure added to the study since needs no new solve
                 previous = Solution.load(out / old["files"]["solution"])
+                mc = MonteCarlo.load(out / old["files"]["montecarlo"])
+                rec = _record(study, alpha, previous, mc, plant, old["seed"], old["files"])
+                rec["wall_time_s"], rec["inputs"] = old.get("wall_time_s"), fingerprint
+                record_path.write_text(json.dumps(rec, indent=2))
+                records.append(rec)
                 continue
         alpha_start = time.perf_counter()
         problem = study.problem(alpha, backend, model_path, nodes, noise_free)
