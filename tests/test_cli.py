@@ -112,3 +112,28 @@ def test_symbolic_backend_refuses_an_edited_model(wrist_xml, tmp_path, capsys):
     code, _, err = run(capsys, "--backend", "symbolic", "--model", str(wrist_xml), "--out", str(tmp_path / "x"), *FAST)
     assert code == 2 and "backend='mujoco'" in err
 
+
+def test_compare_prints_the_exact_agreement_of_the_toy_sweeps(tmp_path, capsys):
+    """`usooc compare` on the toy solved both ways: Problem 1 is exact there (bilinear drift, issue 3
+    §4), so the printed relative cost difference is at solver tolerance, and the printed costs are
+    the two sweeps' own."""
+    for transcription in ("usooc", "ensemble"):
+        assert main(["study", "toy", "--alpha", "0.3", "--rollouts", "100", "--transcription", transcription,
+                     "--out", str(tmp_path / transcription)]) == 0
+    capsys.readouterr()
+    assert main(["compare", str(tmp_path / "usooc"), str(tmp_path / "ensemble"), "--names", "usooc,ensemble",
+                 "--measure", "mean_k"]) == 0
+    header, _, row = capsys.readouterr().out.splitlines()
+    assert "usooc cost" in header and "ensemble cost" in header
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert float(cells[0]) == 0.3
+    for cell, name in zip(cells[1:3], ("usooc", "ensemble")):
+        assert float(cell) == pytest.approx(StudyResults(tmp_path / name).record(0.3)["cost"], rel=1e-5)
+    assert abs(float(cells[3])) < 1e-6
+    k_usooc, k_ensemble = (float(c) for c in cells[4:6])
+    assert k_usooc == pytest.approx(k_ensemble, rel=1e-3) and k_usooc > 0  # the toy's mean k at α = 0.3
+
+
+def test_compare_needs_two_names(tmp_path, capsys):
+    code = main(["compare", str(tmp_path), str(tmp_path), "--names", "only"])
+    assert code == 2 and "two comma-separated names" in capsys.readouterr().err

@@ -158,7 +158,7 @@ def test_noise_free_against_the_exact_ensemble_over_the_sweep(tmp_path):
             assert row["usooc_converged"], row["alpha"]
             assert row["relative_cost_difference"] > 0
         else:
-            assert row["ensemble_cocontraction"] < 1e-3
+            assert row["ensemble_mean_cocontraction"] < 1e-3
 
 
 def test_the_study_is_registered_for_the_command_line():

@@ -4,6 +4,7 @@
                      [--backend mujoco|symbolic] [--transcription usooc|ensemble] [--noise-free]
                      [--nodes N] [--max-iter N]
     usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
+    usooc compare RESULTS_A RESULTS_B [--names usooc,ensemble] [--measure mean_stiffness]
 """
 
 import argparse
@@ -73,6 +74,26 @@ def cmd_study(args):
     return 0
 
 
+def cmd_compare(args):
+    """Print, as a Markdown table, sweep A against sweep B per α of A (results.compare_sweeps)."""
+    from .results import compare_sweeps
+
+    names = tuple(n.strip() for n in args.names.split(","))
+    if len(names) != 2 or not all(names):
+        raise ValueError(f"--names takes two comma-separated names, got {args.names!r}")
+    a, b, key = *names, args.measure
+    fmt = lambda v, spec: "—" if v is None else format(v, spec)  # noqa: E731
+    print(f"| α | {a} cost | {b} cost | relative cost difference | {a} {key} | {b} {key} | {key} difference |")
+    print("|---|---|---|---|---|---|---|")
+    for row in compare_sweeps(args.a, args.b, names, measures=(key,)):
+        costs = [fmt(row[f"{n}_cost"], ".6g") + ("" if row[f"{n}_converged"] else f" ({row[f'{n}_status']})")
+                 for n in names]
+        print(f"| {row['alpha']:.4f} | {costs[0]} | {costs[1]} | {fmt(row['relative_cost_difference'], '.2e')} "
+              f"| {fmt(row[f'{a}_{key}'], '.4g')} | {fmt(row[f'{b}_{key}'], '.4g')} "
+              f"| {fmt(row[f'{key}_difference'], '+.3g')} |")
+    return 0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="usooc", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -113,6 +134,13 @@ def main(argv=None):
                    help="multisamples per pixel (default: the MJCF's <visual><quality offsamples>, 4 if unset; "
                         "0 renders about twice as fast without a GPU)")
     r.set_defaults(func=lambda args: __import__("usooc_mj.render", fromlist=["cmd_render"]).cmd_render(args))
+
+    c = sub.add_parser("compare", help="two sweeps of one study side by side (cost and a measure per α)")
+    c.add_argument("a", help="the first sweep's output folder")
+    c.add_argument("b", help="the second sweep's output folder, with the same α")
+    c.add_argument("--names", default="a,b", help="names of the two sweeps in the table (default a,b)")
+    c.add_argument("--measure", default="mean_stiffness", help="the record key compared (default mean_stiffness)")
+    c.set_defaults(func=cmd_compare)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

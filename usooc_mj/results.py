@@ -49,12 +49,12 @@ class StudyResults:
         return MonteCarlo.load(self.folder / rec["files"]["montecarlo"])
 
 
-def compare_sweeps(folder_a, folder_b, names=("a", "b")):
+def compare_sweeps(folder_a, folder_b, names=("a", "b"), measures=("mean_stiffness", "mean_cocontraction")):
     """Rows per α of sweep a (its α) against sweep b, read from their output folders: for each
-    name, `<name>_converged`, `<name>_status`, `<name>_cost`, `<name>_stiffness`, `<name>_cocontraction`
-    (mean stiffness N·m/rad and co-contraction; None where not converged), and
-    relative_cost_difference = (J_a − J_b)/J_b, stiffness_difference = K_a − K_b, cocontraction_difference
-    (None unless both converged).
+    name, `<name>_converged`, `<name>_status`, `<name>_cost` and `<name>_<measure>` for each of
+    `measures` (record keys, e.g. mean stiffness in N·m/rad; None where not converged), and
+    relative_cost_difference = (J_a − J_b)/J_b and `<measure>_difference` = a − b (None unless both
+    converged).
 
     Used for the exact ensemble against noise-free Problem 1 (names ("usooc", "ensemble")) and for
     the sweep order (hysteresis: names ("ascending", "descending")).
@@ -66,11 +66,10 @@ def compare_sweeps(folder_a, folder_b, names=("a", "b")):
         row = {"alpha": alpha}
         for name, r in zip(names, (ra, rb)):
             row.update({f"{name}_converged": r["converged"], f"{name}_status": r["solver_status"],
-                        f"{name}_cost": r["cost"], f"{name}_stiffness": r.get("mean_stiffness"),
-                        f"{name}_cocontraction": r.get("mean_cocontraction")})
+                        f"{name}_cost": r["cost"]})
+            row.update({f"{name}_{key}": r[key] if r["converged"] else None for key in measures})
         both = ra["converged"] and rb["converged"]
         row["relative_cost_difference"] = (ra["cost"] - rb["cost"]) / rb["cost"] if both and rb["cost"] else None
-        row["stiffness_difference"] = ra["mean_stiffness"] - rb["mean_stiffness"] if both else None
-        row["cocontraction_difference"] = ra["mean_cocontraction"] - rb["mean_cocontraction"] if both else None
+        row.update({f"{key}_difference": ra[key] - rb[key] if both else None for key in measures})
         rows.append(row)
     return rows
