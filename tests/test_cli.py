@@ -29,7 +29,7 @@ def test_study_writes_summary_trajectories_and_figure(tmp_path, capsys):
         for key in ("cost", "iterations", "solve_time_s", "mean_stiffness", "mean_cocontraction"):
             assert np.isfinite(rec[key])
         assert set(rec["predicted"]) == {"theta_T_mean", "theta_T_sd"}
-        assert set(rec["montecarlo"]) == {"n", "theta_T_mean", "theta_T_sd", "success_rate"}
+        assert set(rec["montecarlo"]) == {"n", "theta_T_mean", "theta_T_sd", "success_rate", "trials_beyond_joint_limits"}
         assert rec["montecarlo"]["n"] == 100
     results = StudyResults(out)
     sol, mc = results.solution(0.5), results.montecarlo(0.5)

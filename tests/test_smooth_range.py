@@ -65,3 +65,17 @@ def test_vech_diagonal_rows():
     v = np.array(moments.vech(ca.DM(np.diag(np.arange(1.0, n + 1))))).ravel()
     np.testing.assert_array_equal(v[_vech_diagonal(n)], np.arange(1.0, n + 1))
     assert np.count_nonzero(v) == n
+
+
+def test_replay_counts_the_trials_that_cross_a_joint_limit(tmp_path):
+    """The hinge's MJCF range is [-1, 1] rad: of three trials, one stays inside, one passes 1.01 and
+    one -1.02 at some node, so two thirds left the range the linearisation assumes."""
+    from usooc_mj.montecarlo import MonteCarlo
+    from usooc_mj.plant import MujocoPlant
+
+    path = tmp_path / "hinge.xml"
+    path.write_text(MUSCLE_HINGE)
+    qpos = np.array([[[0.0], [0.99], [0.5]], [[0.0], [1.01], [0.9]], [[0.0], [-0.5], [-1.02]]], np.float32)
+    mc = MonteCarlo(t=np.array([0.0, 0.1, 0.2]), mean=None, cov=None, qpos=qpos, xi=np.zeros((3, 1)), seed=0, dt=1e-3)
+    plant = MujocoPlant(MjSystem(path), antagonists=())
+    assert plant.replay_checks(mc) == {"trials_beyond_joint_limits": 2 / 3}

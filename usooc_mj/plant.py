@@ -37,6 +37,15 @@ class MujocoPlant:
             out.update(self.extra(self.system, solution))
         return out
 
+    def replay_checks(self, montecarlo: MonteCarlo) -> Dict[str, float]:
+        """trials_beyond_joint_limits: the fraction of trials with a limited joint beyond its range
+        at some node of the grid, where MuJoCo's limit constraint acts and the linearised moments,
+        which never see it (MjSystem.smooth_state_range), no longer describe the replay."""
+        nq = self.system.nq
+        lo, hi = self.system.state_lo[:nq], self.system.state_hi[:nq]
+        beyond = ((montecarlo.qpos < lo) | (montecarlo.qpos > hi)).any(axis=(1, 2))
+        return {"trials_beyond_joint_limits": float(beyond.mean())}
+
 
 class SymbolicPlant:
     def __init__(self, dynamics, measures: Callable[[Solution], Dict[str, float]]):
@@ -49,3 +58,6 @@ class SymbolicPlant:
 
     def metrics(self, solution: Solution) -> Dict[str, float]:
         return self.measures(solution)
+
+    def replay_checks(self, montecarlo: MonteCarlo) -> Dict[str, float]:
+        return {}  # no joints

@@ -121,7 +121,8 @@ def _record(study, alpha, sol: Solution, mc: Optional[MonteCarlo], plant, seed, 
     rec.update(plant.metrics(sol))
     rec["predicted"] = {f"{key}_T_mean": float(sol.m[-1, i]), f"{key}_T_sd": float(sol.sd(i)[-1])}
     final = mc.final[:, i]
-    rec["montecarlo"] = {"n": int(mc.n), f"{key}_T_mean": float(final.mean()), f"{key}_T_sd": float(final.std(ddof=1))}
+    rec["montecarlo"] = {"n": int(mc.n), f"{key}_T_mean": float(final.mean()), f"{key}_T_sd": float(final.std(ddof=1)),
+                         **plant.replay_checks(mc)}
     if study.replay_check is not None:
         rec["montecarlo"].update(study.replay_check(plant, sol, mc))
     if study.outcome.halfwidth is not None:
