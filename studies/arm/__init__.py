@@ -114,23 +114,29 @@ def guess(problem: Problem):
 
 
 def timecourses(system: MjSystem, solution):
-    """Fig 3B-D on the grid: the six mean activations, min(a_flexor, a_extensor) per pair, and the
-    joint stiffness −∂τ_j/∂q_j of the muscle torques at the mean state (N·m/rad), per joint."""
+    """Fig 3B-D on the grid: the six mean activations, min(a_flexor, a_extensor) per pair, the joint
+    stiffness −∂τ_j/∂q_j of the muscle torques at the mean state (N·m/rad) per joint, and the paper's
+    stiffness index a_flexor + a_extensor per pair ("joint stiffness u1 + u2", Fig 3-4 text)."""
     names = system.control_names
     act = {n: solution.m[:, system.act_index[names.index(n)]] for n in names}
     K = system.joint_stiffness(solution.t, solution.m)
     joints = system.state_names[:system.nq]
     return {"activation": act,
             "cocontraction": {a.split("_")[0]: np.minimum(act[a], act[b]) for a, b in PAIRS},
-            "stiffness": {j: K[:, i, i] for i, j in enumerate(joints)}}
+            "stiffness": {j: K[:, i, i] for i, j in enumerate(joints)},
+            "activation_sum": {a.split("_")[0]: act[a] + act[b] for a, b in PAIRS}}
 
 
 def extra_measures(system: MjSystem, solution):
-    """Time means over [0, T] of each joint's stiffness (N·m/rad) and each pair's co-contraction."""
+    """Time means over [0, T] of each joint's stiffness (N·m/rad), each pair's co-contraction and
+    each pair's a_flexor + a_extensor; mean_activation_sum is the last averaged over the three pairs,
+    the paper's "mean stiffness from the 3 pairs of muscles" (Fig 4A caption)."""
     tc = timecourses(system, solution)
     mean = lambda y: float(metrics.time_mean(solution.t, y))  # noqa: E731
     out = {f"mean_stiffness_{j}": mean(k) for j, k in tc["stiffness"].items()}
     out.update({f"mean_cocontraction_{p}": mean(c) for p, c in tc["cocontraction"].items()})
+    out.update({f"mean_activation_sum_{p}": mean(c) for p, c in tc["activation_sum"].items()})
+    out["mean_activation_sum"] = float(np.mean([out[f"mean_activation_sum_{a.split('_')[0]}"] for a, _ in PAIRS]))
     return out
 
 
@@ -199,36 +205,45 @@ def draw_timecourses(results, path, alphas=(0.0, 0.2)):
     plt.close(fig)
 
 
+def _log_fit_panel(ax, alphas, y, ylabel, letter):
+    """y against α(1 − α), coloured by α, with the logarithmic fit of `log_fit` over the interior α."""
+    var = alphas * (1 - alphas)
+    ax.scatter(var, y, c=alphas, cmap="viridis", vmin=0, vmax=1, edgecolors="k", zorder=2)
+    inner = var > 0
+    if inner.sum() >= 3:
+        a, b, r2 = log_fit(var[inner], y[inner])
+        xs = np.linspace(var[inner].min(), 0.25, 200)
+        ax.plot(xs, a + b * np.log(xs), "r-", label=f"{a:.4g} + {b:.4g} ln α(1−α), R² = {r2:.3f}")
+        ax.legend(fontsize=8)
+    ax.set_xlabel("α(1 − α)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(letter, loc="left", fontweight="bold")
+    ax.grid(alpha=0.3)
+
+
 def draw_impedance(results, path):
-    """Fig 4A-C: mean stiffness and co-contraction against α, and mean stiffness against α(1 − α) with
-    the logarithmic fit of `log_fit` over the interior α."""
+    """Fig 4A-C: the model's mean joint stiffness and the mean co-contraction against α, and mean
+    stiffness against α(1 − α) with the logarithmic fit of `log_fit` over the interior α; D: the
+    paper's stiffness index (mean a_flexor + a_extensor of the three pairs) against α(1 − α), fitted
+    the same way."""
     plt = _pyplot()
     done = sorted((r for r in results.records if r["converged"]), key=lambda r: r["alpha"])
     alphas = np.array([r["alpha"] for r in done])
     K = np.array([r["mean_stiffness"] for r in done])
     C = np.array([r["mean_cocontraction"] for r in done])
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), layout="constrained")
-    for ax, y, label, letter in ((axes[0], K, "mean stiffness (N·m/rad)", "A"),
-                                 (axes[1], C, "mean co-contraction", "B")):
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7.6), layout="constrained")
+    for ax, y, label, letter in ((axes[0, 0], K, "mean joint stiffness −∂τ/∂q (N·m/rad)", "A"),
+                                 (axes[0, 1], C, "mean co-contraction min(a_f, a_e)", "B")):
         ax.plot(alphas, y, "o-", ms=4)
         ax.set_xlabel("disturbance probability α")
         ax.set_ylabel(label)
         ax.set_title(letter, loc="left", fontweight="bold")
         ax.grid(alpha=0.3)
-    var = alphas * (1 - alphas)
-    ax = axes[2]
-    ax.scatter(var, K, c=alphas, cmap="viridis", vmin=0, vmax=1, edgecolors="k", zorder=2)
-    inner = var > 0
-    if inner.sum() >= 3:
-        a, b, r2 = log_fit(var[inner], K[inner])
-        xs = np.linspace(var[inner].min(), 0.25, 200)
-        ax.plot(xs, a + b * np.log(xs), "r-", label=f"{a:.3f} + {b:.4f} ln α(1−α), R² = {r2:.3f}")
-        ax.legend(fontsize=8)
-    ax.set_xlabel("α(1 − α)")
-    ax.set_ylabel("mean stiffness (N·m/rad)")
-    ax.set_title("C", loc="left", fontweight="bold")
-    ax.grid(alpha=0.3)
-    fig.suptitle("Planar arm: impedance against the disturbance probability (Fig 4A-C)")
+    _log_fit_panel(axes[1, 0], alphas, K, "mean joint stiffness −∂τ/∂q (N·m/rad)", "C")
+    if all("mean_activation_sum" in r for r in done):
+        S = np.array([r["mean_activation_sum"] for r in done])
+        _log_fit_panel(axes[1, 1], alphas, S, "paper's stiffness index: mean a_f + a_e", "D")
+    fig.suptitle("Planar arm: impedance against the disturbance probability (Fig 4A-C; D: Fig 4's index)")
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
