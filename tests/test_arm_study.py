@@ -138,6 +138,19 @@ def test_full_sweep_impedance_is_increasing_and_concave_in_the_variance(full_swe
     check_increasing_and_concave(full_sweep, key)
 
 
+def test_without_noise_or_disturbance_problem_1_is_the_deterministic_problem():
+    """At α = 0 with no motor noise and x0 = m0, P ≡ 0 and Problem 1 is the deterministic optimal
+    control problem, which the exact ensemble (one copy) solves too: the two optima agree (measured
+    1.7e-5 relative; with a bound diag P ≥ 0 at this singular P, 3e-3 after 580 iterations)."""
+    from usooc_mj.solver import solve, solve_ensemble
+
+    p = arm.problem(0.0, noise_free=True, nodes=REDUCED_N)
+    usooc, ensemble = solve(p, guess=arm.guess(p)), solve_ensemble(p, guess=arm.guess(p))
+    assert usooc.converged and ensemble.converged
+    assert usooc.cost == pytest.approx(ensemble.cost, rel=1e-4)
+    assert np.abs(usooc.P).max() < 1e-6
+
+
 def test_log_fit_recovers_a_logarithm():
     x = np.linspace(0.01, 0.25, 9)
     a, b, r2 = arm.log_fit(x, 0.3 + 0.05 * np.log(x))

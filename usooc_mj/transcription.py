@@ -5,13 +5,18 @@ Decision variables at the K = N + 1 nodes t_k = k·h, h = T/N:
 Constraints: the trapezoidal defects of m (Eq. 3, first line) and the Gillis–Diehl defects of
 (P, D) (`moments.covariance_defect`) on every interval, m_0 = m0, P_0 = P0, D_0 = 0, the terminal
 means, the ctrlrange bounds on u, the dynamics' state range on m (`state_lo`, `state_hi`: joint
-limits, muscle activations in [0, 1]), and diag P_k ≥ 0. Cost: Eq. 7, its integral by the same
-trapezoidal rule.
+limits, muscle activations in [0, 1]), and diag P_k ≥ 0 when P0 is positive definite. Cost: Eq. 7,
+its integral by the same trapezoidal rule.
 
-The last two hold at any solution; they keep Ipopt's iterates where the model is smooth (a mean
-across a joint limit breaks the finite differences) and where P is a covariance: at an infeasible
-iterate the defects do not tie P to the dynamics, and a negative variance lowers the cost without
-bound (seen on the arm and the inverted pendulum).
+The last two keep Ipopt's iterates where the model is smooth (a mean across a joint limit breaks
+the finite differences) and where P is a covariance: at an infeasible iterate the defects do not
+tie P to the dynamics, and a negative variance lowers the cost without bound (seen on the arm and
+the inverted pendulum). From a positive definite P0, P stays positive definite along any path, so
+the bound on its diagonal is inactive at every solution. From a singular P0 (a deterministic start,
+as the comparison with the exact ensemble needs) P can be singular at the solution — P ≡ 0 without
+motor noise at α ∈ {0, 1} — and the bound, active and degenerate there, stops Ipopt away from the
+optimum (measured on the arm without noise at α = 0: cost 0.0088 with it, 0.0024 without, the
+exact ensemble's 0.0024); it is left out.
 
 The dynamics enter through one function of all nodes, (X, U) ↦ (F, A, C, G) at ξ = μ, supplied by
 the backend (MuJoCo finite differences in a callback, or CasADi expressions). The per-interval
@@ -96,7 +101,8 @@ def transcribe(problem: Problem) -> Transcription:
         opti.subject_to(M[i, K - 1] == value)
     _control_bounds(opti, U, dyn)
     _state_bounds(opti, M, dyn)
-    opti.subject_to(ca.vec(Pv[_vech_diagonal(nx), 1:]) >= 0)
+    if np.all(np.linalg.eigvalsh(problem.P0) > 0):  # only for a positive definite P0 (module docstring)
+        opti.subject_to(ca.vec(Pv[_vech_diagonal(nx), 1:]) >= 0)
 
     running, terminal = cost_functions(problem)
     cost = terminal(M[:, -1], Pv[:, -1]) + running.map(K)(M, Pv, U, Y, Cy) @ quadrature_weights(problem)

@@ -155,7 +155,7 @@ def replay_check(plant: MujocoPlant, solution, montecarlo):
     p_mc = hand_kinematics(sys_, montecarlo.final[:, :nq])[0]
     return {"hand_T_error_mm": 1e3 * float(np.linalg.norm(p_mc.mean(axis=0) - p_pred)),
             "hand_T_predicted_mm": (1e3 * p_pred).tolist(), "hand_T_mean_mm": (1e3 * p_mc.mean(axis=0)).tolist(),
-            "hand_T_sd_predicted_mm": (1e3 * np.sqrt(np.diag(cov))).tolist(),
+            "hand_T_sd_predicted_mm": (1e3 * np.sqrt(np.maximum(np.diag(cov), 0))).tolist(),  # P ≈ 0 noise-free
             "hand_T_sd_mm": (1e3 * p_mc.std(axis=0, ddof=1)).tolist()}
 
 
