@@ -24,11 +24,19 @@ def by_alpha(records):
     return {r["alpha"]: r for r in records}
 
 
-def check_increasing_and_concave(records, key):
-    """Fig 4C's shape for the measure `key`, read as: over the interior α, the logarithmic fit
-    a + b ln α(1 − α) rises (b > 0, a concave function) and explains the values better than a
-    straight line in α(1 − α) does. Returns (b, R² of the fit, R² of the line)."""
+def check_increasing_and_concave(records, key, slack=0.1):
+    """Fig 4C's shape for the measure `key`. Increasing: on each branch (α from 0 up to 0.5, and
+    from 1 down to 0.5) the measure, taken in order of rising α(1 − α), rises, and never falls below
+    its running maximum by more than `slack` of the branch's rise (the sweep's solves are local and
+    the paper reports some hysteresis). Concave: over the interior α the logarithmic fit
+    a + b ln α(1 − α) rises (b > 0) and explains the values better than a straight line in α(1 − α)
+    does. Returns (b, R² of the fit, R² of the line)."""
     rec = by_alpha(records)
+    for branch in (sorted(a for a in rec if a <= 0.5), sorted((a for a in rec if a >= 0.5), reverse=True)):
+        y = np.array([rec[a][key] for a in branch])
+        rise = y.max() - y[0]
+        worst_drop = np.max(np.maximum.accumulate(y) - y)
+        assert rise > 0 and worst_drop <= slack * rise, (key, branch[0], rise, worst_drop)
     inner = sorted(a for a in rec if 0 < a < 1)
     var = np.array([a * (1 - a) for a in inner])
     y = np.array([rec[a][key] for a in inner])
@@ -130,8 +138,8 @@ def test_full_sweep_impedance_at_alpha_02_exceeds_that_at_0(full_sweep, key):
 @pytest.mark.parametrize("key", [
     "mean_cocontraction", "mean_activation_sum",
     pytest.param("mean_stiffness", marks=pytest.mark.xfail(strict=True, reason=(
-        "measured not to hold: the model's −∂τ/∂q peaks at α ≈ 0.13 and falls to α = 0.5 "
-        "(studies/arm/README.md, Results)")))])
+        "measured not to hold: the model's −∂τ/∂q peaks at α ≈ 0.13 and falls by 28 % of its rise "
+        "to α = 0.5 (studies/arm/README.md, Results)")))])
 def test_full_sweep_impedance_is_increasing_and_concave_in_the_variance(full_sweep, key):
     """Fig 4C, for the co-contraction, the paper's stiffness index (mean a_f + a_e of the pairs)
     and the model's joint stiffness."""
@@ -156,6 +164,19 @@ def test_log_fit_recovers_a_logarithm():
     a, b, r2 = arm.log_fit(x, 0.3 + 0.05 * np.log(x))
     assert (a, b, r2) == pytest.approx((0.3, 0.05, 1.0))
     assert arm.log_fit(x, x**2)[2] < 0.95
+
+
+def test_the_fig4_shape_check_tells_a_logarithm_from_a_peak():
+    """The check above passes a measure that grows as ln(α(1 − α) + 1e-3) and fails one that peaks at
+    α(1 − α) = 0.05 and then falls (as the model stiffness does, on one branch)."""
+    from usooc_mj.studies.toy import chebyshev_extrema
+
+    alphas = chebyshev_extrema(30)
+    log_shaped = [{"alpha": a, "m": math.log(a * (1 - a) + 1e-3)} for a in alphas]
+    assert check_increasing_and_concave(log_shaped, "m")[0] > 0
+    peaked = [{"alpha": a, "m": a * (1 - a) * math.exp(-a * (1 - a) / 0.05)} for a in alphas]
+    with pytest.raises(AssertionError):
+        check_increasing_and_concave(peaked, "m")
 
 
 def test_only_the_mujoco_backend_is_offered():
