@@ -1,20 +1,17 @@
-"""Wrist study timings, measured side by side in one run (issue 2's bars).
+"""Wrist study timings, measured side by side in one run.
 
     python benchmarks/bench_wrist.py [--alpha 0,0.25,0.5,0.75,1] [--repeat 3]
 
-Prints per α: the solve time of the MuJoCo path (finite-difference callbacks, L-BFGS) and of the
-symbolic path (CasADi expressions, exact Hessian, tol 1e-8; and with L-BFGS and tol 1e-6, the MuJoCo
-path's settings),
-their ratio, Ipopt iterations and costs; then the cost of one full linearisation of all nodes and
-of its Jacobian, and the Monte Carlo throughput. Times are the best of --repeat runs.
+Prints per α the solve time and Ipopt iterations of the MuJoCo path (finite differences, the
+"gauss-newton" Hessian, tol 1e-6) and of the symbolic path (CasADi expressions, "exact" Hessian,
+tol 1e-8), their ratios and the costs' relative difference; the MuJoCo path with L-BFGS beside it;
+then where the MuJoCo path's time goes (finite differences / assembly / Ipopt) and the Monte Carlo
+throughput. Times are the best of --repeat runs.
 """
 
 import argparse
 import time
 
-import numpy as np
-
-from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.montecarlo import replay_mujoco
 from usooc_mj.problem import Bernoulli
 from usooc_mj.solver import solve
@@ -37,32 +34,18 @@ def main():
     parser.add_argument("--rollouts", type=int, default=2000)
     args = parser.parse_args()
     alphas = [float(a) for a in args.alpha.split(",")]
-    mj_tol = FiniteDifferenceDynamics.tolerance  # the symbolic L-BFGS run uses the MuJoCo path's settings
 
-    print(f"{'α':>5} | {'MuJoCo s':>8} {'it':>4} | {'sym exact s':>11} {'it':>4} | {'sym L-BFGS s':>12} {'it':>4} | "
-          f"{'ratio exact':>11} {'ratio L-BFGS':>12} | {'|Δcost|/cost':>12}")
+    print(f"{'α':>5} | {'MuJoCo GN s':>11} {'it':>4} | {'sym exact s':>11} {'it':>4} | {'time ratio':>10} "
+          f"{'it ratio':>8} | {'|Δcost|/cost':>12} | {'MuJoCo L-BFGS s':>15} {'it':>4} | split of MuJoCo GN: FD / assembly / Ipopt s")
     for a in alphas:
         mj, t_mj = best(lambda: solve(wrist.problem(a, "mujoco")), args.repeat)
         se, t_se = best(lambda: solve(wrist.problem(a, "symbolic")), args.repeat)
-        sl, t_sl = best(lambda: solve(wrist.problem(a, "symbolic"), hessian="limited-memory", tol=mj_tol), args.repeat)
-        assert mj.converged and se.converged and sl.converged, (mj.solver_status, se.solver_status, sl.solver_status)
-        print(f"{a:5.2f} | {t_mj:8.2f} {mj.iterations:4d} | {t_se:11.2f} {se.iterations:4d} | {t_sl:12.2f} "
-              f"{sl.iterations:4d} | {t_mj / t_se:11.1f} {t_mj / t_sl:12.1f} | {abs(mj.cost - se.cost) / se.cost:12.2e}")
-
-    # one full linearisation of all N + 1 nodes, and its Jacobian (the callback's two costs)
-    problem = wrist.problem(0.5, "mujoco")
-    dyn, t = problem.dynamics, problem.t
-    x = np.tile(problem.m0, (len(t), 1))
-    u = np.full((len(t), 2), 0.05)
-    xi = np.full((len(t), 1), 0.5)
-    _, t_lin = best(lambda: dyn.linear_model(t, x, u, xi), 20)
-    _, t_jac = best(lambda: dyn.output_jacobians(t, x, u, xi), 5)
-    sym = wrist.symbolic_dynamics()
-    _, t_sym = best(lambda: sym.derivatives(t, x, u, xi), 20)
-    print(f"\none linearisation of {len(t)} nodes (f, A, B, C, G): MuJoCo FD {1e3 * t_lin:.2f} ms "
-          f"({(1 + 2 * 7) * len(t)} mj_forward rows), symbolic {1e3 * t_sym:.2f} ms")
-    print(f"its Jacobian (∂(A, C, G)/∂(x, u), second differences): {1e3 * t_jac:.1f} ms "
-          f"({2 * 6 * 15 * len(t)} mj_forward rows)")
+        ml, t_ml = best(lambda: solve(wrist.problem(a, "mujoco"), hessian="lbfgs"), args.repeat)
+        assert mj.converged and se.converged and ml.converged, (mj.solver_status, se.solver_status, ml.solver_status)
+        s = mj.stats
+        print(f"{a:5.2f} | {t_mj:11.2f} {mj.iterations:4d} | {t_se:11.2f} {se.iterations:4d} | {t_mj / t_se:10.2f} "
+              f"{mj.iterations / se.iterations:8.2f} | {abs(mj.cost - se.cost) / se.cost:12.2e} | {t_ml:15.2f} "
+              f"{ml.iterations:4d} | {s['finite_differences_s']:.2f} / {s['assembly_s']:.2f} / {s['ipopt_s']:.2f}")
 
     sol = solve(wrist.problem(0.5, "symbolic"))
     system = wrist.system()

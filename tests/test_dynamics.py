@@ -32,8 +32,8 @@ def rel_err(a, b):
 def test_drift_and_derivatives_match_the_equations(backends, rng):
     mj, sym = backends
     t, x, u, xi = random_points(rng, N_POINTS)
-    f_mj, A_mj, B_mj, C_mj, G_mj = mj.derivatives(t, x, u, xi)
-    f_s, A_s, B_s, C_s, G_s = sym.derivatives(t, x, u, xi)
+    f_mj, A_mj, B_mj, C_mj, G_mj, _, _ = mj.derivatives(t, x, u, xi)
+    f_s, A_s, B_s, C_s, G_s, _, _ = sym.derivatives(t, x, u, xi)
     for k in range(N_POINTS):  # per point, relative to that point's scale
         assert rel_err(f_mj[k], f_s[k]) <= 1e-9
         assert rel_err(A_mj[k], A_s[k]) <= 1e-5
@@ -46,32 +46,57 @@ def test_control_slope_at_the_bounds_is_the_full_slope(backends):
     mj, _ = backends
     x = np.array([[0.0, 0.0, 0.5, 0.5]] * 2)
     u = np.array([[0.0, 1.0], [1.0, 0.0]])
-    _, _, B, _, _ = mj.derivatives(np.array([0.1, 0.2]), x, u, np.zeros((2, 1)))
+    B = mj.derivatives(np.array([0.1, 0.2]), x, u, np.zeros((2, 1))).B
     np.testing.assert_allclose(B[:, 2, 0], 1 / wrist.RHO, rtol=1e-7)  # not 0 (outward step) nor 1/(2ρ)
     np.testing.assert_allclose(B[:, 3, 1], 1 / wrist.RHO, rtol=1e-7)
 
 
-@pytest.mark.parametrize("second_differences", ["central", "forward"])
-def test_callback_jacobian_matches_the_symbolic_jacobian(backends, rng, second_differences):
-    """The CasADi callback (batched FD, declared sparsity) against exact AD of the symbolic path.
+def test_second_differences_match_the_symbolic_hessian(backends, rng):
+    """The Taylor model's H = ∂²(f, y)/∂z² by the seven-point stencil, against CasADi's exact
+    Hessian of Eq. 27-29, on the symbolic backend's structural pattern; controls on their bounds."""
+    mj, sym = backends
+    t, x, u, xi = random_points(rng, N_POINTS)
+    _, _, H_sym = sym.node_model(t, xi[0], "gauss-newton").compute(x, u, True)
+    xi_s = np.tile(xi[0], (N_POINTS, 1))
+    _, _, H_mj = mj.taylor(t, x, u, xi_s, sym.pattern)
+    assert sym.pattern.size == 4  # θ̈'s ∂²/∂θ∂a and ∂²/∂θ'∂a, for each muscle (Eq. 28 · a)
+    assert rel_err(H_mj, H_sym) <= 1e-6
 
-    "forward" (one-sided outer differences, error O(eps2)) is exact here too: A is affine in x, u."""
-    _, sym = backends
-    mj = FiniteDifferenceDynamics(wrist.system(), wrist.NOISE, second_differences=second_differences)
-    K = 6
-    t_grid = np.linspace(0, wrist.T, K)
-    X, U = ca.MX.sym("X", 4, K), ca.MX.sym("U", 2, K)
-    z = ca.vertcat(ca.vec(X), ca.vec(U))
-    jac = {}
-    for name, dyn in (("mj", mj), ("sym", sym)):
-        out = dyn.linearization(t_grid, [0.5])(X, U)
-        jac[name] = ca.Function(name, [X, U], [ca.jacobian(ca.vertcat(*[ca.vec(o) for o in out]), z)])
-    x0 = np.column_stack([rng.uniform(-1, 1, K), rng.uniform(-3, 3, K), rng.uniform(0, 1, K), rng.uniform(0, 1, K)]).T
-    u0 = rng.uniform(0, 1, (2, K))
-    u0[0, 0] = 1.0  # on the upper bound: differences must step inward
-    J_mj, J_sym = jac["mj"](x0, u0), jac["sym"](x0, u0)
-    assert J_mj.sparsity().nnz() < 0.2 * J_mj.numel()  # block-diagonal, not dense
-    assert rel_err(np.array(ca.densify(J_mj)), np.array(ca.densify(J_sym))) <= 1e-6
+
+def test_detected_curvature_pattern_is_the_structural_one(backends, rng):
+    """Differencing every pair at probe points finds exactly the second derivatives that CasADi's
+    sparsity says are non-zero: nothing missed (the Jacobian of the defects needs them all) and no
+    round-off counted as curvature."""
+    mj, sym = backends
+    t, x, u, xi = random_points(rng, 20)
+    found = mj.curvature_pattern(t, x, u, xi)
+    as_set = lambda p: set(zip(p.out.tolist(), p.a.tolist(), p.b.tolist()))
+    assert as_set(found) == as_set(sym.pattern)
+
+
+def test_mujoco_nlp_derivatives_equal_the_symbolic_nlp(rng):
+    """The whole NLP — values, ∇f, ∂g/∂w and the Lagrangian's Hessian — assembled from MuJoCo finite
+    differences against CasADi's exact derivatives of Eq. 27-29 (A is affine in x for the wrist,
+    so the "gauss-newton" Hessian drops nothing and must agree with "exact")."""
+    from usooc_mj.solver import initial_guess
+    from usooc_mj.transcription import transcribe
+
+    out = {}
+    for backend, hessian in (("mujoco", "gauss-newton"), ("symbolic", "exact")):
+        problem = wrist.problem(0.5, backend, nodes=8)
+        m, P, D, u = initial_guess(problem)
+        tr = transcribe(problem, hessian, probe=(m, u))
+        nlp = tr.nlp
+        w = tr.pack(m, P, D, u) + 1e-3 * np.random.default_rng(0).standard_normal(nlp.n_var)
+        lam = np.random.default_rng(1).standard_normal(nlp.n_con)
+        J, H = np.zeros((nlp.n_con, nlp.n_var)), np.zeros((nlp.n_var, nlp.n_var))
+        J[nlp.jacobian.rows, nlp.jacobian.cols] = nlp.constraint_jacobian(w)
+        H[nlp.hessian.rows, nlp.hessian.cols] = nlp.lagrangian_hessian(w, 1.0, lam)
+        out[backend] = (np.array([nlp.objective(w)]), nlp.constraints(w), nlp.gradient(w), J, H)
+    # measured: 3e-13, 2e-12, 1e-16, 6e-12, 2e-10 (second differences at eps2 = 1e-4)
+    for name, a, b, tol in zip(("f", "g", "∇f", "∂g/∂w", "∇²L"), out["mujoco"], out["symbolic"],
+                               (1e-10, 1e-10, 1e-10, 1e-9, 1e-8)):
+        assert rel_err(a, b) <= tol, name
 
 
 def test_joint_stiffness_is_ks_times_total_activation(rng):

@@ -45,11 +45,11 @@ def test_velocity_field_force_and_its_C(arm, rng):
     u = rng.uniform(0, 1, (8, m.nu))
     xi = rng.uniform(0, 1, (8, 1))
     f, _ = arm.evaluate(np.zeros(8), x, u, xi)
-    lm = FiniteDifferenceDynamics(arm).linear_model(np.zeros(8), x, u, xi)
+    lin = FiniteDifferenceDynamics(arm).derivatives(np.zeros(8), x, u, xi)
     for k in range(8):
         qacc, C, _, _ = reference(m, x[k], u[k], xi[k, 0])
         np.testing.assert_allclose(f[k, m.nq:m.nq + m.nv], qacc, rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(lm["C"][k, m.nq:m.nq + m.nv, 0], C, rtol=1e-6, atol=1e-8)
+        np.testing.assert_allclose(lin.C[k, m.nq:m.nq + m.nv, 0], C, rtol=1e-6, atol=1e-8)
 
 
 def test_site_outputs_are_position_and_acceleration(arm, rng):

@@ -56,7 +56,7 @@ def test_derivative_at_a_joint_limit_is_taken_inside_it():
     x[:, 4 + 3] = x[:, 4 + 5] = 0.5  # elbow and bi-articular extensors
     x[1, 1] = 1e-3  # inside the range, by more than the step
     u = np.full((2, dyn.nu), 0.2)
-    A = dyn.linear_model(np.zeros(2), x, u, np.zeros((2, 0)))["A"]
+    A = dyn.derivatives(np.zeros(2), x, u, np.zeros((2, 0))).A
     np.testing.assert_allclose(A[0, :, 1], A[1, :, 1], rtol=0.05, atol=1e-2)
 
 

@@ -2,6 +2,7 @@
 
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 
@@ -27,16 +28,33 @@ class MotorNoise:
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"MotorNoise.{name} must be a finite number ≥ 0, got {value!r}")
 
+    def control_gains(self, u):
+        """σm·u + σc per actuator: the factor of B's column in G (NumPy arrays or CasADi symbols)."""
+        return self.ctrl_multiplicative * u + self.ctrl_additive
+
+    def activation_columns(self, nx, act_index):
+        """The constant part of G, (nx, 2·nu): σa in each actuator's activation column, at its state."""
+        nu = len(act_index)
+        G = np.zeros((nx, 2 * nu))
+        for j in np.flatnonzero(np.asarray(act_index) >= 0):
+            G[act_index[j], 2 * j] = self.act_additive
+        return G
+
     def diffusion(self, B, u, act_index):
         """G for each row: B (rows, nx, nu), u (rows, nu), act_index (nu,) state index or −1.
 
         Returns (rows, nx, 2·nu): per actuator an activation column (zero for an actuator with no
-        activation state) and a control column.
+        activation state) and a control column B[:, j]·(σm·u_j + σc).
         """
         rows, nx, nu = B.shape
-        G = np.zeros((rows, nx, 2 * nu))
-        for j in range(nu):
-            if act_index[j] >= 0:
-                G[:, act_index[j], 2 * j] = self.act_additive
-            G[:, :, 2 * j + 1] = B[:, :, j] * (self.ctrl_multiplicative * u[:, j] + self.ctrl_additive)[:, None]
+        G = np.repeat(self.activation_columns(nx, act_index)[None], rows, axis=0)
+        G[:, :, 1::2] = B * self.control_gains(u)[:, None, :]
         return G
+
+    def node_diffusion(self, B, u, act_index):
+        """`diffusion` of one node in CasADi symbols: B (nx, nu), u (nu) → G (nx, 2·nu)."""
+        nx, nu = B.shape
+        to_control_columns = np.zeros((nu, 2 * nu))
+        to_control_columns[np.arange(nu), 2 * np.arange(nu) + 1] = 1.0
+        return (ca.DM(self.activation_columns(nx, act_index))
+                + B @ ca.diag(self.control_gains(u)) @ ca.DM(to_control_columns))

@@ -4,7 +4,7 @@ Saved as one `.npz` (NumPy arrays, loadable without usooc_mj) holding:
 
     t (K,) s · m (K, nx) · P (K, nx, nx) · D (K, nx, nxi) · u (K, nu)
     meta: a JSON string with cost, converged, solver_status, iterations, solve_time_s, backend,
-          state_names, control_names and any study inputs passed as `info`.
+          state_names, control_names, any study inputs passed as `info`, and the solver's `stats`.
 """
 
 import json
@@ -30,6 +30,7 @@ class Solution:
     state_names: list
     control_names: list
     info: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict)  # how the solve went: Hessian mode, time split, oracle calls
 
     def control(self, t):
         """u(t) (len(t), nu): linear between nodes, as the trapezoidal transcription assumes."""

@@ -3,10 +3,10 @@
 import time
 from typing import Optional
 
-import casadi as ca
 import numpy as np
 
 from . import moments
+from .dynamics import check_hessian
 from .problem import Problem
 from .solution import Solution
 from .transcription import transcribe, transcribe_ensemble
@@ -53,54 +53,69 @@ def initial_guess(problem: Problem, substeps: int = 10, xi=None, path=None):
             u = (1 - w) * U[k] + w * U[k + 1]
             if M_path is not None:
                 m = (1 - w) * M_path[k] + w * M_path[k + 1]
-            f, A, _, C, G = (a[0] for a in dyn.derivatives([t[k] + s * dt], m[None], u[None], mu[None]))
-            P_dot, D_dot = moments.moment_rates(P, D, A, C, G, Sigma)
-            m, P, D = m + dt * f, P + dt * np.asarray(P_dot), D + dt * np.asarray(D_dot)
+            lin = dyn.derivatives([t[k] + s * dt], m[None], u[None], mu[None])
+            P_dot, D_dot = moments.moment_rates(P, D, lin.A[0], lin.C[0], lin.G[0], Sigma)
+            m, P, D = m + dt * lin.f[0], P + dt * np.asarray(P_dot), D + dt * np.asarray(D_dot)
         out.append((m if M_path is None else M_path[k + 1], P, D))
     M, Ps, Ds = (np.array(a) for a in zip(*out))
     return M, Ps, Ds, U
 
 
-def _row_scale(values):
-    """Ipopt's scale per row of a (rows, K) guess: its magnitude, floored at 1e-3 of the largest;
-    1 where the guess is all zero (no magnitude to go by)."""
-    s = np.abs(values).max(axis=1)
-    if not s.any():
-        return np.ones_like(s)
-    s = np.maximum(s, 1e-3 * s.max())
-    return s
+def _scales(tr, w0):
+    """Ipopt's variable scales s (per row of z, the same at every node) from the magnitude of the
+    start w0 — the variables span 1e-5 (covariances) to 1 (angles) — floored at 1e-3 of each group's
+    largest and 1 where a row is all zero; and each defect row scaled by 1/s of the variable it
+    defines at the next node, so a defect of a covariance is measured in that covariance's units."""
+    n = tr.nlp.n
+    Z = w0.reshape(-1, n)
+    s = np.ones(n)
+    for sl in tr.slices.values():
+        mag = np.abs(Z[:, sl]).max(axis=0)
+        if mag.any():
+            s[sl] = np.where(mag > 0, np.maximum(mag, 1e-3 * mag.max()), 1.0)
+    defined = np.concatenate([np.arange(n)[sl] for name, sl in tr.slices.items() if name != "u"])
+    r = np.ones(tr.nlp.n_con)
+    r[:tr.nlp.nd * tr.nlp.N] = np.tile(1.0 / s[defined], tr.nlp.N)
+    return np.tile(s, tr.nlp.K), r
 
 
-def _run_ipopt(opti, dyn, max_iter, tol, hessian, verbose):
-    """Solve `opti`; returns (value function, Ipopt status, iterations, success, seconds).
+# Ipopt's options for a start that is already near the optimum (a neighbouring α's solution): a
+# small initial barrier and bound push, so that the first iterates stay where the start is.
+WARM_START_OPTIONS = {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6}
 
-    A failed solve is not an exception: its last iterate and status come back. Only
+
+def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose):
+    """Solve the transcription from w0, with a monotone barrier for the "gauss-newton" Hessian (the
+    arm from its guess, N = 25: 209 iterations, against 500 without convergence under the adaptive
+    rule; README, "Solver settings") and the adaptive one otherwise; returns (w, cost, Ipopt status, iterations, success, seconds,
+    stats). A failed solve is not an exception: its last iterate and status come back. Only
     Solve_Succeeded counts as converged (not Solved_To_Acceptable_Level)."""
-    if hessian is None:
-        hessian = "exact" if getattr(dyn, "exact_hessian", False) else "limited-memory"
+    nlp = tr.nlp
+    nlp.var_scale, nlp.con_scale = _scales(tr, w0)
     tol = dyn.tolerance if tol is None else tol
-    options = {"max_iter": max_iter, "tol": tol, "hessian_approximation": hessian,
-               "print_level": 5 if verbose else 0, "sb": "yes", "mu_strategy": "adaptive"}
-    if hessian == "limited-memory":
+    options = {"max_iter": max_iter, "tol": tol, "print_level": 5 if verbose else 0, "sb": "yes",
+               "mu_strategy": "monotone" if hessian == "gauss-newton" else "adaptive",
+               "hessian_approximation": "limited-memory" if hessian == "lbfgs" else "exact"}
+    if hessian == "lbfgs":
         options["limited_memory_max_history"] = LBFGS_HISTORY
-    opti.solver("ipopt", {"print_time": False}, options)
+    if warm:
+        options.update(WARM_START_OPTIONS)
+    solver = nlp.ipopt(options)
+    s = nlp.var_scale
     start = time.perf_counter()
-    try:
-        value = opti.solve().value
-    except RuntimeError:
-        value = opti.debug.value
+    result = solver(x0=w0 / s, lbx=tr.lbw / s, ubx=tr.ubw / s, lbg=tr.lbg * nlp.con_scale,
+                    ubg=tr.ubg * nlp.con_scale)
     elapsed = time.perf_counter() - start
-    stats = opti.stats()
+    stats = solver.stats()
     status = stats.get("return_status", "unknown")
-    return value, status, int(stats.get("iter_count", -1)), status in CONVERGED and bool(stats.get("success")), elapsed
-
-
-def _set_guess(opti, var, value):
-    """Initial value, and Ipopt's scale of each row from its magnitude: the variables span 1e-5
-    (covariances) to 1 (angles), and L-BFGS stalls for thousands of iterations unscaled."""
-    if value.size:
-        opti.set_initial(var, value)
-        opti.set_linear_scale(var, ca.repmat(ca.DM(_row_scale(value)), 1, value.shape[1]))
+    w = np.array(result["x"]).ravel() * s
+    callbacks = sum(stats.get(f"t_wall_nlp_{k}", 0.0) for k in ("f", "g", "grad_f", "jac_g", "hess_l"))
+    timing = {"finite_differences_s": nlp.timings.parameters,
+              "assembly_s": max(callbacks - nlp.timings.parameters, 0.0),
+              "ipopt_s": max(elapsed - callbacks, 0.0), "calls": dict(nlp.timings.calls),
+              "hessian": hessian}
+    converged = status in CONVERGED and bool(stats.get("success"))
+    return w, float(result["f"]), status, int(stats.get("iter_count", -1)), converged, elapsed, timing
 
 
 def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
@@ -112,32 +127,22 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
 
     tol: Ipopt's tolerance; by default the backend's `tolerance` (1e-8 with exact derivatives,
     1e-6 with finite differences, whose accuracy bounds the reachable dual infeasibility).
-    hessian: "exact" or "limited-memory"; by default exact where the backend provides second
-    derivatives (symbolic) and L-BFGS otherwise (the MuJoCo callbacks give first derivatives only).
-    A solve that fails or stops at max_iter returns a Solution with converged=False and the
-    Ipopt status; it never raises for that.
+    hessian: one of `dynamics.HESSIANS`; by default the backend's first ("exact" for the symbolic
+    backend, "gauss-newton" for MuJoCo's). A solve that fails or stops at max_iter returns a
+    Solution with converged=False and the Ipopt status; it never raises for that.
     """
     dyn = problem.dynamics
-    tr = transcribe(problem)
+    hessian = check_hessian(dyn, hessian)
     m, P, D, u = ((warm_start.m, warm_start.P, warm_start.D, warm_start.u) if warm_start is not None
                   else initial_guess(problem, path=guess))
-    _set_guess(tr.opti, tr.M, m.T)
-    _set_guess(tr.opti, tr.Pv, np.stack([np.array(moments.vech(ca.DM(Pk))).ravel() for Pk in P], axis=1))
-    _set_guess(tr.opti, tr.Dv, D[:, :, :tr.p].reshape(len(D), -1, order="F").T)
-    _set_guess(tr.opti, tr.U, u.T)
-    value, status, iterations, converged, elapsed = _run_ipopt(tr.opti, dyn, max_iter, tol, hessian, verbose)
-    K = problem.N + 1
-    Mv = np.array(value(tr.M)).reshape(dyn.nx, K)
-    Pv = np.array(value(tr.Pv)).reshape(-1, K)
-    Dv = np.array(value(tr.Dv)).reshape(-1, K) if tr.p else np.zeros((dyn.nx * dyn.nxi, K))
-    Uv = np.array(value(tr.U)).reshape(dyn.nu, K)
+    tr = transcribe(problem, hessian, probe=(m, u))
+    w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
+        tr, tr.pack(m, P, D, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose)
+    m, P, D, u = tr.unpack(w)
     return Solution(
-        t=problem.t, m=Mv.T,
-        P=np.stack([np.array(moments.unvech(ca.DM(Pv[:, k]), dyn.nx)) for k in range(K)]),
-        D=np.stack([Dv[:, k].reshape(dyn.nx, dyn.nxi, order="F") for k in range(K)]),
-        u=Uv.T, cost=float(value(tr.cost)), converged=converged, solver_status=status, iterations=iterations,
-        solve_time_s=elapsed, backend=dyn.name, state_names=list(dyn.state_names),
-        control_names=list(dyn.control_names), info=dict(info or {}, transcription="usooc"))
+        t=problem.t, m=m, P=P, D=D, u=u, cost=cost, converged=converged, solver_status=status,
+        iterations=iterations, solve_time_s=elapsed, backend=dyn.name, state_names=list(dyn.state_names),
+        control_names=list(dyn.control_names), info=dict(info or {}, transcription="usooc"), stats=timing)
 
 
 def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
@@ -152,27 +157,24 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
     same α). Else each copy starts from `initial_guess` along `guess` = (m, u), as in `solve`.
     """
     dyn = problem.dynamics
-    tr = transcribe_ensemble(problem)
+    hessian = check_hessian(dyn, hessian)
+    keep = problem.xi.weights > 0
+    xi = problem.xi.support[keep]
     if warm_start is not None:
-        copies = moments.conditional_means(warm_start.m, warm_start.D, problem.xi.cov, problem.xi.mean, tr.xi)
-        for Xj, xj in zip(tr.X, copies):
-            _set_guess(tr.opti, Xj, xj.T)
+        X = moments.conditional_means(warm_start.m, warm_start.D, problem.xi.cov, problem.xi.mean, xi)
         u = warm_start.u
     else:
-        for Xj, xj in zip(tr.X, tr.xi):
-            m, _, _, u = initial_guess(problem, xi=xj, path=guess)
-            _set_guess(tr.opti, Xj, m.T)
-    _set_guess(tr.opti, tr.U, u.T)
-    value, status, iterations, converged, elapsed = _run_ipopt(tr.opti, dyn, max_iter, tol, hessian, verbose)
-    K = problem.N + 1
-    X = np.stack([np.array(value(Xj)).reshape(dyn.nx, K).T for Xj in tr.X])  # (s, K, nx)
-    w = tr.w
-    m = np.einsum("j,jki->ki", w, X)
+        starts = [initial_guess(problem, xi=xj, path=guess) for xj in xi]
+        X, u = np.stack([s[0] for s in starts]), starts[0][3]
+    tr = transcribe_ensemble(problem, hessian, probe=(X[0], u))
+    w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
+        tr, tr.pack(X, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose)
+    X, u = tr.unpack(w)
+    m = np.einsum("j,jki->ki", tr.w, X)
     dev = X - m
-    P = np.einsum("j,jki,jkl->kil", w, dev, dev)
-    D = np.einsum("j,jki,jl->kil", w, dev, tr.xi - problem.xi.mean)
+    P = np.einsum("j,jki,jkl->kil", tr.w, dev, dev)
+    D = np.einsum("j,jki,jl->kil", tr.w, dev, tr.xi - problem.xi.mean)
     return Solution(
-        t=problem.t, m=m, P=P, D=D, u=np.array(value(tr.U)).reshape(dyn.nu, K).T, cost=float(value(tr.cost)),
-        converged=converged, solver_status=status, iterations=iterations, solve_time_s=elapsed,
-        backend=dyn.name, state_names=list(dyn.state_names), control_names=list(dyn.control_names),
-        info=dict(info or {}, transcription="ensemble"))
+        t=problem.t, m=m, P=P, D=D, u=u, cost=cost, converged=converged, solver_status=status,
+        iterations=iterations, solve_time_s=elapsed, backend=dyn.name, state_names=list(dyn.state_names),
+        control_names=list(dyn.control_names), info=dict(info or {}, transcription="ensemble"), stats=timing)

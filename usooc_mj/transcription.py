@@ -1,26 +1,25 @@
-"""Trapezoidal collocation of Problem 1 as a CasADi Opti NLP.
+"""Trapezoidal collocation of Problem 1, and of the exact ensemble, as a `CollocationNLP`.
 
-Decision variables at the K = N + 1 nodes t_k = k·h, h = T/N:
-    m_k (nx), vech(P_k) (nx(nx+1)/2), vec(D_k) (nx·nxi), u_k (nu).
-Constraints: the trapezoidal defects of m (Eq. 3, first line) and the Gillis–Diehl defects of
-(P, D) (`moments.covariance_defect`) on every interval, m_0 = m0, P_0 = P0, D_0 = 0, the terminal
-means, the ctrlrange bounds on u, the dynamics' state range on m (`state_lo`, `state_hi`: joint
-limits, muscle activations in [0, 1]), and diag P_k ≥ 0 when P0 is positive definite. Cost: Eq. 7,
-its integral by the same trapezoidal rule.
+Node k (t_k = k·h, h = T/N) holds z_k = (m_k (nx), vech P_k (nx(nx+1)/2), vec D_k (nx·p), u_k (nu)).
+On every interval: the trapezoidal defect of m (Eq. 3, first line) and the Gillis–Diehl defects of
+(P, D) (`moments.covariance_defect`). Bounds: m_0 = m0, P_0 = P0, D_0 = 0, the terminal means, the
+ctrlrange bounds on u, the dynamics' state range on m (`state_lo`, `state_hi`: joint limits, muscle
+activations in [0, 1]), and diag P_k ≥ 0 when P0 is positive definite. Cost: Eq. 7, its integral
+by the same trapezoidal rule.
 
-The last two keep Ipopt's iterates where the model is smooth (a mean across a joint limit breaks
-the finite differences) and where P is a covariance: at an infeasible iterate the defects do not
-tie P to the dynamics, and a negative variance lowers the cost without bound (seen on the arm and
-the inverted pendulum). From a positive definite P0, P stays positive definite along any path, so
-the bound on its diagonal is inactive at every solution. From a singular P0 (a deterministic start,
-as the comparison with the exact ensemble needs) P can be singular at the solution — P ≡ 0 without
-motor noise at α ∈ {0, 1} — and the bound, active and degenerate there, stops Ipopt away from the
-optimum (measured on the arm without noise at α = 0: cost 0.0088 with it, 0.0024 without, the
-exact ensemble's 0.0024); it is left out.
+The last two bounds keep Ipopt's iterates where the model is smooth (a mean across a joint limit
+breaks the finite differences) and where P is a covariance: at an infeasible iterate the defects do
+not tie P to the dynamics, and a negative variance lowers the cost without bound (seen on the arm
+and the inverted pendulum). From a positive definite P0, P stays positive definite along any path,
+so the bound on its diagonal is inactive at every solution. From a singular P0 (a deterministic
+start, as the comparison with the exact ensemble needs) P can be singular at the solution — P ≡ 0
+without motor noise at α ∈ {0, 1} — and the bound, active and degenerate there, stops Ipopt away
+from the optimum (measured on the arm without noise at α = 0: cost 0.0088 with it, 0.0024 without,
+the exact ensemble's 0.0024); it is left out.
 
-The dynamics enter through one function of all nodes, (X, U) ↦ (F, A, C, G) at ξ = μ, supplied by
-the backend (MuJoCo finite differences in a callback, or CasADi expressions). The per-interval
-algebra is one SX function mapped over the N intervals, so the NLP evaluates fast.
+The dynamics enter through the backend's `NodeModel` at ξ = μ: numbers per node computed outside
+CasADi, and the linearisation (f, A, C, G, y, Cy) as CasADi expressions of them
+(`dynamics.Linearization`), so that every interval is one SX function of two nodes.
 """
 
 from dataclasses import dataclass
@@ -29,119 +28,70 @@ import casadi as ca
 import numpy as np
 
 from . import moments
+from .dynamics import check_hessian
+from .dynamics.callbacks import CollocationNLP
 from .problem import Problem
 
 
 @dataclass
 class Transcription:
-    """The NLP and handles to its variables: M (nx, K), Pv (nP, K), Dv (nx·p, K), U (nu, K).
+    """The NLP of Problem 1, its variable and constraint bounds, and the slices of a node's z: m, Pv, Dv, u.
 
     p = nxi, or 0 when Σ = 0 (α ∈ {0, 1}): ξ is then a constant, D ≡ 0 (D(0) = 0, D' = A D) and C
-    drops out of Eq. 3, so D is not a variable.
+    drops out of Eq. 3, so D is not a variable. The problem (and its dynamics) is kept: the NLP
+    evaluates through them.
     """
 
-    opti: ca.Opti
-    M: ca.MX
-    Pv: ca.MX
-    Dv: ca.MX
-    U: ca.MX
-    cost: ca.MX
+    nlp: CollocationNLP
+    lbw: np.ndarray
+    ubw: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    slices: dict
     p: int
+    problem: Problem
+
+    def pack(self, m, P, D, u):
+        """w from trajectories m (K, nx), P (K, nx, nx), D (K, nx, ≥p), u (K, nu)."""
+        Pv = np.stack([np.array(moments.vech(ca.DM(Pk))).ravel() for Pk in P])
+        Dv = np.asarray(D)[:, :, :self.p].reshape(len(D), -1, order="F")
+        return np.concatenate([m, Pv, Dv, u], axis=1).ravel()
+
+    def unpack(self, w):
+        """(m (K, nx), P (K, nx, nx), D (K, nx, nxi), u (K, nu)) from w."""
+        dyn, s = self.problem.dynamics, self.slices
+        Z = np.asarray(w, float).reshape(self.problem.N + 1, -1)
+        P = np.stack([np.array(moments.unvech(ca.DM(row), dyn.nx)) for row in Z[:, s["Pv"]]])
+        D = np.zeros((len(Z), dyn.nx, dyn.nxi))
+        D[:, :, :self.p] = Z[:, s["Dv"]].reshape(len(Z), dyn.nx, self.p, order="F")
+        return Z[:, s["m"]], P, D, Z[:, s["u"]]
 
 
-def _node_symbols(nx, p, nw, tag):
-    """SX symbols for one node's variables and linearisation (vec layouts as in the NLP)."""
-    return {"m": ca.SX.sym(f"m{tag}", nx), "Pv": ca.SX.sym(f"Pv{tag}", nx * (nx + 1) // 2),
-            "Dv": ca.SX.sym(f"Dv{tag}", nx * p),
-            "f": ca.SX.sym(f"f{tag}", nx), "A": ca.SX.sym(f"A{tag}", nx * nx),
-            "C": ca.SX.sym(f"C{tag}", nx * p), "G": ca.SX.sym(f"G{tag}", nx * nw)}
+def _slices(sizes):
+    out, start = {}, 0
+    for name, size in sizes:
+        out[name] = slice(start, start + size)
+        start += size
+    return out
 
 
-def interval_defects(nx, p, nw, Sigma, h) -> ca.Function:
-    """One interval's collocation defects (mean, vech P block, vec D block) as an SX function."""
-    s0, s1 = _node_symbols(nx, p, nw, 0), _node_symbols(nx, p, nw, 1)
-    mats = []
-    for s in (s0, s1):
-        mats.append((moments.unvech(s["Pv"], nx), ca.reshape(s["Dv"], nx, p), ca.reshape(s["A"], nx, nx),
-                     ca.reshape(s["C"], nx, p), ca.reshape(s["G"], nx, nw)))
-    (P0, D0, A0, C0, G0), (P1, D1, A1, C1, G1) = mats
-    dm = moments.mean_defect(s0["m"], s1["m"], s0["f"], s1["f"], h)
-    dP, dD = moments.covariance_defect(P0, D0, A0, C0, G0, P1, D1, A1, C1, G1, ca.DM(Sigma), h)
-    keys = ("m", "Pv", "Dv", "f", "A", "C", "G")
-    return ca.Function("interval_defects", [s0[k] for k in keys] + [s1[k] for k in keys],
-                       [ca.vertcat(dm, moments.vech(dP), ca.vec(dD))])
+def interval_defects(node_model, nx, p, nu, Sigma, h) -> ca.Function:
+    """One interval's defects (mean, vech of the P block, vec of the D block) as an SX function of
+    the two nodes' z and node-model parameters."""
+    nP = nx * (nx + 1) // 2
+    s = _slices([("m", nx), ("Pv", nP), ("Dv", nx * p), ("u", nu)])
+    z0, z1 = ca.SX.sym("z0", s["u"].stop), ca.SX.sym("z1", s["u"].stop)
+    p0, p1 = ca.SX.sym("p0", node_model.size), ca.SX.sym("p1", node_model.size)
+    lin0, lin1 = (node_model.expressions(z[s["m"]], z[s["u"]], q) for z, q in ((z0, p0), (z1, p1)))
+    P0, P1 = moments.unvech(z0[s["Pv"]], nx), moments.unvech(z1[s["Pv"]], nx)
+    D0, D1 = ca.reshape(z0[s["Dv"]], nx, p), ca.reshape(z1[s["Dv"]], nx, p)
+    dm = moments.mean_defect(z0[s["m"]], z1[s["m"]], lin0.f, lin1.f, h)
+    dP, dD = moments.covariance_defect(P0, D0, lin0.A, lin0.C[:, :p], lin0.G, P1, D1, lin1.A, lin1.C[:, :p],
+                                       lin1.G, ca.DM(Sigma), h)
+    return ca.Function("interval_defects", [z0, z1, p0, p1], [ca.vertcat(dm, moments.vech(dP), ca.vec(dD))])
 
 
-def transcribe(problem: Problem) -> Transcription:
-    dyn = problem.dynamics
-    nx, nu, nw = dyn.nx, dyn.nu, dyn.nw
-    N, h, t = problem.N, problem.T / problem.N, problem.t
-    K = N + 1
-    mu, Sigma = problem.xi.mean, np.asarray(problem.xi.cov, float)
-    if mu.shape != (dyn.nxi,):
-        raise ValueError(f"ξ has {mu.shape[0]} components but the dynamics expect {dyn.nxi}")
-    p = dyn.nxi if np.any(Sigma) else 0
-
-    opti = ca.Opti()
-    M = opti.variable(nx, K)
-    Pv = opti.variable(nx * (nx + 1) // 2, K)
-    Dv = opti.variable(nx * p, K)
-    U = opti.variable(nu, K)
-
-    F, A, C, G, Y, Cy = dyn.linearization(t, mu)(M, U)
-    node = (M, Pv, Dv, F, A, C[:nx * p, :], G)
-    defects = interval_defects(nx, p, nw, Sigma[:p, :p], h).map(N)
-    opti.subject_to(ca.vec(defects(*[v[:, :-1] for v in node], *[v[:, 1:] for v in node])) == 0)
-
-    opti.subject_to(M[:, 0] == problem.m0)
-    opti.subject_to(Pv[:, 0] == moments.vech(ca.DM(problem.P0)))
-    if p:
-        opti.subject_to(Dv[:, 0] == 0)
-    for i, value in problem.terminal_mean.items():
-        opti.subject_to(M[i, K - 1] == value)
-    _control_bounds(opti, U, dyn)
-    _state_bounds(opti, M, dyn)
-    if np.all(np.linalg.eigvalsh(problem.P0) > 0):  # only for a positive definite P0 (module docstring)
-        opti.subject_to(ca.vec(Pv[_vech_diagonal(nx), 1:]) >= 0)
-
-    running, terminal = cost_functions(problem)
-    cost = terminal(M[:, -1], Pv[:, -1]) + running.map(K)(M, Pv, U, Y, Cy) @ quadrature_weights(problem)
-    opti.minimize(cost)
-    return Transcription(opti, M, Pv, Dv, U, cost, p)
-
-
-def _control_bounds(opti, U, dyn):
-    lo, hi = dyn.ctrl_lo, dyn.ctrl_hi
-    for j in range(dyn.nu):
-        if np.isfinite(lo[j]):
-            opti.subject_to(U[j, :] >= lo[j])
-        if np.isfinite(hi[j]):
-            opti.subject_to(U[j, :] <= hi[j])
-
-
-def _state_bounds(opti, X, dyn):
-    """state_lo ≤ X ≤ state_hi row by row, where the bound is finite."""
-    for i in range(dyn.nx):
-        if np.isfinite(dyn.state_lo[i]):
-            opti.subject_to(X[i, :] >= dyn.state_lo[i])
-        if np.isfinite(dyn.state_hi[i]):
-            opti.subject_to(X[i, :] <= dyn.state_hi[i])
-
-
-def _vech_diagonal(n):
-    """Rows of vech(P) (column-major lower triangle) that hold the diagonal P_ii."""
-    return [int(i * n - i * (i - 1) // 2) for i in range(n)]
-
-
-def quadrature_weights(problem: Problem):
-    """Trapezoidal weights of the K nodes: h/2, h, …, h, h/2."""
-    h = problem.T / problem.N
-    w = np.full(problem.N + 1, h)
-    w[[0, -1]] = h / 2
-    return w
-
-
-def cost_functions(problem: Problem):
+def cost_terms(problem: Problem):
     """SX functions of one node: running cost ℓ(m, vech P, u, y, vec Cy) and terminal cost
     φ(m, vech P) (Eq. 7, with the outputs' first-order term of QuadraticCost)."""
     dyn = problem.dynamics
@@ -163,27 +113,121 @@ def cost_functions(problem: Problem):
     return running, terminal
 
 
+def quadrature_weights(problem: Problem):
+    """Trapezoidal weights of the K nodes: h/2, h, …, h, h/2."""
+    h = problem.T / problem.N
+    w = np.full(problem.N + 1, h)
+    w[[0, -1]] = h / 2
+    return w
+
+
+def _node_cost(problem, slices, copies):
+    """SX function (z, p, q, e) ↦ Σ_j w_j (q ℓ_j + e φ_j) over the node's copies j, each copy
+    (weight, node model, m slice, Pv slice or None); the copies' parameters follow each other in p."""
+    dyn = problem.dynamics
+    running, terminal = cost_terms(problem)
+    z, p = ca.SX.sym("z", slices["u"].stop), ca.SX.sym("p", sum(c[1].size for c in copies))
+    q, e = ca.SX.sym("q"), ca.SX.sym("e")
+    zero_P = ca.SX.zeros(dyn.nx * (dyn.nx + 1) // 2)
+    total, start = 0, 0
+    for weight, model, ms, Ps in copies:
+        lin = model.expressions(z[ms], z[slices["u"]], p[start:start + model.size])
+        start += model.size
+        Pv = z[Ps] if Ps is not None else zero_P
+        Cy = ca.vec(lin.Cy) if Ps is not None else ca.SX.zeros(dyn.ny * dyn.nx)
+        total += weight * (q * running(z[ms], Pv, z[slices["u"]], lin.y, Cy) + e * terminal(z[ms], Pv))
+    return ca.Function("node_cost", [z, p, q, e], [total])
+
+
+def _bounds(problem, slices, K, mean_slices):
+    """lbw, ubw (K, n) with the control bounds and the state range on every mean slice."""
+    dyn = problem.dynamics
+    n = slices["u"].stop
+    lo, hi = np.full((K, n), -np.inf), np.full((K, n), np.inf)
+    lo[:, slices["u"]], hi[:, slices["u"]] = dyn.ctrl_lo, dyn.ctrl_hi
+    for ms in mean_slices:
+        lo[:, ms], hi[:, ms] = dyn.state_lo, dyn.state_hi
+        lo[0, ms] = hi[0, ms] = problem.m0
+    return lo, hi
+
+
+def transcribe(problem: Problem, hessian=None, probe=None) -> Transcription:
+    """The USOOC NLP of `problem`. hessian: a mode of `dynamics.HESSIANS` (the backend's default when
+    None); probe: a path (m (K, nx), u (K, nu)) near which the backend's model is detected (the
+    solver's initial guess)."""
+    dyn = problem.dynamics
+    hessian = check_hessian(dyn, hessian)
+    nx, nu, nw = dyn.nx, dyn.nu, dyn.nw
+    N, h, t = problem.N, problem.T / problem.N, problem.t
+    K = N + 1
+    mu, Sigma = problem.xi.mean, np.asarray(problem.xi.cov, float)
+    if mu.shape != (dyn.nxi,):
+        raise ValueError(f"ξ has {mu.shape[0]} components but the dynamics expect {dyn.nxi}")
+    p = dyn.nxi if np.any(Sigma) else 0
+    node_model = dyn.node_model(t, mu, hessian, probe)
+    nP = nx * (nx + 1) // 2
+    s = _slices([("m", nx), ("Pv", nP), ("Dv", nx * p), ("u", nu)])
+
+    lo, hi = _bounds(problem, s, K, [s["m"]])
+    lo[0, s["Pv"]] = hi[0, s["Pv"]] = np.array(moments.vech(ca.DM(problem.P0))).ravel()
+    lo[0, s["Dv"]] = hi[0, s["Dv"]] = 0.0
+    for i, value in problem.terminal_mean.items():
+        lo[-1, i] = hi[-1, i] = value
+    if np.all(np.linalg.eigvalsh(problem.P0) > 0):  # only for a positive definite P0 (module docstring)
+        diagonal = s["Pv"].start + np.array(_vech_diagonal(nx))
+        lo[1:, diagonal] = np.maximum(lo[1:, diagonal], 0.0)
+
+    def parameters(Z, second_order):
+        return node_model.parameters(Z[s["m"]].T, Z[s["u"]].T, second_order)
+
+    nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h),
+                         _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"])]),
+                         None, parameters, quadrature_weights(problem))
+    zero = np.zeros(nlp.n_con)
+    return Transcription(nlp, lo.ravel(), hi.ravel(), zero, zero, s, p, problem)
+
+
+def _vech_diagonal(n):
+    """Rows of vech(P) (column-major lower triangle) that hold the diagonal P_ii."""
+    return [int(i * n - i * (i - 1) // 2) for i in range(n)]
+
+
 @dataclass
 class EnsembleTranscription:
-    """The exact ensemble NLP: X[j] (nx, K) is the copy of the system for ξ = xi[j], weight w[j]."""
+    """The exact ensemble NLP: node k holds z_k = (x_1k, …, x_sk, u_k), copy j the system for
+    ξ = xi[j], of weight w[j]; `copies` holds the slice of each copy in z."""
 
-    opti: ca.Opti
-    X: list
-    U: ca.MX
-    cost: ca.MX
+    nlp: CollocationNLP
+    lbw: np.ndarray
+    ubw: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    slices: dict
+    copies: list
     xi: np.ndarray
     w: np.ndarray
+    problem: Problem
+
+    def pack(self, X, u):
+        """w from copies X (s, K, nx) and u (K, nu)."""
+        return np.concatenate([*X, u], axis=1).ravel()
+
+    def unpack(self, w):
+        """(X (s, K, nx), u (K, nu)) from w."""
+        Z = np.asarray(w, float).reshape(self.problem.N + 1, -1)
+        return np.stack([Z[:, c] for c in self.copies]), Z[:, self.slices["u"]]
 
 
-def transcribe_ensemble(problem: Problem) -> EnsembleTranscription:
+def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleTranscription:
     """The Remark after Problem 3: for G ≡ 0, a deterministic x0 and a discrete ξ, the expected cost
     is exactly Σ_j w_j J(x_j), x_j the system driven by the common u(t) with ξ = ξ_j.
 
     Each copy is collocated by the same trapezoidal rule; the terminal constraints act on the mean
-    Σ_j w_j x_j(T). Copies of probability 0 are left out.
+    Σ_j w_j x_j(T). Copies of probability 0 are left out. probe: (m, u) as in `transcribe`.
     """
     dyn = problem.dynamics
-    noise = getattr(dyn, "noise", None)
+    hessian = check_hessian(dyn, hessian)
+    noise = dyn.noise
     if noise is not None and any(vars(noise).values()):
         raise ValueError(f"the exact ensemble needs G ≡ 0, but the dynamics have noise {noise}")
     if np.any(np.asarray(problem.P0) != 0):
@@ -192,27 +236,32 @@ def transcribe_ensemble(problem: Problem) -> EnsembleTranscription:
     xi, w = problem.xi.support[keep], problem.xi.weights[keep]
     nx, nu, N, K = dyn.nx, dyn.nu, problem.N, problem.N + 1
     h, t = problem.T / N, problem.t
+    models = [dyn.node_model(t, xj, hessian, probe) for xj in xi]
+    size = models[0].size
+    s = _slices([(f"x{j}", nx) for j in range(len(xi))] + [("u", nu)])
+    copies = [s[f"x{j}"] for j in range(len(xi))]
 
-    opti = ca.Opti()
-    U = opti.variable(nu, K)
-    X = [opti.variable(nx, K) for _ in xi]
-    m, f, m1, f1 = (ca.SX.sym(n, nx) for n in ("m0", "f0", "m1", "f1"))
-    defect = ca.Function("mean_defect", [m, f, m1, f1], [moments.mean_defect(m, m1, f, f1, h)]).map(N)
-    Ys = []
-    for Xj, xj in zip(X, xi):
-        F, Y = dyn.drift_function(t, xj)(Xj, U)
-        Ys.append(Y)
-        opti.subject_to(ca.vec(defect(Xj[:, :-1], F[:, :-1], Xj[:, 1:], F[:, 1:])) == 0)
-        opti.subject_to(Xj[:, 0] == problem.m0)
-        _state_bounds(opti, Xj, dyn)
-    for i, value in problem.terminal_mean.items():
-        opti.subject_to(sum(wj * Xj[i, K - 1] for wj, Xj in zip(w, X)) == value)
-    _control_bounds(opti, U, dyn)
+    z0, z1 = ca.SX.sym("z0", s["u"].stop), ca.SX.sym("z1", s["u"].stop)
+    p0, p1 = ca.SX.sym("p0", size * len(xi)), ca.SX.sym("p1", size * len(xi))
+    defects = []
+    for j, (c, model) in enumerate(zip(copies, models)):
+        ps = slice(j * size, (j + 1) * size)
+        f0 = model.expressions(z0[c], z0[s["u"]], p0[ps]).f
+        f1 = model.expressions(z1[c], z1[s["u"]], p1[ps]).f
+        defects.append(moments.mean_defect(z0[c], z1[c], f0, f1, h))
+    interval = ca.Function("ensemble_defects", [z0, z1, p0, p1], [ca.vertcat(*defects)])
 
-    running, terminal = cost_functions(problem)
-    zero, zero_Cy = ca.DM.zeros(nx * (nx + 1) // 2, K), ca.DM.zeros(dyn.ny * nx, K)
-    q = quadrature_weights(problem)
-    cost = sum(wj * (terminal(Xj[:, -1], zero[:, 0]) + running.map(K)(Xj, zero, U, Yj, zero_Cy) @ q)
-               for wj, Xj, Yj in zip(w, X, Ys))
-    opti.minimize(cost)
-    return EnsembleTranscription(opti, X, U, cost, xi, w)
+    zT = ca.SX.sym("z", s["u"].stop)
+    targets = sorted(problem.terminal_mean)
+    terminal = ca.Function("terminal_means", [zT],
+                           [ca.vertcat(*[sum(wj * zT[c][i] for wj, c in zip(w, copies)) for i in targets])])
+    cost = _node_cost(problem, s, [(wj, model, c, None) for wj, model, c in zip(w, models, copies)])
+
+    def parameters(Z, second_order):
+        return np.concatenate([m.parameters(Z[c].T, Z[s["u"]].T, second_order) for m, c in zip(models, copies)],
+                              axis=1)
+
+    nlp = CollocationNLP(interval, cost, terminal if targets else None, parameters, quadrature_weights(problem))
+    lo, hi = _bounds(problem, s, K, copies)
+    g = np.concatenate([np.zeros(nx * len(xi) * N), [problem.terminal_mean[i] for i in targets]])
+    return EnsembleTranscription(nlp, lo.ravel(), hi.ravel(), g, g, s, copies, xi, w, problem)

@@ -1,1 +1,90 @@
+"""Dynamics backends: what the transcription and the solver may rely on, declared once.
 
+Two backends satisfy `Dynamics`: `mujoco_fd.FiniteDifferenceDynamics` (an MJCF model, derivatives
+by finite differences around mj_forward) and `symbolic.SymbolicDynamics` (CasADi expressions, exact
+derivatives). The NLP sees a backend through a `NodeModel`: per node, numbers computed outside
+CasADi (the parameters) and the CasADi expressions they define (the linearisation, by name).
+"""
+
+from typing import Any, NamedTuple, Protocol, Sequence, runtime_checkable
+
+import numpy as np
+
+# Hessians of the Lagrangian a backend can give Ipopt (solver.solve's `hessian`):
+#   "exact"        every second derivative, third derivatives of f included (symbolic backend);
+#   "gauss-newton" the curvature of f and y exact, that of A, C, G, Cy dropped (taylor.py);
+#   "lbfgs"        none: Ipopt's limited-memory quasi-Newton update.
+HESSIANS = ("exact", "gauss-newton", "lbfgs")
+
+
+class Linearization(NamedTuple):
+    """The linearisation of Eq. 4 at some nodes, by name: NumPy arrays with a leading node axis
+    (`Dynamics.derivatives`), or CasADi expressions of one node (`NodeModel.expressions`).
+
+    f (nx) drift · A = ∂f/∂x (nx, nx) · B = ∂f/∂u (nx, nu) · C = ∂f/∂ξ (nx, nxi) · G (nx, nw)
+    diffusion · y (ny) outputs · Cy = ∂y/∂x (ny, nx).
+    """
+
+    f: Any
+    A: Any
+    B: Any
+    C: Any
+    G: Any
+    y: Any
+    Cy: Any
+
+
+@runtime_checkable
+class NodeModel(Protocol):
+    """One backend's view of the nodes of a grid, at a fixed ξ.
+
+    `parameters(x, u, second_order)` computes (K, size) numbers at the K nodes' x (K, nx), u (K, nu)
+    — with the second derivatives that the Hessian needs only if `second_order` — and
+    `expressions(x, u, p)` gives the Linearization of one node as CasADi SX expressions of its
+    symbols x, u and its parameters p (size): exact where the NLP evaluates, and with the first and
+    second derivatives in (x, u) that the Hessian mode promises.
+    """
+
+    size: int
+
+    def parameters(self, x: np.ndarray, u: np.ndarray, second_order: bool) -> np.ndarray: ...
+
+    def expressions(self, x, u, p) -> Linearization: ...
+
+
+@runtime_checkable
+class Dynamics(Protocol):
+    """What a backend provides: sizes, names, bounds, f and its derivatives, and node models."""
+
+    name: str
+    tolerance: float          # Ipopt's default tolerance for this backend's derivatives
+    hessians: Sequence[str]   # the HESSIANS it supports, the default first
+    nx: int
+    nu: int
+    nxi: int
+    nw: int
+    ny: int
+    ctrl_lo: np.ndarray
+    ctrl_hi: np.ndarray
+    state_lo: np.ndarray
+    state_hi: np.ndarray
+    state_names: Sequence[str]
+    control_names: Sequence[str]
+    noise: Any
+
+    def derivatives(self, t, x, u, xi) -> Linearization: ...
+
+    def node_model(self, t_grid, xi, hessian: str, probe) -> NodeModel: ...
+
+
+def check_hessian(dynamics, hessian):
+    """The Hessian mode to use: `hessian`, or the backend's default when None. Raises ValueError
+    for a mode that is unknown or that this backend cannot give."""
+    if hessian is None:
+        return dynamics.hessians[0]
+    if hessian not in HESSIANS:
+        raise ValueError(f"unknown Hessian {hessian!r}; use one of {list(HESSIANS)}")
+    if hessian not in dynamics.hessians:
+        raise ValueError(f"the {dynamics.name} backend cannot give the {hessian!r} Hessian "
+                         f"(it has {list(dynamics.hessians)})")
+    return hessian

@@ -1,43 +1,70 @@
 """Drift and linearisation of an MJCF model by finite differences around mj_forward.
 
-`FiniteDifferenceDynamics` gives f, A = ∂f/∂x, B = ∂f/∂u, C = ∂f/∂ξ and G for many nodes at once:
-every perturbed evaluation of every node goes to MuJoCo in one `mujoco.batch` call. For the NLP it
-wraps this in CasADi callbacks whose Jacobians are finite differences of the linearisation, with
-block-diagonal sparsity declared (each node's outputs depend on that node's x and u only).
+`FiniteDifferenceDynamics` gives f, A = ∂f/∂x, B = ∂f/∂u, C = ∂f/∂ξ, G and the outputs y, Cy for
+many nodes at once, and the second derivatives of f and y that the Hessian of the NLP needs
+(`taylor`): every perturbed evaluation of every node goes to MuJoCo in one `mujoco.batch` call.
 
-Differences are centred, with step eps·max(1, |z|) (eps = 1e-5 ≈ ∛(machine ε), the step that balances
-truncation and round-off for centred differences, for first derivatives; 1e-4 for
-the derivatives of A, C, G). A control at or near its ctrlrange bound, and a state at or near the
-edge of the model's smooth range (a joint limit, a muscle activation at 0 or 1:
-`MjSystem.smooth_state_range`), is differenced on a stencil shifted inward, so that no evaluation
-crosses the point where MuJoCo clamps or switches on a constraint (which would return a zero,
-halved or spurious slope).
+First derivatives are centred differences with step eps·max(1, |z|) (eps = 1e-5 ≈ ∛(machine ε), the
+step that balances truncation and round-off); second derivatives use eps2 = 1e-4 ≈ ∜ε on the
+stencil (g(+a) − 2 g(c) + g(−a))/h_a² for a diagonal entry and, for a mixed one, the seven-point
+(g(+a+b) − g(+a) − g(+b) + 2 g(c) − g(−a) − g(−b) + g(−a−b))/(2 h_a h_b), which reuses the axis
+points and costs two evaluations per pair. Only the pairs that are non-zero for the model are
+differenced: they are detected once per problem by differencing every pair at probe points.
+
+A control at or near its ctrlrange bound, and a state at or near the edge of the model's smooth
+range (a joint limit, a muscle activation at 0 or 1: `MjSystem.smooth_state_range`), is differenced
+on a stencil shifted inward, so that no evaluation crosses the point where MuJoCo clamps or switches
+on a constraint (which would return a zero, halved or spurious slope).
 """
 
-import casadi as ca
 import numpy as np
 
+from . import Linearization
+from .taylor import CurvaturePattern, TaylorLayout, TaylorNodeModel, full_pattern
 from ..mjsystem import MjSystem
 from ..noise import MotorNoise
 
 
-def _stencil(z, lo, hi, eps, directions=None):
-    """Centred-difference points around z (K, d) along the coordinates `directions` (default all),
-    shifted inside [lo, hi] per coordinate.
+def _stencil(z, lo, hi, eps):
+    """Centred-difference points around z (K, d) along every coordinate, shifted inside [lo, hi].
 
-    Returns (points (K, 1 + 2r, d), steps (K, r)) for r directions: point 0 is z itself, points
-    1 + 2i and 2 + 2i are z with coordinate j = directions[i] set to c_j ± h_j,
-    c_j = clip(z_j, lo_j + h_j, hi_j − h_j).
+    Returns (points (K, 1 + 2d, d), steps (K, d)): point 0 is z itself, points 1 + 2j and 2 + 2j are
+    z with coordinate j set to c_j ± h_j, c_j = clip(z_j, lo_j + h_j, hi_j − h_j).
     """
     K, d = z.shape
-    j = np.arange(d) if directions is None else np.asarray(directions)
-    h = eps * np.maximum(1.0, np.abs(z[:, j]))
-    c = np.clip(z[:, j], lo[j] + h, hi[j] - h)
-    pts = np.repeat(z[:, None, :], 1 + 2 * len(j), axis=1)
-    i = np.arange(len(j))
-    pts[:, 1 + 2 * i, j] = c + h
-    pts[:, 2 + 2 * i, j] = c - h
+    h = eps * np.maximum(1.0, np.abs(z))
+    c = np.clip(z, lo + h, hi - h)
+    pts = np.repeat(z[:, None, :], 1 + 2 * d, axis=1)
+    j = np.arange(d)
+    pts[:, 1 + 2 * j, j] = c
+    pts[:, 2 + 2 * j, j] = c
+    pts[:, 1 + 2 * j, j] += h
+    pts[:, 2 + 2 * j, j] -= h
     return pts, h
+
+
+def _second_stencil(z, lo, hi, eps, pairs):
+    """Points for the second differences of `pairs` (n, 2) around c = z shifted inside [lo, hi].
+
+    Returns (points (K, S, d), steps (K, d), axis coordinates, mixed pairs): point 0 is c, then
+    c ± h_a e_a for each axis coordinate a, then c + h_a e_a + h_b e_b and c − h_a e_a − h_b e_b for
+    each mixed pair a < b.
+    """
+    h = eps * np.maximum(1.0, np.abs(z))
+    c = np.clip(z, lo + h, hi - h)
+    axis = np.unique(pairs)
+    mixed = pairs[pairs[:, 0] != pairs[:, 1]]
+    K, d = z.shape
+    pts = np.repeat(c[:, None, :], 1 + 2 * len(axis) + 2 * len(mixed), axis=1)
+    i = np.arange(len(axis))
+    pts[:, 1 + 2 * i, axis] += h[:, axis]
+    pts[:, 2 + 2 * i, axis] -= h[:, axis]
+    base = 1 + 2 * len(axis)
+    for s, sign in ((0, 1.0), (1, -1.0)):
+        rows = base + 2 * np.arange(len(mixed)) + s
+        for col in (0, 1):
+            pts[:, rows, mixed[:, col]] += sign * h[:, mixed[:, col]]
+    return pts, h, axis, mixed
 
 
 class FiniteDifferenceDynamics:
@@ -47,260 +74,120 @@ class FiniteDifferenceDynamics:
     """
 
     name = "mujoco"
-    # Ipopt's default tolerance for this backend: its derivatives are accurate to ~1e-7 relative
-    # (second differences), below which the dual infeasibility stalls (seen on the wrist at α = 0)
-    tolerance = 1e-6
+    # Ipopt's default tolerance, as for exact derivatives: the NLP's values are MuJoCo's own and its
+    # gradient is accurate to ~1e-10 relative (centred first differences); on the wrist this
+    # reaches the symbolic path's optimum to 1e-10 in cost (benchmarks/bench_wrist.py)
+    tolerance = 1e-8
+    hessians = ("gauss-newton", "lbfgs")  # no third derivatives by differences: taylor.py
 
-    def __init__(self, system: MjSystem, noise: MotorNoise = MotorNoise(), eps=1e-5, eps2=1e-4,
-                 second_differences: str = "central"):
-        if second_differences not in ("central", "forward"):
-            raise ValueError(f"second_differences must be 'central' or 'forward', got {second_differences!r}")
+    def __init__(self, system: MjSystem, noise: MotorNoise = MotorNoise(), eps=1e-5, eps2=1e-4):
         self.system, self.noise, self.eps, self.eps2 = system, noise, eps, eps2
-        self.second_differences = second_differences
         self.nx, self.nu, self.nxi, self.ny = system.nx, system.nu, system.nxi, system.ny
         self.nw = 2 * system.nu
         self.ctrl_lo, self.ctrl_hi = system.ctrl_lo, system.ctrl_hi
         self.state_lo, self.state_hi = system.state_lo, system.state_hi
         self.state_names = system.state_names
         self.control_names = system.control_names
-        self._callbacks = []
+        self.rows_evaluated = 0  # mj_forward rows so far (benchmarks read it)
 
-    def _bounds(self, with_xi):
-        lo = np.concatenate([self.state_lo, self.ctrl_lo, np.full(self.nxi if with_xi else 0, -np.inf)])
-        hi = np.concatenate([self.state_hi, self.ctrl_hi, np.full(self.nxi if with_xi else 0, np.inf)])
+    def _bounds(self):
+        lo = np.concatenate([self.state_lo, self.ctrl_lo, np.full(self.nxi, -np.inf)])
+        hi = np.concatenate([self.state_hi, self.ctrl_hi, np.full(self.nxi, np.inf)])
         return lo, hi
 
-    def linear_model(self, t, x, u, xi, control_derivatives=True):
-        """f, A, B, C, G and the outputs y, Cy = ∂y/∂x, Dy = ∂y/∂u at K nodes, as a dict.
+    def _evaluate(self, t, pts):
+        """g = (f, y) at the stencil points pts (K, S, nz) of nodes at times t (K,): (K, S, ng)."""
+        K, S, _ = pts.shape
+        nx, nu = self.nx, self.nu
+        flat = pts.reshape(K * S, -1)
+        self.rows_evaluated += K * S
+        f, y = self.system.evaluate(np.repeat(t, S), flat[:, :nx], flat[:, nx:nx + nu], flat[:, nx + nu:])
+        return np.concatenate([f, y], axis=1).reshape(K, S, nx + self.ny)
 
-        t (K,), x (K, nx), u (K, nu), xi (K, nxi); f and y are stacked into one evaluation per
-        stencil point, so the outputs cost no extra mj_forward. control_derivatives=False skips the
-        u directions (B and Dy are then absent), for callers that need neither.
+    def taylor(self, t, x, u, xi, pattern: CurvaturePattern = None):
+        """g0 = g(z) (K, ng), J = ∂g/∂z (K, ng, nz) and, on `pattern`, H = ∂²g/∂z² (K, pattern.size), for
+        g = (f, y) and z = (x, u, ξ) at K nodes: t (K,), x (K, nx), u (K, nu), xi (K, nxi).
+
+        Without a pattern H is (K, 0). Every evaluation is one mj_forward row of one batch.
         """
         t, x, u, xi = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (t, x, u, xi))
-        K, nx, nu, p = len(t), self.nx, self.nu, self.nxi
-        z = np.concatenate([x, u, xi.reshape(K, p)], axis=1)
-        lo, hi = self._bounds(with_xi=True)
-        directions = None if control_derivatives else np.r_[0:nx, nx + nu:nx + nu + p]
-        pts, h = _stencil(z, lo, hi, self.eps, directions)
-        S = pts.shape[1]
-        flat = pts.reshape(K * S, -1)
-        f, y = self.system.evaluate(np.repeat(t, S), flat[:, :nx], flat[:, nx:nx + nu], flat[:, nx + nu:])
-        g = np.concatenate([f, y], axis=1).reshape(K, S, nx + self.ny)
-        J = np.swapaxes((g[:, 1::2, :] - g[:, 2::2, :]) / (2 * h[:, :, None]), 1, 2)  # (K, nx+ny, r): ∂g_i/∂z_j
-        r = J.shape[2]  # ξ directions come last in either stencil
-        out = {"f": g[:, 0, :nx], "A": J[:, :nx, :nx], "C": J[:, :nx, r - p:], "y": g[:, 0, nx:], "Cy": J[:, nx:, :nx]}
-        if control_derivatives:
-            out["B"], out["Dy"] = J[:, :nx, nx:nx + nu], J[:, nx:, nx:nx + nu]
-            out["G"] = self.noise.diffusion(out["B"], u, self.system.act_index)
-        else:
-            out["G"] = self.noise.diffusion(np.zeros((K, nx, nu)), u, self.system.act_index)
-        return out
+        K = len(t)
+        z = np.concatenate([x, u, xi.reshape(K, self.nxi)], axis=1)
+        lo, hi = self._bounds()
+        pts1, h1 = _stencil(z, lo, hi, self.eps)
+        parts = [pts1]
+        if pattern is not None and pattern.size:
+            pairs, which = pattern.pairs()
+            pts2, h2, axis, mixed = _second_stencil(z, lo, hi, self.eps2, pairs)
+            parts.append(pts2)
+        g = self._evaluate(t, np.concatenate(parts, axis=1))
+        S1 = pts1.shape[1]
+        g0 = g[:, 0]
+        J = np.swapaxes((g[:, 1:S1:2] - g[:, 2:S1:2]) / (2 * h1[:, :, None]), 1, 2)
+        if len(parts) == 1:
+            return g0, J, np.zeros((K, 0 if pattern is None else pattern.size))
+        g2 = g[:, S1:]
+        gc, n_axis = g2[:, 0], len(axis)
+        plus, minus = g2[:, 1:1 + 2 * n_axis:2], g2[:, 2:2 + 2 * n_axis:2]  # (K, n_axis, ng)
+        at = {a: i for i, a in enumerate(axis)}
+        Hpair = np.empty((K, len(pairs), g.shape[2]))
+        diag = pairs[:, 0] == pairs[:, 1]
+        ia = np.array([at[a] for a in pairs[:, 0]])
+        ib = np.array([at[b] for b in pairs[:, 1]])
+        ha, hb = h2[:, pairs[:, 0]], h2[:, pairs[:, 1]]
+        Hpair[:, diag] = (plus[:, ia[diag]] - 2 * gc[:, None] + minus[:, ia[diag]]) / ha[:, diag, None] ** 2
+        base = 1 + 2 * n_axis
+        pp, mm = g2[:, base::2], g2[:, base + 1::2]  # (K, n_mixed, ng), in the order of `mixed`
+        off = ~diag
+        Hpair[:, off] = (pp - plus[:, ia[off]] - plus[:, ib[off]] + 2 * gc[:, None] - minus[:, ia[off]]
+                         - minus[:, ib[off]] + mm) / (2 * ha[:, off, None] * hb[:, off, None])
+        return g0, J, Hpair[:, which, pattern.out]
 
-    def derivatives(self, t, x, u, xi):
-        """(f, A, B, C, G) at K nodes: t (K,), x (K, nx), u (K, nu), xi (K, nxi)."""
-        lm = self.linear_model(t, x, u, xi)
-        return lm["f"], lm["A"], lm["B"], lm["C"], lm["G"]
+    def derivatives(self, t, x, u, xi) -> Linearization:
+        """The linearisation at K nodes: t (K,), x (K, nx), u (K, nu), xi (K, nxi)."""
+        g0, J, _ = self.taylor(t, x, u, xi)
+        nx, nu = self.nx, self.nu
+        B = J[:, :nx, nx:nx + nu]
+        return Linearization(f=g0[:, :nx], A=J[:, :nx, :nx], B=B, C=J[:, :nx, nx + nu:],
+                             G=self.noise.diffusion(B, u, self.system.act_index), y=g0[:, nx:], Cy=J[:, nx:, :nx])
 
-    def flat_outputs(self, t, x, u, xi, control_derivatives=True):
-        """The callback's outputs per node, (K, r) each: f, vec A, vec C, vec G, y, vec Cy (column-major
-        vecs); and the linear model (for the Jacobians of f and y)."""
-        lm = self.linear_model(t, x, u, xi, control_derivatives)
-        K = len(lm["f"])
-        vec = lambda M: np.swapaxes(M, 1, 2).reshape(K, -1)  # column-major vec of each node's matrix
-        return [lm["f"], vec(lm["A"]), vec(lm["C"]), vec(lm["G"]), lm["y"], vec(lm["Cy"])], lm
+    def curvature_pattern(self, t, x, u, xi, noise_factor=100.0):
+        """The second derivatives of (f, y) that are non-zero at any of the probe rows (t, x, u, xi).
 
-    def output_jacobians(self, t, x, u, xi):
-        """∂(vec A, vec C, vec G, vec Cy)/∂(x, u) per node by differences of `flat_outputs`: centred,
-        or one-sided if `second_differences` is "forward" (half the mj_forward rows, error O(eps2)).
-
-        Returns four arrays (K, r, nx + nu), r the length of each vec.
+        Every pair of `taylor.full_pattern` is differenced; an entry counts as non-zero where it
+        exceeds `noise_factor` times the round-off of its stencil, ε·max|g_i|/(h_a h_b) (about 1e-8
+        of the output's scale), at some probe.
         """
-        t, x, u = np.atleast_1d(t), np.atleast_2d(x), np.atleast_2d(u)
-        K, nx = len(t), self.nx
-        z = np.concatenate([x, u], axis=1)
-        lo, hi = self._bounds(with_xi=False)
-        if self.second_differences == "forward":
-            h = self.eps2 * np.maximum(1.0, np.abs(z))
-            h = np.where(z + h > hi, -h, h)  # step inward at an upper bound
-            d = z.shape[1]
-            pts = np.repeat(z[:, None, :], 1 + d, axis=1)
-            pts[:, 1 + np.arange(d), np.arange(d)] += h
-        else:
-            pts, h = _stencil(z, lo, hi, self.eps2)
-            pts = pts[:, 1:, :]  # the centre is not needed
-        S = pts.shape[1]
-        flat = pts.reshape(K * S, -1)
-        # G depends on B only through control noise: without it the u directions are not needed here
-        needs_B = bool(self.noise.ctrl_multiplicative or self.noise.ctrl_additive)
-        outs, _ = self.flat_outputs(np.repeat(t, S), flat[:, :nx], flat[:, nx:], np.repeat(xi, S, axis=0), needs_B)
-        result = []
-        for v in (outs[1], outs[2], outs[3], outs[5]):
-            v = v.reshape(K, S, v.shape[-1])
-            if self.second_differences == "forward":
-                diff = (v[:, 1:, :] - v[:, :1, :]) / h[:, :, None]
-            else:
-                diff = (v[:, 0::2, :] - v[:, 1::2, :]) / (2 * h[:, :, None])
-            result.append(np.swapaxes(diff, 1, 2))
-        return result
+        full = full_pattern(self.nx + self.ny, self.nx, self.nu, self.nxi)
+        g0, _, H = self.taylor(t, x, u, xi, full)
+        z = np.concatenate([x, u, np.reshape(xi, (len(t), self.nxi))], axis=1)
+        h = self.eps2 * np.maximum(1.0, np.abs(z))
+        floor = noise_factor * np.finfo(float).eps * np.abs(g0).max(axis=0)[full.out] / (h[:, full.a] * h[:, full.b])
+        return full.select(np.any(np.abs(H) > np.maximum(floor, 1e-300), axis=0))
 
-    def linearization(self, t_grid, mu):
-        """CasADi function (X, U) ↦ (F, A, C, G, Y, Cy) over the nodes t_grid, at ξ = mu.
+    def node_model(self, t_grid, xi, hessian, probe):
+        """The `NodeModel` of the nodes t_grid at ξ = xi: a Taylor model by finite differences, with the
+        curvature pattern detected at the probe path (X (K, nx), U (K, nu)) and at that path
+        perturbed by 1 % (seeded), so that a pair that vanishes on the probe path alone is not missed.
+        Every Hessian mode needs the second derivatives: the Jacobian of the covariance defects holds
+        ∂A/∂z; `hessian` only decides whether Ipopt is given the Lagrangian's Hessian."""
+        t_grid, xi = np.asarray(t_grid, float), np.asarray(xi, float).reshape(self.nxi)
+        K = len(t_grid)
+        xis = np.tile(xi, (K, 1))
+        X, U = (np.asarray(a, float) for a in probe)
+        rng = np.random.default_rng(0)
+        lo, hi = self._bounds()
+        z = np.concatenate([X, U], axis=1)
+        dz = 1e-2 * np.maximum(1.0, np.abs(z)) * rng.uniform(-1, 1, z.shape)
+        zp = np.clip(z + dz, lo[:self.nx + self.nu] + 1e-3, hi[:self.nx + self.nu] - 1e-3)
+        zs = np.concatenate([z, zp])
+        pattern = self.curvature_pattern(np.tile(t_grid, 2), zs[:, :self.nx], zs[:, self.nx:], np.tile(xis, (2, 1)))
+        layout = TaylorLayout(self.nx, self.nu, self.nxi, self.ny, pattern)
 
-        X is (nx, K), U (nu, K); outputs hold one column per node: F (nx, K), A (nx², K),
-        C (nx·nxi, K), G (nx·nw, K), Y (ny, K), Cy (ny·nx, K), each column a column-major vec of
-        that node's matrix. Jacobians: F's from A and B, Y's from Cy and Dy; those of A, C, G, Cy by
-        differences of the linearisation.
-        """
-        cache = _Evaluation(self, np.asarray(t_grid, dtype=float), np.asarray(mu, dtype=float))
-        nx, ny = self.nx, self.ny
-        rows = [nx, nx * nx, nx * self.nxi, nx * self.nw, ny, ny * nx]
+        def compute(x, u, second_order):
+            g0, J, H = self.taylor(t_grid, x, u, xis, pattern if second_order else None)
+            return g0, J, H if second_order else np.zeros((K, pattern.size))
 
-        def jacobian_blocks(X, U):
-            lm, (dA, dC, dG, dCy) = cache.jacobians(X, U)
-            blocks = []
-            for d in ([lm["A"], lm["B"]], dA, dC, dG, [lm["Cy"], lm["Dy"]], dCy):
-                blocks += list(d) if isinstance(d, list) else [d[:, :, :nx], d[:, :, nx:]]
-            return blocks
-
-        return self._keep(_NodeCallback("mujoco_linearization", self, len(t_grid), ["F", "A", "C", "G", "Y", "Cy"],
-                                        rows, cache.outputs, jacobian_blocks))
-
-    def drift_function(self, t_grid, xi):
-        """CasADi function (X, U) ↦ (F (nx, K), Y (ny, K)) at the nodes t_grid with ξ fixed to xi;
-        Jacobians (A, B) and (Cy, Dy)."""
-        cache = _Evaluation(self, np.asarray(t_grid, dtype=float), np.asarray(xi, dtype=float))
-
-        def outputs(X, U):
-            out = cache.outputs(X, U)
-            return [out[0], out[4]]
-
-        def jacobian_blocks(X, U):
-            cache.outputs(X, U)
-            lm = cache.lm
-            return [lm["A"], lm["B"], lm["Cy"], lm["Dy"]]
-
-        return self._keep(_NodeCallback("mujoco_drift", self, len(t_grid), ["F", "Y"], [self.nx, self.ny],
-                                        outputs, jacobian_blocks))
-
-    def _keep(self, callback):
-        """CasADi holds no reference to Python callbacks: this object keeps them alive."""
-        self._callbacks.append(callback)
-        return callback
-
-
-def _block_diagonal(K, rows, cols):
-    """Sparsity of d vec(O)/d vec(I) when column k of O (rows × K) depends on column k of I only."""
-    return ca.diagcat(*[ca.Sparsity.dense(rows, cols)] * K)
-
-
-def _block_values(blocks):
-    """Nonzeros, in CasADi's column-major order, of the block-diagonal matrix of blocks (K, r, c)."""
-    return np.swapaxes(blocks, 1, 2).ravel()
-
-
-class _Evaluation:
-    """The callbacks' shared cache: outputs and Jacobian blocks at the last (X, U) (CasADi often
-    asks for the same point twice)."""
-
-    def __init__(self, dyn: FiniteDifferenceDynamics, t_grid, xi):
-        self.dyn, self.t = dyn, t_grid
-        self.xi = np.tile(xi.reshape(1, -1), (len(t_grid), 1))
-        self._key = self._jac_key = None
-
-    def outputs(self, X, U):
-        """The flat outputs per node, each (K, r); keeps the linear model in self.lm."""
-        key = (X.tobytes(), U.tobytes())
-        if key != self._key:
-            self.out, self.lm = self.dyn.flat_outputs(self.t, X.T, U.T, self.xi)
-            self._key = key
-        return self.out
-
-    def jacobians(self, X, U):
-        """(linear model, [∂vec A, ∂vec C, ∂vec G, ∂vec Cy]/∂(x, u)) at (X, U)."""
-        key = (X.tobytes(), U.tobytes())
-        if key != self._jac_key:
-            self.outputs(X, U)
-            self.second = self.dyn.output_jacobians(self.t, X.T, U.T, self.xi)
-            self._jac_key = key
-        return self.lm, self.second
-
-
-class _NodeCallback(ca.Callback):
-    """(X, U) ↦ outputs, one column per node; Jacobian blocks per node from `jacobian_blocks`."""
-
-    def __init__(self, name, dyn, K, out_names, out_rows, outputs, jacobian_blocks):
-        ca.Callback.__init__(self)
-        self.K, self.in_rows, self.out_rows, self.out_names = K, [dyn.nx, dyn.nu], out_rows, out_names
-        self.outputs, self.jacobian_blocks = outputs, jacobian_blocks
-        self.construct(name, {"enable_fd": False})
-
-    def get_n_in(self):
-        return 2
-
-    def get_n_out(self):
-        return len(self.out_rows)
-
-    def get_name_in(self, i):
-        return ["X", "U"][i]
-
-    def get_name_out(self, i):
-        return self.out_names[i]
-
-    def get_sparsity_in(self, i):
-        return ca.Sparsity.dense(self.in_rows[i], self.K)
-
-    def get_sparsity_out(self, i):
-        return ca.Sparsity.dense(self.out_rows[i], self.K)
-
-    def inputs(self, arg):
-        return [np.array(a, dtype=float).reshape(r, self.K, order="F") for a, r in zip(arg, self.in_rows)]
-
-    def eval(self, arg):
-        return [o.T for o in self.outputs(*self.inputs(arg[:2]))]
-
-    def has_jac_sparsity(self, oind, iind):
-        return True
-
-    def get_jac_sparsity(self, oind, iind, symmetric):
-        return _block_diagonal(self.K, self.out_rows[oind], self.in_rows[iind])
-
-    def has_jacobian(self):
-        return True
-
-    def get_jacobian(self, name, inames, onames, opts):
-        self._jac = _JacobianCallback(name, self, inames, onames)
-        return self._jac
-
-
-class _JacobianCallback(ca.Callback):
-    """Inputs: X, U and the nominal outputs; outputs: every (output, input) block, row-major."""
-
-    def __init__(self, name, parent: _NodeCallback, inames, onames):
-        ca.Callback.__init__(self)
-        self.p, self._inames, self._onames = parent, inames, onames
-        self.construct(name, {"enable_fd": False})
-
-    def get_n_in(self):
-        return 2 + len(self.p.out_rows)
-
-    def get_n_out(self):
-        return 2 * len(self.p.out_rows)
-
-    def get_name_in(self, i):
-        return self._inames[i]
-
-    def get_name_out(self, i):
-        return self._onames[i]
-
-    def get_sparsity_in(self, i):
-        p = self.p
-        return ca.Sparsity.dense(p.in_rows[i] if i < 2 else p.out_rows[i - 2], p.K)
-
-    def get_sparsity_out(self, i):
-        p = self.p
-        return _block_diagonal(p.K, p.out_rows[i // 2], p.in_rows[i % 2])
-
-    def eval(self, arg):
-        blocks = self.p.jacobian_blocks(*self.p.inputs(arg[:2]))
-        return [ca.DM(self.get_sparsity_out(i), _block_values(b)) for i, b in enumerate(blocks)]
+        act_index = self.system.act_index
+        return TaylorNodeModel(layout, t_grid, xi, compute,
+                               lambda x, u, B, t: self.noise.node_diffusion(B, u, act_index))

@@ -2,7 +2,10 @@
 
 A second, independent way to give the engine a model (or the only way, for a model that is not
 mechanical). The user supplies f(x, u, t, ξ) and G(x, u, t) as functions of CasADi SX symbols;
-A, B, C come from automatic differentiation.
+A, B, C come from automatic differentiation. Its node models are the expressions themselves
+("exact": third derivatives of f included) or their exact second-order Taylor model
+("gauss-newton", the Hessian the MuJoCo backend gives, with exact numbers: what dropping the third
+derivatives costs can be measured on the same model).
 """
 
 from typing import Callable, Optional, Sequence
@@ -10,13 +13,16 @@ from typing import Callable, Optional, Sequence
 import casadi as ca
 import numpy as np
 
+from . import Linearization
+from .taylor import CurvaturePattern, TaylorLayout, TaylorNodeModel
+
 
 class SymbolicDynamics:
     """f, A, B, C, G from CasADi expressions; the same interface as FiniteDifferenceDynamics."""
 
     name = "symbolic"
-    exact_hessian = True
     tolerance = 1e-8  # Ipopt's default tolerance with exact derivatives
+    hessians = ("exact", "gauss-newton", "lbfgs")
 
     def __init__(self, nx: int, nu: int, nxi: int, nw: int,
                  drift: Callable, diffusion: Callable,
@@ -40,26 +46,54 @@ class SymbolicDynamics:
         y = output(x, u, t) if output is not None else ca.SX(0, 1)
         self.ny = y.shape[0]
         A, B, C, Cy = ca.jacobian(f, x), ca.jacobian(f, u), ca.jacobian(f, xi), ca.jacobian(y, x)
-        self._node = ca.Function("node", [x, u, t, xi], [f, A, B, C, G])
-        self._flat = ca.Function("node_flat", [x, u, t, xi], [f, ca.vec(A), ca.vec(C), ca.vec(G), y, ca.vec(Cy)])
+        self._node = ca.Function("node", [x, u, t, xi], [f, A, B, C, G, y, Cy])
         self._fG = ca.Function("drift_diffusion", [x, u, t, xi], [f, ca.vec(G)])
-        self._f = ca.Function("drift", [x, u, t, xi], [f, y])
+        self._G = ca.Function("diffusion", [x, u, t], [G])
+        # the second-order Taylor model of g = (f, y) in z = (x, u, ξ), its curvature pattern structural
+        z, g = ca.vertcat(x, u, xi), ca.vertcat(f, y)
+        nxu = nx + nu
+        H = [ca.hessian(g[i], z)[0] for i in range(g.shape[0])]
+        entries = [(i, a, b) for i, Hi in enumerate(H) for b, a in zip(*Hi.sparsity().get_triplet()[::-1])
+                   if a <= b and a < nxu]  # (ξ, ξ) never needed: Σ is fixed
+        idx = np.array(entries, dtype=int).reshape(-1, 3)
+        self.pattern = CurvaturePattern(idx[:, 0], idx[:, 1], idx[:, 2])
+        self._taylor = ca.Function("taylor", [x, u, t, xi], [g, ca.jacobian(g, z),
+                                   ca.vertcat(*[H[i][a, b] for i, a, b in entries])])
         self._maps = {}
 
-    def derivatives(self, t, x, u, xi):
-        """(f, A, B, C, G) at K nodes, as NumPy arrays shaped like FiniteDifferenceDynamics'."""
+    def derivatives(self, t, x, u, xi) -> Linearization:
+        """The linearisation at K nodes, as NumPy arrays shaped like FiniteDifferenceDynamics'."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         K = len(t)
-        mapped = self._node.map(K)
-        out = mapped(np.asarray(x, float).T, np.asarray(u, float).T, t.reshape(1, -1),
-                     np.asarray(xi, float).reshape(K, self.nxi).T)
-        shapes = [(self.nx, 1), (self.nx, self.nx), (self.nx, self.nu), (self.nx, self.nxi), (self.nx, self.nw)]
+        out = self._node.map(K)(np.asarray(x, float).T, np.asarray(u, float).T, t.reshape(1, -1),
+                                np.asarray(xi, float).reshape(K, self.nxi).T)
         result = []
-        for value, (r, c) in zip(out, shapes):
+        for value, template in zip(out, [self._node.sparsity_out(i) for i in range(self._node.n_out())]):
+            r, c = template.shape
             arr = np.array(value).reshape(r, c * K, order="F")
             result.append(np.stack([arr[:, k * c:(k + 1) * c] for k in range(K)]))
-        result[0] = result[0][:, :, 0]
-        return tuple(result)
+        result[0], result[5] = result[0][:, :, 0], result[5][:, :, 0]
+        return Linearization(*result)
+
+    def node_model(self, t_grid, xi, hessian, probe=None):
+        """The `NodeModel` of the nodes t_grid at ξ = xi: the expressions themselves, or for
+        "gauss-newton" their exact second-order Taylor model (`probe` is not needed: the pattern is
+        structural)."""
+        t_grid, xi = np.asarray(t_grid, float), np.asarray(xi, float).reshape(self.nxi)
+        if hessian != "gauss-newton":
+            return _ExactNodeModel(self, t_grid, xi)
+        K, pattern = len(t_grid), self.pattern
+        mapped = self._taylor.map(K)
+        XI = np.tile(xi.reshape(-1, 1), (1, K))
+
+        def compute(x, u, second_order):
+            g, J, H = mapped(x.T, u.T, t_grid.reshape(1, -1), XI)
+            ng, nz = J.shape[0], J.shape[1] // K
+            J = np.array(J).reshape(ng, nz, K, order="F").transpose(2, 0, 1)
+            return np.array(g).T, J, np.array(H).T
+
+        layout = TaylorLayout(self.nx, self.nu, self.nxi, self.ny, pattern)
+        return TaylorNodeModel(layout, t_grid, xi, compute, lambda x, u, B, t: self._G(x, u, t))
 
     def drift_diffusion_map(self, n: int) -> ca.Function:
         """(X, U, T, XI) ↦ (F, vec G) for n columns (trials) at once: the Monte Carlo step."""
@@ -67,19 +101,18 @@ class SymbolicDynamics:
             self._maps[n] = self._fG.map(n)
         return self._maps[n]
 
-    def drift_function(self, t_grid, xi):
-        """CasADi function (X, U) ↦ (F (nx, K), Y (ny, K)) at the nodes t_grid with ξ fixed to xi."""
-        K = len(t_grid)
-        X, U = ca.MX.sym("X", self.nx, K), ca.MX.sym("U", self.nu, K)
-        T = ca.DM(np.asarray(t_grid, float)).T
-        XI = ca.repmat(ca.DM(np.asarray(xi, float).reshape(self.nxi, 1)), 1, K)
-        return ca.Function("symbolic_drift", [X, U], list(self._f.map(K)(X, U, T, XI)), ["X", "U"], ["F", "Y"])
 
-    def linearization(self, t_grid, mu):
-        """CasADi function (X, U) ↦ (F, A, C, G, Y, Cy) over the nodes t_grid at ξ = mu (layout as the MuJoCo backend)."""
-        K = len(t_grid)
-        X, U = ca.MX.sym("X", self.nx, K), ca.MX.sym("U", self.nu, K)
-        T = ca.DM(np.asarray(t_grid, float)).T
-        XI = ca.repmat(ca.DM(np.asarray(mu, float).reshape(self.nxi, 1)), 1, K)
-        return ca.Function("symbolic_linearization", [X, U], list(self._flat.map(K)(X, U, T, XI)),
-                           ["X", "U"], ["F", "A", "C", "G", "Y", "Cy"])
+
+class _ExactNodeModel:
+    """The symbolic expressions at each node; its one parameter is the node's time."""
+
+    size = 1
+
+    def __init__(self, dyn: SymbolicDynamics, t_grid, xi):
+        self.dyn, self.t, self.xi = dyn, t_grid, ca.DM(xi)
+
+    def parameters(self, x, u, second_order):
+        return self.t.reshape(-1, 1)
+
+    def expressions(self, x, u, p):
+        return Linearization(*self.dyn._node(x, u, p[0], self.xi))

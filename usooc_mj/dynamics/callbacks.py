@@ -1,0 +1,296 @@
+"""A collocation NLP whose model enters as numbers per node, given to Ipopt through CasADi callbacks.
+
+The NLP has K nodes of n variables each, w = (z_0, …, z_N), and per node parameters p_k that are
+computed outside CasADi from z_k (a backend's `NodeModel.parameters`: MuJoCo finite differences, or
+exact numbers):
+
+    min  Σ_k c(z_k, p_k, q_k, e_k)
+    s.t. d(z_k, z_{k+1}, p_k, p_{k+1}) = 0   (k = 0 … N−1),   lbt ≤ t(z_N) ≤ ubt,   lbw ≤ w ≤ ubw
+
+c, d, t are CasADi SX functions of one node or one interval, written by the transcription in terms
+of the node model's expressions, so that at the point where p was computed they have the model's
+values and its first and second derivatives in z. Their Jacobians and Hessians are taken once,
+symbolically, per interval and per node; at each iterate they are evaluated for all intervals at
+once (a mapped CasADi function), and their nonzeros are scattered into the global sparse matrices
+by index maps computed once. No derivative is taken through a callback: CasADi's chain rule around
+the MuJoCo evaluations is gone, and Ipopt gets ∇f, ∂g/∂w and, unless the mode is L-BFGS, the Hessian
+of the Lagrangian σ∇²f + Σ λ_i ∇²g_i.
+
+Variables and constraints are scaled: Ipopt sees w̃ = w / s and g̃ = r ⊙ g.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass
+class Timings:
+    """Seconds spent per kind of work during a solve, and how often each oracle was called."""
+
+    parameters: float = 0.0   # the node model's numbers (MuJoCo rows)
+    assembly: float = 0.0     # mapped CasADi functions and the scatter into sparse matrices
+    calls: dict = field(default_factory=dict)
+
+    def count(self, name):
+        self.calls[name] = self.calls.get(name, 0) + 1
+
+
+def _sx_nonzeros(expr):
+    """(nonzeros as a dense column, rows, cols) of a sparse SX matrix."""
+    rows, cols = expr.sparsity().get_triplet()
+    return expr.nz[:] if expr.nnz() else ca.SX(0, 1), np.array(rows, int), np.array(cols, int)
+
+
+class _Scatter:
+    """Index map from blocks of local nonzeros (placed at row/column offsets) to the nonzeros of one
+    global sparse matrix (CasADi's column-major order); repeated positions are summed."""
+
+    def __init__(self, shape, rows, cols):
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        keys = cols.astype(np.int64) * shape[0] + rows
+        unique, self.index = np.unique(keys, return_inverse=True)
+        self.rows, self.cols = unique % shape[0], unique // shape[0]
+        self.sparsity = ca.Sparsity.triplet(shape[0], shape[1], self.rows.tolist(), self.cols.tolist())
+        self.nnz = len(unique)
+
+    def __call__(self, values):
+        return np.bincount(self.index, weights=np.concatenate(values), minlength=self.nnz)
+
+
+class CollocationNLP:
+    """The NLP of the module docstring; `solve` runs Ipopt on it.
+
+    interval: SX Function (z0, z1, p0, p1) → d (nd); node_cost: SX Function (z, p, q, e) → c (scalar),
+    q_k the quadrature weight and e_k 1 at the last node (0 elsewhere); terminal: SX Function
+    (z) → t (nt) or None. parameters(Z (n, K), second_order) → (K, npar); second_order=False
+    where only values are needed (Ipopt's trial points), True for every derivative (the
+    derivatives of d involve those of A, i.e. second derivatives of f). weights: q (K,).
+    """
+
+    def __init__(self, interval, node_cost, terminal, parameters, weights):
+        self.interval, self.node_cost, self.terminal = interval, node_cost, terminal
+        self.parameters = parameters
+        self.q = np.asarray(weights, float)
+        self.K = K = len(self.q)
+        self.N = N = K - 1
+        self.e = np.zeros(K)
+        self.e[-1] = 1.0
+        self.n = n = interval.size1_in(0)
+        self.nd = nd = interval.size1_out(0)
+        self.nt = nt = terminal.size1_out(0) if terminal is not None else 0
+        self.timings = Timings()
+        self._cache = {}
+
+        z0, z1, p0, p1 = (ca.SX.sym(s, interval.size1_in(i)) for i, s in enumerate(("z0", "z1", "p0", "p1")))
+        zz = ca.vertcat(z0, z1)
+        d = interval(z0, z1, p0, p1)
+        jd, jr, jc = _sx_nonzeros(ca.jacobian(d, zz))
+        lam = ca.SX.sym("lam", nd)
+        hd, hr, hc = _sx_nonzeros(ca.triu(ca.hessian(ca.dot(lam, d), zz)[0]))
+        ins = [z0, z1, p0, p1]
+        self._d = interval.map(N)
+        self._jd = ca.Function("interval_jacobian", ins, [jd]).map(N)
+        self._hd = ca.Function("interval_hessian", ins + [lam], [hd]).map(N)
+
+        z, p = ca.SX.sym("z", n), ca.SX.sym("p", node_cost.size1_in(1))
+        q, e, sigma = ca.SX.sym("q"), ca.SX.sym("e"), ca.SX.sym("sigma")
+        c = node_cost(z, p, q, e)
+        hc_nz, hcr, hcc = _sx_nonzeros(ca.triu(ca.hessian(sigma * c, z)[0]))
+        self._c = node_cost.map(K)
+        self._gc = ca.Function("node_gradient", [z, p, q, e], [ca.gradient(c, z)]).map(K)
+        self._hc = ca.Function("node_hessian", [z, p, q, e, sigma], [hc_nz]).map(K)
+
+        jac_rows, jac_cols = [jr + k * nd for k in range(N)], [jc + k * n for k in range(N)]
+        hess_rows = [hr + k * n for k in range(N)] + [hcr + k * n for k in range(K)]
+        hess_cols = [hc + k * n for k in range(N)] + [hcc + k * n for k in range(K)]
+        if terminal is not None:
+            t = terminal(z)
+            jt, jtr, jtc = _sx_nonzeros(ca.jacobian(t, z))
+            lt = ca.SX.sym("lt", nt)
+            ht, htr, htc = _sx_nonzeros(ca.triu(ca.hessian(ca.dot(lt, t), z)[0]))
+            self._jt = ca.Function("terminal_jacobian", [z], [jt])
+            self._ht = ca.Function("terminal_hessian", [z, lt], [ht])
+            jac_rows.append(jtr + N * nd)
+            jac_cols.append(jtc + N * n)
+            hess_rows.append(htr + N * n)
+            hess_cols.append(htc + N * n)
+        self.n_var, self.n_con = n * K, nd * N + nt
+        self.jacobian = _Scatter((self.n_con, self.n_var), jac_rows, jac_cols)
+        self.hessian = _Scatter((self.n_var, self.n_var), hess_rows, hess_cols)
+        self.var_scale = np.ones(self.n_var)
+        self.con_scale = np.ones(self.n_con)
+
+    # -- evaluation at a point (unscaled w) ------------------------------------------------------------
+    def _point(self, w, second_order):
+        """(Z (n, K), P (npar, K), memo) at w; P computed once per point and order, and each oracle's
+        result kept in memo (Ipopt asks for f, g and their derivatives at a point more than once)."""
+        key = (w.tobytes(), second_order)
+        if key not in self._cache:
+            if len(self._cache) > 4:
+                self._cache.clear()
+            Z = w.reshape(self.K, self.n).T
+            start = time.perf_counter()
+            P = np.asarray(self.parameters(Z, second_order), float).T
+            self.timings.parameters += time.perf_counter() - start
+            self._cache[key] = (Z, P, {})
+            if second_order:  # the second-order numbers also serve every first-order request there
+                self._cache[(w.tobytes(), False)] = self._cache[key]
+        return self._cache[key]
+
+    def _memo(self, name, w, second_order, compute):
+        Z, P, memo = self._point(w, second_order)
+        if name not in memo:
+            start = time.perf_counter()
+            memo[name] = compute(Z, P)
+            self.timings.assembly += time.perf_counter() - start
+        return memo[name]
+
+    def _interval_args(self, Z, P):
+        return Z[:, :-1], Z[:, 1:], P[:, :-1], P[:, 1:]
+
+    def objective(self, w):
+        return self._memo("f", w, False, lambda Z, P: float(ca.sum2(self._c(Z, P, self.q[None], self.e[None]))))
+
+    def constraints(self, w):
+        def compute(Z, P):
+            d = np.array(self._d(*self._interval_args(Z, P))).ravel(order="F")
+            return d if self.terminal is None else np.concatenate([d, np.array(self.terminal(Z[:, -1])).ravel()])
+        return self._memo("g", w, False, compute)
+
+    def gradient(self, w):
+        return self._memo("grad_f", w, True,
+                          lambda Z, P: np.array(self._gc(Z, P, self.q[None], self.e[None])).ravel(order="F"))
+
+    def constraint_jacobian(self, w):
+        """Nonzeros of ∂g/∂w in `self.jacobian.sparsity`'s order."""
+        def compute(Z, P):
+            blocks = [np.array(self._jd(*self._interval_args(Z, P))).ravel(order="F")]
+            if self.terminal is not None:
+                blocks.append(np.array(self._jt(Z[:, -1])).ravel())
+            return self.jacobian(blocks)
+        return self._memo("jac_g", w, True, compute)
+
+    def lagrangian_hessian(self, w, sigma, lam):
+        """Nonzeros of the upper triangle of σ∇²f + Σ λ_i ∇²g_i in `self.hessian.sparsity`'s order."""
+        Z, P, _ = self._point(w, True)
+        start = time.perf_counter()
+        L = lam[:self.nd * self.N].reshape(self.N, self.nd).T
+        blocks = [np.array(self._hd(*self._interval_args(Z, P), L)).ravel(order="F"),
+                  np.array(self._hc(Z, P, self.q[None], self.e[None], sigma)).ravel(order="F")]
+        if self.terminal is not None:
+            blocks.append(np.array(self._ht(Z[:, -1], lam[self.nd * self.N:])).ravel())
+        values = self.hessian(blocks)
+        self.timings.assembly += time.perf_counter() - start
+        return values
+
+    # -- Ipopt -----------------------------------------------------------------------------------------
+    def ipopt(self, options):
+        """A CasADi nlpsol of this NLP in the scaled variables, with every derivative from here.
+        options: Ipopt's options (without the "ipopt." prefix)."""
+        callbacks = [_Oracle(self, kind) for kind in ("nlp", "grad_f", "jac_g")]
+        opts = {"grad_f": callbacks[1], "jac_g": callbacks[2], "print_time": False,
+                "ipopt": dict(options)}
+        if options.get("hessian_approximation", "exact") == "exact":
+            callbacks.append(_Oracle(self, "hess_l"))
+            opts["hess_lag"] = callbacks[3]
+        solver = ca.nlpsol("usooc", "ipopt", callbacks[0], opts)
+        solver._usooc_callbacks = callbacks  # CasADi keeps no reference to Python callbacks
+        return solver
+
+
+class _Oracle(ca.Callback):
+    """One of the functions nlpsol calls, in the scaled variables w̃ = w / s, g̃ = r ⊙ g."""
+
+    def __init__(self, nlp: CollocationNLP, kind):
+        ca.Callback.__init__(self)
+        self.nlp, self.kind = nlp, kind
+        self.construct(kind, {})
+
+    def get_n_in(self):
+        return 4 if self.kind == "hess_l" else 2
+
+    def get_n_out(self):
+        return 1 if self.kind == "hess_l" else 2
+
+    def get_name_in(self, i):
+        return ["x", "p", "lam_f", "lam_g"][i]
+
+    def get_name_out(self, i):
+        return {"nlp": ["f", "g"], "grad_f": ["f", "grad_f_x"], "jac_g": ["g", "jac_g_x"],
+                "hess_l": ["hess_gamma_x_x"]}[self.kind][i]
+
+    def get_sparsity_in(self, i):
+        nlp = self.nlp
+        return [ca.Sparsity.dense(nlp.n_var, 1), ca.Sparsity(0, 1), ca.Sparsity.dense(1, 1),
+                ca.Sparsity.dense(nlp.n_con, 1)][i]
+
+    def get_sparsity_out(self, i):
+        nlp, dense = self.nlp, ca.Sparsity.dense
+        return {"nlp": [dense(1, 1), dense(nlp.n_con, 1)],
+                "grad_f": [dense(1, 1), dense(nlp.n_var, 1)],
+                "jac_g": [dense(nlp.n_con, 1), nlp.jacobian.sparsity],
+                "hess_l": [nlp.hessian.sparsity]}[self.kind][i]
+
+    def eval(self, arg):
+        nlp = self.nlp
+        nlp.timings.count(self.kind)
+        s, r = nlp.var_scale, nlp.con_scale
+        w = np.array(arg[0]).ravel() * s
+        if self.kind == "nlp":
+            return [nlp.objective(w), nlp.constraints(w) * r]
+        if self.kind == "grad_f":
+            return [nlp.objective(w), nlp.gradient(w) * s]
+        if self.kind == "jac_g":
+            J = nlp.constraint_jacobian(w) * r[nlp.jacobian.rows] * s[nlp.jacobian.cols]
+            return [nlp.constraints(w) * r, ca.DM(nlp.jacobian.sparsity, J)]
+        lam = np.array(arg[3]).ravel() * r
+        H = nlp.lagrangian_hessian(w, float(arg[2]), lam) * s[nlp.hessian.rows] * s[nlp.hessian.cols]
+        return [ca.DM(nlp.hessian.sparsity, H)]
+
+    def has_jacobian(self):
+        return self.kind == "nlp"  # nlpsol builds its gradient of the Lagrangian from it, once
+
+    def get_jacobian(self, name, inames, onames, opts):
+        self._jac = _NlpJacobian(name, self.nlp, inames, onames)
+        return self._jac
+
+
+class _NlpJacobian(ca.Callback):
+    """∂(f, g)/∂(x, p) of the scaled NLP: what nlpsol differentiates the NLP callback with."""
+
+    def __init__(self, name, nlp, inames, onames):
+        ca.Callback.__init__(self)
+        self.nlp, self._inames, self._onames = nlp, inames, onames
+        self.construct(name, {})
+
+    def get_n_in(self):
+        return 4
+
+    def get_n_out(self):
+        return 4
+
+    def get_name_in(self, i):
+        return self._inames[i]
+
+    def get_name_out(self, i):
+        return self._onames[i]
+
+    def get_sparsity_in(self, i):
+        nlp = self.nlp
+        return [ca.Sparsity.dense(nlp.n_var, 1), ca.Sparsity(0, 1), ca.Sparsity.dense(1, 1),
+                ca.Sparsity.dense(nlp.n_con, 1)][i]
+
+    def get_sparsity_out(self, i):
+        nlp = self.nlp
+        return [ca.Sparsity.dense(1, nlp.n_var), ca.Sparsity(1, 0), nlp.jacobian.sparsity,
+                ca.Sparsity(nlp.n_con, 0)][i]
+
+    def eval(self, arg):
+        nlp = self.nlp
+        s, r = nlp.var_scale, nlp.con_scale
+        w = np.array(arg[0]).ravel() * s
+        J = nlp.constraint_jacobian(w) * r[nlp.jacobian.rows] * s[nlp.jacobian.cols]
+        return [ca.DM(nlp.gradient(w) * s).T, ca.DM(1, 0), ca.DM(nlp.jacobian.sparsity, J), ca.DM(nlp.n_con, 0)]
