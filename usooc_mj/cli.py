@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from . import studies
+from .dynamics import HESSIANS
 from .errors import ModelError, SimulationError
 
 
@@ -57,7 +58,7 @@ def cmd_study(args):
         alphas.reverse()
     records = run(study, out, alphas=alphas, rollouts=args.rollouts, seed=args.seed, model_path=model,
                   backend=args.backend, nodes=args.nodes, max_iter=args.max_iter, transcription=args.transcription,
-                  noise_free=args.noise_free, warm_start=args.warm_start,
+                  noise_free=args.noise_free, warm_start=args.warm_start, hessian=args.hessian,
                   progress=lambda msg: print(msg, flush=True))
     print()
     _print_table(records, study.outcome.key, list(dict.fromkeys(p.key for p in study.panels)))
@@ -117,6 +118,10 @@ def main(argv=None):
     p.add_argument("--max-iter", type=int, default=3000, help="Ipopt iteration limit (default 3000)")
     p.add_argument("--warm-start", action=argparse.BooleanOptionalAction,
                    help="start each α from the solution of the α solved before it (default: the study's choice)")
+    p.add_argument("--hessian", choices=HESSIANS,
+                   help="what Ipopt gets as the Lagrangian's Hessian: 'exact' (symbolic backend), 'gauss-newton' "
+                        "(the MuJoCo backend's default: the curvature of f and y, not of A, C, G) or 'lbfgs' "
+                        "(quasi-Newton); default: the backend's first")
     p.add_argument("--reverse", action="store_true",
                    help="solve the α in reverse order (with warm starts, a check for hysteresis)")
     p.set_defaults(func=cmd_study)

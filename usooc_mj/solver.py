@@ -62,10 +62,11 @@ def initial_guess(problem: Problem, substeps: int = 10, xi=None, path=None):
 
 
 def _scales(tr, w0):
-    """Ipopt's variable scales s (per row of z, the same at every node) from the magnitude of the
-    start w0 — the variables span 1e-5 (covariances) to 1 (angles) — floored at 1e-3 of each group's
-    largest and 1 where a row is all zero; and each defect row scaled by 1/s of the variable it
-    defines at the next node, so a defect of a covariance is measured in that covariance's units."""
+    """Ipopt's variable scales (per row of z, the same at every node) from the magnitude of the start
+    w0 — the variables span 1e-5 (covariances) to 1 (angles) — floored at 1e-3 of their group's
+    largest, and 1 where a row is all zero. Constraints are not scaled: scaling each defect by its
+    variable's scale was measured worse (arm, N = 15, α = 0.2: diverged, against 229 iterations
+    unscaled; wrist: 45-69 iterations against 35-50)."""
     n = tr.nlp.n
     Z = w0.reshape(-1, n)
     s = np.ones(n)
@@ -73,10 +74,7 @@ def _scales(tr, w0):
         mag = np.abs(Z[:, sl]).max(axis=0)
         if mag.any():
             s[sl] = np.where(mag > 0, np.maximum(mag, 1e-3 * mag.max()), 1.0)
-    defined = np.concatenate([np.arange(n)[sl] for name, sl in tr.slices.items() if name != "u"])
-    r = np.ones(tr.nlp.n_con)
-    r[:tr.nlp.nd * tr.nlp.N] = np.tile(1.0 / s[defined], tr.nlp.N)
-    return np.tile(s, tr.nlp.K), r
+    return np.tile(s, tr.nlp.K), np.ones(tr.nlp.n_con)
 
 
 # Ipopt's options for a start that is already near the optimum (a neighbouring α's solution): a
@@ -84,22 +82,22 @@ def _scales(tr, w0):
 WARM_START_OPTIONS = {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6}
 
 
-def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose):
-    """Solve the transcription from w0, with a monotone barrier for the "gauss-newton" Hessian (the
-    arm from its guess, N = 25: 209 iterations, against 500 without convergence under the adaptive
-    rule; README, "Solver settings") and the adaptive one otherwise; returns (w, cost, Ipopt status, iterations, success, seconds,
+def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt):
+    """Solve the transcription from w0 with Ipopt's options updated by `ipopt` (a study's own, e.g.
+    the arm's monotone barrier); returns (w, cost, Ipopt status, iterations, success, seconds,
     stats). A failed solve is not an exception: its last iterate and status come back. Only
     Solve_Succeeded counts as converged (not Solved_To_Acceptable_Level)."""
     nlp = tr.nlp
     nlp.var_scale, nlp.con_scale = _scales(tr, w0)
     tol = dyn.tolerance if tol is None else tol
     options = {"max_iter": max_iter, "tol": tol, "print_level": 5 if verbose else 0, "sb": "yes",
-               "mu_strategy": "monotone" if hessian == "gauss-newton" else "adaptive",
+               "mu_strategy": "adaptive",
                "hessian_approximation": "limited-memory" if hessian == "lbfgs" else "exact"}
     if hessian == "lbfgs":
         options["limited_memory_max_history"] = LBFGS_HISTORY
     if warm:
         options.update(WARM_START_OPTIONS)
+    options.update(ipopt or {})
     solver = nlp.ipopt(options)
     s = nlp.var_scale
     start = time.perf_counter()
@@ -119,7 +117,8 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose):
 
 
 def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
-          tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False, info=None) -> Solution:
+          tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False, info=None,
+          ipopt: Optional[dict] = None) -> Solution:
     """Transcribe Problem 1 (USOOC moments) and solve it.
 
     The start is `warm_start` (a Solution of the same grid) if given, else `initial_guess` along
@@ -129,7 +128,8 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     1e-6 with finite differences, whose accuracy bounds the reachable dual infeasibility).
     hessian: one of `dynamics.HESSIANS`; by default the backend's first ("exact" for the symbolic
     backend, "gauss-newton" for MuJoCo's). A solve that fails or stops at max_iter returns a
-    Solution with converged=False and the Ipopt status; it never raises for that.
+    Solution with converged=False and the Ipopt status; it never raises for that. ipopt: Ipopt
+    options that override the defaults (after those of a warm start).
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
@@ -137,7 +137,7 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
                   else initial_guess(problem, path=guess))
     tr = transcribe(problem, hessian, probe=(m, u))
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(m, P, D, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose)
+        tr, tr.pack(m, P, D, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt)
     m, P, D, u = tr.unpack(w)
     return Solution(
         t=problem.t, m=m, P=P, D=D, u=u, cost=cost, converged=converged, solver_status=status,
@@ -147,7 +147,7 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
 
 def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
                    tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False,
-                   info=None) -> Solution:
+                   info=None, ipopt: Optional[dict] = None) -> Solution:
     """Solve the exact ensemble transcription (G ≡ 0, deterministic x0, discrete ξ).
 
     The Solution holds the exact moments of the ensemble: m = Σ w_j x_j, P = Σ w_j (x_j − m)(x_j − m)ᵀ,
@@ -168,7 +168,7 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
         X, u = np.stack([s[0] for s in starts]), starts[0][3]
     tr = transcribe_ensemble(problem, hessian, probe=(X[0], u))
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(X, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose)
+        tr, tr.pack(X, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt)
     X, u = tr.unpack(w)
     m = np.einsum("j,jki->ki", tr.w, X)
     dev = X - m

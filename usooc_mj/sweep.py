@@ -19,13 +19,14 @@ import platform
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Mapping, Optional, Sequence
+from typing import Any, Callable, Mapping, Optional, Sequence
 
 import casadi
 import mujoco
 import numpy as np
 
 from . import __version__
+from .dynamics import check_hessian
 from .montecarlo import MonteCarlo
 from .problem import Bernoulli
 from .solution import Solution
@@ -90,6 +91,8 @@ class Study:
     # more checks of the replay against the prediction: function (plant, Solution, MonteCarlo) → dict,
     # merged into each record's "montecarlo" entry
     replay_check: Optional[Callable] = None
+    # Ipopt options this study's problems need (solver.solve's `ipopt`), part of every α's inputs
+    solver_options: Mapping[str, Any] = field(default_factory=dict)
 
 
 def versions():
@@ -133,12 +136,14 @@ def _record(study, alpha, sol: Solution, mc: Optional[MonteCarlo], plant, seed, 
 def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: Optional[int] = None,
         seed: int = 0, model_path=None, backend: Optional[str] = None, nodes: Optional[int] = None,
         max_iter: int = 3000, transcription: str = "usooc", noise_free: bool = False,
-        warm_start: Optional[bool] = None, progress: Callable[[str], None] = print):
+        warm_start: Optional[bool] = None, hessian: Optional[str] = None,
+        progress: Callable[[str], None] = print):
     """Run the sweep and write its outputs to `out`; returns the list of per-α records.
 
     transcription: "usooc" (Problem 1, moments) or "ensemble" (exact, one copy of the system per
     value of ξ; needs noise_free, which it implies). warm_start: start each α from the solution of
-    the α solved before it (default: the study's `warm_start`). Raises ValueError for an α outside
+    the α solved before it (default: the study's `warm_start`). hessian: one of
+    `dynamics.HESSIANS` (default: the backend's first). Raises ValueError for an α outside
     [0, 1], an unknown backend or transcription, and ModelError for a grid the plant cannot replay
     (`check_replay`), before anything is solved or written.
     """
@@ -157,6 +162,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
     plant = study.plant(model_path)
     first = study.problem(alphas[0], backend, model_path, nodes, noise_free)
     plant.check_replay(first)  # e.g. a grid the model's timestep does not divide: fail now, not after a solve
+    hessian = check_hessian(first.dynamics, hessian)
     noise = first.dynamics.noise
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -165,7 +171,8 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
               "model_sha256": None if model is None else _sha256(model), "backend": backend,
               "transcription": transcription, "noise_free": noise_free, "nodes": nodes, "rollouts": rollouts,
               "seed": seed, "max_iter": max_iter, "warm_start": warm_start, "alphas": alphas,
-              "outcome": vars(study.outcome), "noise": vars(noise), "disturbance_onset_s": study.disturbance_onset}
+              "outcome": vars(study.outcome), "noise": vars(noise), "disturbance_onset_s": study.disturbance_onset,
+              "solver_options": dict(study.solver_options), "hessian": hessian}
     fingerprint = {k: v for k, v in inputs.items() if k != "alphas"}
     records, previous = [], None
     start = time.perf_counter()
@@ -191,7 +198,8 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
         warm = previous if warm_start else None
         sol = TRANSCRIPTIONS[transcription](problem, max_iter=max_iter, warm_start=warm,
                                             guess=study.guess(problem) if study.guess and warm is None else None,
-                                            info={"study": study.name, "alpha": alpha})
+                                            info={"study": study.name, "alpha": alpha},
+                                            hessian=hessian, ipopt=dict(study.solver_options))
         files = {"solution": f"{tag}.solution.npz"}
         sol.save(out / files["solution"])
         mc, alpha_seed = None, _alpha_seed(seed, alpha)

@@ -281,6 +281,9 @@ STUDY = Study(
     disturbance_onset=0.0,  # the field acts over the whole reach
     backends=("mujoco",),
     warm_start=False,  # every α from `guess`: README, "Start of the solver"
+    # a monotone barrier from μ = 0.01: from `guess` Ipopt's adaptive rule diverged (N = 15, α = 0.2;
+    # 500 iterations without convergence at N = 25), monotone from 0.1 took 229 iterations (README)
+    solver_options={"mu_strategy": "monotone", "mu_init": 1e-2},
     panels=(Panel("mean_stiffness", "mean joint stiffness (N·m/rad)"),
             Panel("mean_cocontraction", "mean co-contraction (3 pairs)"),
             Panel("mean_stiffness", "mean joint stiffness (N·m/rad)", x="variance")),
