@@ -1,10 +1,8 @@
 """The MJCF wrist (MuJoCo + finite differences) against Eq. 27-29 written as CasADi expressions."""
 
-import casadi as ca
 import numpy as np
 import pytest
 
-from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.studies import wrist
 
 N_POINTS = 120
