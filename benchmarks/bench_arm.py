@@ -4,7 +4,8 @@
 
 Prints the Ipopt status, iterations, solve time, time per iteration and its split into finite
 differences (mj_forward rows and their stencils) / assembly (mapped CasADi functions and the scatter
-into sparse matrices) / Ipopt (its linear algebra and the rest), and the mj_forward rows per
+into sparse matrices) / the callbacks' own overhead (Python, conversions) / Ipopt (its linear algebra
+and the rest), and the mj_forward rows per
 iteration against the rows the stencil would need without the detected curvature pattern.
 """
 
@@ -39,7 +40,8 @@ def main():
     print(f"{sol.solver_status}: {sol.iterations} iterations, cost {sol.cost:.6g}, solve {sol.solve_time_s:.1f} s, "
           f"{1e3 * sol.solve_time_s / it:.0f} ms per iteration")
     print(f"per iteration: finite differences {1e3 * st['finite_differences_s'] / it:.0f} ms, assembly "
-          f"{1e3 * st['assembly_s'] / it:.0f} ms, Ipopt {1e3 * st['ipopt_s'] / it:.0f} ms; oracle calls {st['calls']}")
+          f"{1e3 * st['assembly_s'] / it:.0f} ms, callback overhead {1e3 * st['callback_overhead_s'] / it:.0f} ms, "
+          f"Ipopt {1e3 * st['ipopt_s'] / it:.0f} ms; oracle calls {st['calls']}")
     K = args.nodes + 1
     full = full_pattern(dyn.nx + dyn.ny, dyn.nx, dyn.nu, dyn.nxi)
     full_pairs = len({(a, b) for a, b in zip(full.a.tolist(), full.b.tolist())})

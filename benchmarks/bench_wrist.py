@@ -5,7 +5,8 @@
 Prints per α the solve time and Ipopt iterations of the MuJoCo path (finite differences, the
 "gauss-newton" Hessian, tol 1e-6) and of the symbolic path (CasADi expressions, "exact" Hessian,
 tol 1e-8), their ratios and the costs' relative difference; the MuJoCo path with L-BFGS beside it;
-then where the MuJoCo path's time goes (finite differences / assembly / Ipopt) and the Monte Carlo
+then where the MuJoCo path's time goes (finite differences / assembly / the callbacks' own Python
+overhead / Ipopt) and the Monte Carlo
 throughput. Times are the best of --repeat runs.
 """
 
@@ -36,7 +37,7 @@ def main():
     alphas = [float(a) for a in args.alpha.split(",")]
 
     print(f"{'α':>5} | {'MuJoCo GN s':>11} {'it':>4} | {'sym exact s':>11} {'it':>4} | {'time ratio':>10} "
-          f"{'it ratio':>8} | {'|Δcost|/cost':>12} | {'MuJoCo L-BFGS s':>15} {'it':>4} | split of MuJoCo GN: FD / assembly / Ipopt s")
+          f"{'it ratio':>8} | {'|Δcost|/cost':>12} | {'MuJoCo L-BFGS s':>15} {'it':>4} | MuJoCo GN: FD / assembly / callbacks / Ipopt s")
     for a in alphas:
         mj, t_mj = best(lambda: solve(wrist.problem(a, "mujoco")), args.repeat)
         se, t_se = best(lambda: solve(wrist.problem(a, "symbolic")), args.repeat)
@@ -45,7 +46,8 @@ def main():
         s = mj.stats
         print(f"{a:5.2f} | {t_mj:11.2f} {mj.iterations:4d} | {t_se:11.2f} {se.iterations:4d} | {t_mj / t_se:10.2f} "
               f"{mj.iterations / se.iterations:8.2f} | {abs(mj.cost - se.cost) / se.cost:12.2e} | {t_ml:15.2f} "
-              f"{ml.iterations:4d} | {s['finite_differences_s']:.2f} / {s['assembly_s']:.2f} / {s['ipopt_s']:.2f}")
+              f"{ml.iterations:4d} | {s['finite_differences_s']:.2f} / {s['assembly_s']:.2f} / "
+              f"{s['callback_overhead_s']:.2f} / {s['ipopt_s']:.2f}")
 
     sol = solve(wrist.problem(0.5, "symbolic"))
     system = wrist.system()

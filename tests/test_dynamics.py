@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 
+from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
+from usooc_mj.mjsystem import MjSystem
 from usooc_mj.studies import wrist
 
 N_POINTS = 120
@@ -72,7 +74,7 @@ def test_detected_curvature_pattern_is_the_structural_one(backends, rng):
     assert as_set(found) == as_set(sym.pattern)
 
 
-def test_mujoco_nlp_derivatives_equal_the_symbolic_nlp(rng):
+def test_mujoco_nlp_derivatives_equal_the_symbolic_nlp():
     """The whole NLP — values, ∇f, ∂g/∂w and the Lagrangian's Hessian — assembled from MuJoCo finite
     differences against CasADi's exact derivatives of Eq. 27-29 (A is affine in x for the wrist,
     so the "gauss-newton" Hessian drops nothing and must agree with "exact")."""
@@ -114,3 +116,39 @@ def test_intrinsic_stiffness_is_the_whole_stiffness_on_fixed_tendons(rng):
     K_m = system.intrinsic_stiffness(t, x)[:, 0, 0]
     np.testing.assert_allclose(K_m, wrist.KS * (x[:, 2] + x[:, 3]), rtol=1e-6)  # Eq. 28
 
+
+
+MUSCLE = """
+<mujoco>
+  <worldbody>
+    <body>
+      <joint name="hinge" type="hinge" axis="0 0 1" range="-1 1"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="1"/>
+    </body>
+  </worldbody>
+  <tendon><fixed name="t"><joint joint="hinge" coef="0.02"/></fixed></tendon>
+  <actuator><muscle name="muscle" tendon="t" ctrlrange="0 1" tausmooth="0.2"/></actuator>
+</mujoco>
+"""
+
+
+def test_curvature_in_u_of_a_mujoco_muscle_is_found_and_right(tmp_path, rng):
+    """MuJoCo's muscle activation is nonlinear in u (its time constant blends between activation and
+    deactivation, smoothed by tausmooth): ∂²ȧ/∂u² must be in the pattern and equal the centred
+    difference in u of B = ∂f/∂u from `derivatives` (a second, independent way to get it)."""
+    path = tmp_path / "muscle.xml"
+    path.write_text(MUSCLE)
+    dyn = FiniteDifferenceDynamics(MjSystem(path))
+    n = 20
+    x = np.column_stack([rng.uniform(-0.5, 0.5, n), rng.uniform(-1, 1, n), rng.uniform(0.1, 0.9, n)])
+    u, t, xi = rng.uniform(0.1, 0.9, (n, 1)), np.zeros(n), np.zeros((n, 0))
+    pattern = dyn.curvature_pattern(t, x, u, xi)
+    act, ctrl = 2, 3  # z = (hinge, hinge_dot, act, ctrl)
+    entry = np.flatnonzero((pattern.out == act) & (pattern.a == ctrl) & (pattern.b == ctrl))
+    assert entry.size == 1
+    _, _, H = dyn.taylor(t, x, u, xi, pattern)
+    h = 1e-5
+    dB = (dyn.derivatives(t, x, u + h, xi).B - dyn.derivatives(t, x, u - h, xi).B)[:, act, 0] / (2 * h)
+    assert np.count_nonzero(np.abs(dB) > 1.0) >= 3  # the blend is active at some of the points
+    # measured: 4e-4 absolute at |H| ≈ 1e2 (the difference of differences has ~1e-5 of round-off)
+    np.testing.assert_allclose(H[:, entry[0]], dB, rtol=1e-5, atol=1e-3)

@@ -61,7 +61,7 @@ def initial_guess(problem: Problem, substeps: int = 10, xi=None, path=None):
     return M, Ps, Ds, U
 
 
-def _scales(tr, w0):
+def _variable_scale(tr, w0):
     """Ipopt's variable scales (per row of z, the same at every node) from the magnitude of the start
     w0 — the variables span 1e-5 (covariances) to 1 (angles) — floored at 1e-3 of their group's
     largest, and 1 where a row is all zero. Constraints are not scaled: scaling each defect by its
@@ -74,7 +74,7 @@ def _scales(tr, w0):
         mag = np.abs(Z[:, sl]).max(axis=0)
         if mag.any():
             s[sl] = np.where(mag > 0, np.maximum(mag, 1e-3 * mag.max()), 1.0)
-    return np.tile(s, tr.nlp.K), np.ones(tr.nlp.n_con)
+    return np.tile(s, tr.nlp.K)
 
 
 # Ipopt's options for a start that is already near the optimum (a neighbouring α's solution): a
@@ -88,7 +88,7 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt):
     stats). A failed solve is not an exception: its last iterate and status come back. Only
     Solve_Succeeded counts as converged (not Solved_To_Acceptable_Level)."""
     nlp = tr.nlp
-    nlp.var_scale, nlp.con_scale = _scales(tr, w0)
+    nlp.var_scale = _variable_scale(tr, w0)
     tol = dyn.tolerance if tol is None else tol
     options = {"max_iter": max_iter, "tol": tol, "print_level": 5 if verbose else 0, "sb": "yes",
                "mu_strategy": "adaptive",
@@ -101,17 +101,17 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt):
     solver = nlp.ipopt(options)
     s = nlp.var_scale
     start = time.perf_counter()
-    result = solver(x0=w0 / s, lbx=tr.lbw / s, ubx=tr.ubw / s, lbg=tr.lbg * nlp.con_scale,
-                    ubg=tr.ubg * nlp.con_scale)
+    result = solver(x0=w0 / s, lbx=tr.lbw / s, ubx=tr.ubw / s, lbg=tr.lbg, ubg=tr.ubg)
     elapsed = time.perf_counter() - start
     stats = solver.stats()
     status = stats.get("return_status", "unknown")
     w = np.array(result["x"]).ravel() * s
     callbacks = sum(stats.get(f"t_wall_nlp_{k}", 0.0) for k in ("f", "g", "grad_f", "jac_g", "hess_l"))
-    timing = {"finite_differences_s": nlp.timings.parameters,
-              "assembly_s": max(callbacks - nlp.timings.parameters, 0.0),
-              "ipopt_s": max(elapsed - callbacks, 0.0), "calls": dict(nlp.timings.calls),
-              "hessian": hessian}
+    fd, assembly = nlp.timings.parameters, nlp.timings.assembly
+    timing = {"finite_differences_s": fd, "assembly_s": assembly,
+              "callback_overhead_s": max(callbacks - fd - assembly, 0.0),  # Python, conversions, scaling
+              "ipopt_s": max(elapsed - callbacks, 0.0),  # its linear algebra and the rest of Ipopt
+              "calls": dict(nlp.timings.calls), "hessian": hessian}
     converged = status in CONVERGED and bool(stats.get("success"))
     return w, float(result["f"]), status, int(stats.get("iter_count", -1)), converged, elapsed, timing
 
@@ -166,7 +166,7 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
     else:
         starts = [initial_guess(problem, xi=xj, path=guess) for xj in xi]
         X, u = np.stack([s[0] for s in starts]), starts[0][3]
-    tr = transcribe_ensemble(problem, hessian, probe=(X[0], u))
+    tr = transcribe_ensemble(problem, hessian, probe=(X, u))
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
         tr, tr.pack(X, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt)
     X, u = tr.unpack(w)

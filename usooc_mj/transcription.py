@@ -34,13 +34,9 @@ from .problem import Problem
 
 
 @dataclass
-class Transcription:
-    """The NLP of Problem 1, its variable and constraint bounds, and the slices of a node's z: m, Pv, Dv, u.
-
-    p = nxi, or 0 when Σ = 0 (α ∈ {0, 1}): ξ is then a constant, D ≡ 0 (D(0) = 0, D' = A D) and C
-    drops out of Eq. 3, so D is not a variable. The problem (and its dynamics) is kept: the NLP
-    evaluates through them.
-    """
+class _Collocated:
+    """An NLP with its variable and constraint bounds, the named slices of a node's z, and the
+    problem it transcribes (kept: the NLP evaluates through its dynamics)."""
 
     nlp: CollocationNLP
     lbw: np.ndarray
@@ -48,8 +44,18 @@ class Transcription:
     lbg: np.ndarray
     ubg: np.ndarray
     slices: dict
-    p: int
     problem: Problem
+
+
+@dataclass
+class Transcription(_Collocated):
+    """The NLP of Problem 1; a node's z has the slices m, Pv, Dv, u.
+
+    p = nxi, or 0 when Σ = 0 (α ∈ {0, 1}): ξ is then a constant, D ≡ 0 (D(0) = 0, D' = A D) and C
+    drops out of Eq. 3, so D is not a variable.
+    """
+
+    p: int
 
     def pack(self, m, P, D, u):
         """w from trajectories m (K, nx), P (K, nx, nx), D (K, nx, ≥p), u (K, nu)."""
@@ -184,7 +190,7 @@ def transcribe(problem: Problem, hessian=None, probe=None) -> Transcription:
                          _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"])]),
                          None, parameters, quadrature_weights(problem))
     zero = np.zeros(nlp.n_con)
-    return Transcription(nlp, lo.ravel(), hi.ravel(), zero, zero, s, p, problem)
+    return Transcription(nlp, lo.ravel(), hi.ravel(), zero, zero, s, problem, p=p)
 
 
 def _vech_diagonal(n):
@@ -193,20 +199,13 @@ def _vech_diagonal(n):
 
 
 @dataclass
-class EnsembleTranscription:
+class EnsembleTranscription(_Collocated):
     """The exact ensemble NLP: node k holds z_k = (x_1k, …, x_sk, u_k), copy j the system for
     ξ = xi[j], of weight w[j]; `copies` holds the slice of each copy in z."""
 
-    nlp: CollocationNLP
-    lbw: np.ndarray
-    ubw: np.ndarray
-    lbg: np.ndarray
-    ubg: np.ndarray
-    slices: dict
     copies: list
     xi: np.ndarray
     w: np.ndarray
-    problem: Problem
 
     def pack(self, X, u):
         """w from copies X (s, K, nx) and u (K, nu)."""
@@ -223,7 +222,8 @@ def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleT
     is exactly Σ_j w_j J(x_j), x_j the system driven by the common u(t) with ξ = ξ_j.
 
     Each copy is collocated by the same trapezoidal rule; the terminal constraints act on the mean
-    Σ_j w_j x_j(T). Copies of probability 0 are left out. probe: (m, u) as in `transcribe`.
+    Σ_j w_j x_j(T). Copies of probability 0 are left out. probe: the copies' start (X (s, K, nx),
+    u (K, nu)), near which each copy's model is detected.
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
@@ -236,7 +236,8 @@ def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleT
     xi, w = problem.xi.support[keep], problem.xi.weights[keep]
     nx, nu, N, K = dyn.nx, dyn.nu, problem.N, problem.N + 1
     h, t = problem.T / N, problem.t
-    models = [dyn.node_model(t, xj, hessian, probe) for xj in xi]
+    X0, u0 = probe
+    models = [dyn.node_model(t, xj, hessian, (Xj, u0)) for xj, Xj in zip(xi, X0)]
     size = models[0].size
     s = _slices([(f"x{j}", nx) for j in range(len(xi))] + [("u", nu)])
     copies = [s[f"x{j}"] for j in range(len(xi))]
@@ -264,4 +265,4 @@ def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleT
     nlp = CollocationNLP(interval, cost, terminal if targets else None, parameters, quadrature_weights(problem))
     lo, hi = _bounds(problem, s, K, copies)
     g = np.concatenate([np.zeros(nx * len(xi) * N), [problem.terminal_mean[i] for i in targets]])
-    return EnsembleTranscription(nlp, lo.ravel(), hi.ravel(), g, g, s, copies, xi, w, problem)
+    return EnsembleTranscription(nlp, lo.ravel(), hi.ravel(), g, g, s, problem, copies=copies, xi=xi, w=w)

@@ -39,7 +39,8 @@ class NodeModel(Protocol):
     """One backend's view of the nodes of a grid, at a fixed ξ.
 
     `parameters(x, u, second_order)` computes (K, size) numbers at the K nodes' x (K, nx), u (K, nu)
-    — with the second derivatives that the Hessian needs only if `second_order` — and
+    — with second derivatives only if `second_order`, which every derivative of the NLP needs (its
+    covariance defects hold A) and its values do not — and
     `expressions(x, u, p)` gives the Linearization of one node as CasADi SX expressions of its
     symbols x, u and its parameters p (size): exact where the NLP evaluates, and with the first and
     second derivatives in (x, u) that the Hessian mode promises.

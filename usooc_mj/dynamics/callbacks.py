@@ -16,7 +16,7 @@ by index maps computed once. No derivative is taken through a callback: CasADi's
 the MuJoCo evaluations is gone, and Ipopt gets ∇f, ∂g/∂w and, unless the mode is L-BFGS, the Hessian
 of the Lagrangian σ∇²f + Σ λ_i ∇²g_i.
 
-Variables and constraints are scaled: Ipopt sees w̃ = w / s and g̃ = r ⊙ g.
+Variables are scaled: Ipopt sees w̃ = w / s.
 """
 
 import time
@@ -61,7 +61,7 @@ class _Scatter:
 
 
 class CollocationNLP:
-    """The NLP of the module docstring; `solve` runs Ipopt on it.
+    """The NLP of the module docstring; `ipopt` gives Ipopt on it.
 
     interval: SX Function (z0, z1, p0, p1) → d (nd); node_cost: SX Function (z, p, q, e) → c (scalar),
     q_k the quadrature weight and e_k 1 at the last node (0 elsewhere); terminal: SX Function
@@ -121,7 +121,6 @@ class CollocationNLP:
         self.jacobian = _Scatter((self.n_con, self.n_var), jac_rows, jac_cols)
         self.hessian = _Scatter((self.n_var, self.n_var), hess_rows, hess_cols)
         self.var_scale = np.ones(self.n_var)
-        self.con_scale = np.ones(self.n_con)
 
     # -- evaluation at a point (unscaled w) ------------------------------------------------------------
     def _point(self, w, second_order):
@@ -202,7 +201,7 @@ class CollocationNLP:
 
 
 class _Oracle(ca.Callback):
-    """One of the functions nlpsol calls, in the scaled variables w̃ = w / s, g̃ = r ⊙ g."""
+    """One of the functions nlpsol calls, in the scaled variables w̃ = w / s."""
 
     def __init__(self, nlp: CollocationNLP, kind):
         ca.Callback.__init__(self)
@@ -237,16 +236,15 @@ class _Oracle(ca.Callback):
     def eval(self, arg):
         nlp = self.nlp
         nlp.timings.count(self.kind)
-        s, r = nlp.var_scale, nlp.con_scale
+        s = nlp.var_scale
         w = np.array(arg[0]).ravel() * s
         if self.kind == "nlp":
-            return [nlp.objective(w), nlp.constraints(w) * r]
+            return [nlp.objective(w), nlp.constraints(w)]
         if self.kind == "grad_f":
             return [nlp.objective(w), nlp.gradient(w) * s]
         if self.kind == "jac_g":
-            J = nlp.constraint_jacobian(w) * r[nlp.jacobian.rows] * s[nlp.jacobian.cols]
-            return [nlp.constraints(w) * r, ca.DM(nlp.jacobian.sparsity, J)]
-        lam = np.array(arg[3]).ravel() * r
+            return [nlp.constraints(w), ca.DM(nlp.jacobian.sparsity, nlp.constraint_jacobian(w) * s[nlp.jacobian.cols])]
+        lam = np.array(arg[3]).ravel()
         H = nlp.lagrangian_hessian(w, float(arg[2]), lam) * s[nlp.hessian.rows] * s[nlp.hessian.cols]
         return [ca.DM(nlp.hessian.sparsity, H)]
 
@@ -290,7 +288,7 @@ class _NlpJacobian(ca.Callback):
 
     def eval(self, arg):
         nlp = self.nlp
-        s, r = nlp.var_scale, nlp.con_scale
+        s = nlp.var_scale
         w = np.array(arg[0]).ravel() * s
-        J = nlp.constraint_jacobian(w) * r[nlp.jacobian.rows] * s[nlp.jacobian.cols]
+        J = nlp.constraint_jacobian(w) * s[nlp.jacobian.cols]
         return [ca.DM(nlp.gradient(w) * s).T, ca.DM(1, 0), ca.DM(nlp.jacobian.sparsity, J), ca.DM(nlp.n_con, 0)]
