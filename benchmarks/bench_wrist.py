@@ -2,12 +2,13 @@
 
     python benchmarks/bench_wrist.py [--alpha 0,0.25,0.5,0.75,1] [--repeat 3]
 
-Prints per α the solve time and Ipopt iterations of the MuJoCo path (finite differences, the
-"gauss-newton" Hessian, tol 1e-6) and of the symbolic path (CasADi expressions, "exact" Hessian,
-tol 1e-8), their ratios and the costs' relative difference; the MuJoCo path with L-BFGS beside it;
-then where the MuJoCo path's time goes (finite differences / assembly / the callbacks' own Python
-overhead / Ipopt) and the Monte Carlo
-throughput. Times are the best of --repeat runs.
+Prints per α the wall time of `solve` (start, transcription and Ipopt; best of --repeat) and the
+Ipopt iterations of the MuJoCo path (finite differences, the "gauss-newton" Hessian) and of the
+symbolic path (CasADi expressions, "exact" Hessian), both to tol 1e-8; their ratios — of the wall
+times and of the Ipopt runs alone (`Solution.solve_time_s`, what a study records) — and the costs'
+relative difference; the MuJoCo path with L-BFGS beside them; where the MuJoCo path's time goes
+(finite differences / assembly / the callbacks' own Python overhead / Ipopt); then the Monte Carlo
+throughput.
 """
 
 import argparse
@@ -36,8 +37,9 @@ def main():
     args = parser.parse_args()
     alphas = [float(a) for a in args.alpha.split(",")]
 
-    print(f"{'α':>5} | {'MuJoCo GN s':>11} {'it':>4} | {'sym exact s':>11} {'it':>4} | {'time ratio':>10} "
-          f"{'it ratio':>8} | {'|Δcost|/cost':>12} | {'MuJoCo L-BFGS s':>15} {'it':>4} | MuJoCo GN: FD / assembly / callbacks / Ipopt s")
+    print(f"{'α':>5} | {'MuJoCo GN s':>11} {'it':>4} | {'sym exact s':>11} {'it':>4} | {'wall ratio':>10} "
+          f"{'Ipopt ratio':>11} {'it ratio':>8} | {'|Δcost|/cost':>12} | {'MuJoCo L-BFGS s':>15} {'it':>4} | "
+          f"MuJoCo GN: FD / assembly / callbacks / Ipopt s")
     for a in alphas:
         mj, t_mj = best(lambda: solve(wrist.problem(a, "mujoco")), args.repeat)
         se, t_se = best(lambda: solve(wrist.problem(a, "symbolic")), args.repeat)
@@ -45,9 +47,10 @@ def main():
         assert mj.converged and se.converged and ml.converged, (mj.solver_status, se.solver_status, ml.solver_status)
         s = mj.stats
         print(f"{a:5.2f} | {t_mj:11.2f} {mj.iterations:4d} | {t_se:11.2f} {se.iterations:4d} | {t_mj / t_se:10.2f} "
-              f"{mj.iterations / se.iterations:8.2f} | {abs(mj.cost - se.cost) / se.cost:12.2e} | {t_ml:15.2f} "
-              f"{ml.iterations:4d} | {s['finite_differences_s']:.2f} / {s['assembly_s']:.2f} / "
-              f"{s['callback_overhead_s']:.2f} / {s['ipopt_s']:.2f}")
+              f"{mj.solve_time_s / se.solve_time_s:11.2f} {mj.iterations / se.iterations:8.2f} | "
+              f"{abs(mj.cost - se.cost) / se.cost:12.2e} | {t_ml:15.2f} {ml.iterations:4d} | "
+              f"{s['finite_differences_s']:.2f} / {s['assembly_s']:.2f} / {s['callback_overhead_s']:.2f} / "
+              f"{s['ipopt_s']:.2f}")
 
     sol = solve(wrist.problem(0.5, "symbolic"))
     system = wrist.system()

@@ -14,6 +14,14 @@ from pathlib import Path
 import numpy as np
 
 
+def resample(t_from, values, t_to):
+    """values (len(t_from), …) linearly interpolated at the times t_to: (len(t_to), …)."""
+    values = np.asarray(values, float)
+    flat = values.reshape(len(t_from), -1)
+    out = np.stack([np.interp(t_to, t_from, column) for column in flat.T], axis=1)
+    return out.reshape((len(t_to),) + values.shape[1:])
+
+
 @dataclass
 class Solution:
     t: np.ndarray
@@ -34,8 +42,18 @@ class Solution:
 
     def control(self, t):
         """u(t) (len(t), nu): linear between nodes, as the trapezoidal transcription assumes."""
-        t = np.atleast_1d(t)
-        return np.stack([np.interp(t, self.t, self.u[:, j]) for j in range(self.u.shape[1])], axis=1)
+        return resample(self.t, self.u, np.atleast_1d(t))
+
+    def resampled(self, t):
+        """This solution linearly interpolated onto the grid t (a start for a solve on that grid): m,
+        P, D, u between nodes as the trapezoid assumes; an interpolated P is a convex combination of
+        covariances, so it stays one. Not converged, and no cost: it solved nothing."""
+        t = np.asarray(t, float)
+        m, P, D, u = (resample(self.t, a, t) for a in (self.m, self.P, self.D, self.u))
+        return Solution(t=t, m=m, P=P, D=D, u=u, cost=float("nan"), converged=False,
+                        solver_status="resampled", iterations=0, solve_time_s=0.0, backend=self.backend,
+                        state_names=list(self.state_names), control_names=list(self.control_names),
+                        info=dict(self.info, resampled_from_nodes=len(self.t) - 1))
 
     def sd(self, i):
         """Predicted standard deviation of state i on the grid: sqrt(P_ii) (K,)."""

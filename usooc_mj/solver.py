@@ -1,5 +1,6 @@
 """Solve a Problem with Ipopt and return a Solution that knows whether it converged."""
 
+import dataclasses
 import time
 from typing import Optional
 
@@ -8,7 +9,7 @@ import numpy as np
 from . import moments
 from .dynamics import check_hessian
 from .problem import Problem
-from .solution import Solution
+from .solution import Solution, resample
 from .transcription import transcribe, transcribe_ensemble
 
 CONVERGED = ("Solve_Succeeded",)
@@ -77,14 +78,16 @@ def _variable_scale(tr, w0):
     return np.tile(s, tr.nlp.K)
 
 
-# Ipopt's options for a start that is already near the optimum (a neighbouring α's solution): a
-# small initial barrier and bound push, so that the first iterates stay where the start is.
-WARM_START_OPTIONS = {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6}
+# Ipopt's options for a start that is already near the optimum (a neighbouring α's solution, or the
+# same problem on a coarser grid): a small initial barrier and bound push, so that the first
+# iterates stay where the start is. Measured on the arm at N = 75 from its N = 25 optimum: 29
+# iterations with these, 118 with μ0 = 1e-4 and push 1e-6, 331 with the adaptive barrier from 1e-3.
+WARM_START_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
 
 
 def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt):
     """Solve the transcription from w0 with Ipopt's options updated by `ipopt` (a study's own, e.g.
-    the arm's monotone barrier); returns (w, cost, Ipopt status, iterations, success, seconds,
+    the arm's monotone barrier) and, from a warm start, by WARM_START_OPTIONS; returns (w, cost, Ipopt status, iterations, success, seconds,
     stats). A failed solve is not an exception: its last iterate and status come back. Only
     Solve_Succeeded counts as converged (not Solved_To_Acceptable_Level)."""
     nlp = tr.nlp
@@ -95,9 +98,9 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt):
                "hessian_approximation": "limited-memory" if hessian == "lbfgs" else "exact"}
     if hessian == "lbfgs":
         options["limited_memory_max_history"] = LBFGS_HISTORY
+    options.update(ipopt or {})
     if warm:
         options.update(WARM_START_OPTIONS)
-    options.update(ipopt or {})
     solver = nlp.ipopt(options)
     s = nlp.var_scale
     start = time.perf_counter()
@@ -116,9 +119,30 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt):
     return w, float(result["f"]), status, int(stats.get("iter_count", -1)), converged, elapsed, timing
 
 
+def _coarse_start(solver, problem, coarse_nodes, warm_start, guess, **options):
+    """(coarse solution or None, warm start): without a warm start and with coarse_nodes < N, the
+    problem solved by `solver` on coarse_nodes intervals from `guess` resampled onto them, and that
+    solution resampled onto the problem's grid as the start (none if the coarse solve failed)."""
+    if coarse_nodes is None or warm_start is not None or coarse_nodes >= problem.N:
+        return None, warm_start
+    coarse_problem = dataclasses.replace(problem, N=int(coarse_nodes))
+    coarse_guess = None if guess is None else tuple(resample(problem.t, a, coarse_problem.t) for a in guess)
+    coarse = solver(coarse_problem, guess=coarse_guess, **options)
+    return coarse, coarse.resampled(problem.t) if coarse.converged else None
+
+
+def _count_coarse(coarse, timing, iterations, elapsed):
+    """Iterations and seconds with the coarse solve's added; its summary in timing["coarse"]."""
+    if coarse is None:
+        return iterations, elapsed
+    timing["coarse"] = {"nodes": coarse.t.size - 1, "iterations": coarse.iterations,
+                        "solve_time_s": coarse.solve_time_s, "status": coarse.solver_status}
+    return iterations + coarse.iterations, elapsed + coarse.solve_time_s
+
+
 def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
           tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False, info=None,
-          ipopt: Optional[dict] = None) -> Solution:
+          ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None) -> Solution:
     """Transcribe Problem 1 (USOOC moments) and solve it.
 
     The start is `warm_start` (a Solution of the same grid) if given, else `initial_guess` along
@@ -129,15 +153,22 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     hessian: one of `dynamics.HESSIANS`; by default the backend's first ("exact" for the symbolic
     backend, "gauss-newton" for MuJoCo's). A solve that fails or stops at max_iter returns a
     Solution with converged=False and the Ipopt status; it never raises for that. ipopt: Ipopt
-    options that override the defaults (after those of a warm start).
+    options that override the defaults (WARM_START_OPTIONS override them in turn for a warm start).
+    coarse_nodes: without a warm start, first solve the problem on this coarser grid (from `guess`
+    resampled onto it) and start from that solution resampled onto the problem's grid; if the
+    coarse solve fails, the problem is solved from `guess` as without it. The returned iterations
+    and solve time include the coarse solve's, and stats["coarse"] describes it.
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
+    coarse, warm_start = _coarse_start(solve, problem, coarse_nodes, warm_start, guess, max_iter=max_iter, tol=tol,
+                                       hessian=hessian, verbose=verbose, info=info, ipopt=ipopt)
     m, P, D, u = ((warm_start.m, warm_start.P, warm_start.D, warm_start.u) if warm_start is not None
                   else initial_guess(problem, path=guess))
     tr = transcribe(problem, hessian, probe=(m, u))
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
         tr, tr.pack(m, P, D, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt)
+    iterations, elapsed = _count_coarse(coarse, timing, iterations, elapsed)
     m, P, D, u = tr.unpack(w)
     return Solution(
         t=problem.t, m=m, P=P, D=D, u=u, cost=cost, converged=converged, solver_status=status,
@@ -147,7 +178,7 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
 
 def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
                    tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False,
-                   info=None, ipopt: Optional[dict] = None) -> Solution:
+                   info=None, ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None) -> Solution:
     """Solve the exact ensemble transcription (G ≡ 0, deterministic x0, discrete ξ).
 
     The Solution holds the exact moments of the ensemble: m = Σ w_j x_j, P = Σ w_j (x_j − m)(x_j − m)ᵀ,
@@ -155,9 +186,12 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
     transcription) if given: its u, and each copy at `moments.conditional_means`, m + D Σ⁺ (ξ_j − μ)
     under this problem's ξ (the copies themselves for a Bernoulli ξ and an ensemble solution at the
     same α). Else each copy starts from `initial_guess` along `guess` = (m, u), as in `solve`.
+    coarse_nodes, ipopt: as in `solve`.
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
+    coarse, warm_start = _coarse_start(solve_ensemble, problem, coarse_nodes, warm_start, guess, max_iter=max_iter,
+                                       tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt)
     keep = problem.xi.weights > 0
     xi = problem.xi.support[keep]
     if warm_start is not None:
@@ -169,6 +203,7 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
     tr = transcribe_ensemble(problem, hessian, probe=(X, u))
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
         tr, tr.pack(X, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt)
+    iterations, elapsed = _count_coarse(coarse, timing, iterations, elapsed)
     X, u = tr.unpack(w)
     m = np.einsum("j,jki->ki", tr.w, X)
     dev = X - m

@@ -93,6 +93,9 @@ class Study:
     replay_check: Optional[Callable] = None
     # Ipopt options this study's problems need (solver.solve's `ipopt`), part of every α's inputs
     solver_options: Mapping[str, Any] = field(default_factory=dict)
+    # a solve that is not warm-started first solves on this many intervals and starts from that
+    # (solver.solve's `coarse_nodes`); None: straight from `guess`
+    coarse_nodes: Optional[int] = None
 
 
 def versions():
@@ -172,7 +175,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
               "transcription": transcription, "noise_free": noise_free, "nodes": nodes, "rollouts": rollouts,
               "seed": seed, "max_iter": max_iter, "warm_start": warm_start, "alphas": alphas,
               "outcome": vars(study.outcome), "noise": vars(noise), "disturbance_onset_s": study.disturbance_onset,
-              "solver_options": dict(study.solver_options), "hessian": hessian}
+              "solver_options": dict(study.solver_options), "hessian": hessian, "coarse_nodes": study.coarse_nodes}
     fingerprint = {k: v for k, v in inputs.items() if k != "alphas"}
     records, previous = [], None
     start = time.perf_counter()
@@ -199,7 +202,8 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
         sol = TRANSCRIPTIONS[transcription](problem, max_iter=max_iter, warm_start=warm,
                                             guess=study.guess(problem) if study.guess and warm is None else None,
                                             info={"study": study.name, "alpha": alpha},
-                                            hessian=hessian, ipopt=dict(study.solver_options))
+                                            hessian=hessian, ipopt=dict(study.solver_options),
+                                            coarse_nodes=study.coarse_nodes)
         files = {"solution": f"{tag}.solution.npz"}
         sol.save(out / files["solution"])
         mc, alpha_seed = None, _alpha_seed(seed, alpha)

@@ -23,7 +23,8 @@ from usooc_mj.studies.toy import chebyshev_extrema
 from usooc_mj.sweep import Outcome, Panel, Study
 
 T = 0.75                 # s, "reach forward to a target (at a distance of 25 cm in 750 ms)" (Fig 3-4 text)
-N = 30                   # trapezoidal intervals: h = 25 ms, 50 MuJoCo steps of 0.5 ms (grid study: README)
+N = 75                   # trapezoidal intervals: h = 10 ms, 20 MuJoCo steps of 0.5 ms (README, "Grid")
+COARSE_N = 25            # a cold solve starts from the optimum on this grid (README, "Start of the solver")
 FIELD_GAIN = 1.5         # N·s/m: F_ξ = 1.5 ξ ẏ, pushing to the right (+x) (Fig 3A caption)
 HAND = "hand"
 PAIRS = (("shoulder_flexor", "shoulder_extensor"), ("elbow_flexor", "elbow_extensor"),
@@ -280,10 +281,13 @@ STUDY = Study(
     nodes=N,
     disturbance_onset=0.0,  # the field acts over the whole reach
     backends=("mujoco",),
-    warm_start=False,  # every α from `guess`: README, "Start of the solver"
-    # a monotone barrier from μ = 0.01: from `guess` Ipopt's adaptive rule diverged (N = 15, α = 0.2;
-    # 500 iterations without convergence at N = 25), monotone from 0.1 took 229 iterations (README)
-    solver_options={"mu_strategy": "monotone", "mu_init": 1e-2},
+    warm_start=True,  # each α from its neighbour's optimum; the first from the N = 25 optimum: README
+    coarse_nodes=COARSE_N,
+    # a monotone barrier from μ = 0.01, lowered less than superlinearly (μ ← μ^1.2 instead of μ^1.5):
+    # from `guess` Ipopt's adaptive rule diverged (N = 15, α = 0.2; 500 iterations without
+    # convergence at N = 25); at N = 25, α = 0.2061 monotone from 0.1 took 229 iterations, from 0.01
+    # 274, with the power 1.2 146 (1.1: 145, 1.3: 158); README, "Start of the solver"
+    solver_options={"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2},
     panels=(Panel("mean_stiffness", "mean joint stiffness (N·m/rad)"),
             Panel("mean_cocontraction", "mean co-contraction (3 pairs)"),
             Panel("mean_stiffness", "mean joint stiffness (N·m/rad)", x="variance")),
