@@ -31,14 +31,29 @@ def vech(S):
     return ca.vertcat(*[S[j:, j] for j in range(n)])
 
 
-def unvech(v, n):
-    """The symmetric n×n matrix whose lower triangle (column by column) is v."""
+def lower(v, n):
+    """The lower-triangular n×n matrix whose lower triangle (column by column) is v."""
     cols, start = [], 0
     for j in range(n):
         cols.append(ca.vertcat(ca.DM.zeros(j, 1), v[start:start + n - j]))
         start += n - j
-    L = ca.horzcat(*cols)
+    return ca.horzcat(*cols)
+
+
+def unvech(v, n):
+    """The symmetric n×n matrix whose lower triangle (column by column) is v."""
+    L = lower(v, n)
     return L + L.T - ca.diag(ca.diag(L))
+
+
+def lower_factor(P):
+    """A lower-triangular L with L Lᵀ = P, for a symmetric positive semidefinite NumPy array P (n, n)
+    — a Cholesky factor that exists for a singular P too: the QR factorisation of (V √Λ)ᵀ, P = V Λ Vᵀ,
+    with the signs chosen so that diag L ≥ 0. Eigenvalues below zero (round-off) count as zero."""
+    lam, V = np.linalg.eigh(np.asarray(P, float))
+    _, R = np.linalg.qr((V * np.sqrt(np.clip(lam, 0.0, None))).T)
+    L = R.T
+    return L * np.where(np.diag(L) < 0, -1.0, 1.0)[None, :]
 
 
 def augmented_covariance(P, D, Sigma):

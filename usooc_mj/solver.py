@@ -85,7 +85,7 @@ def _variable_scale(tr, w0):
 WARM_START_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
 
 
-def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt):
+def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_iterate=None):
     """Solve the transcription from w0 with Ipopt's options updated by `ipopt` (a study's own, e.g.
     the arm's monotone barrier) and, from a warm start, by WARM_START_OPTIONS; returns (w, cost, Ipopt status, iterations, success, seconds,
     stats). A failed solve is not an exception: its last iterate and status come back. Only
@@ -101,7 +101,7 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt):
     options.update(ipopt or {})
     if warm:
         options.update(WARM_START_OPTIONS)
-    solver = nlp.ipopt(options)
+    solver = nlp.ipopt(options, None if on_iterate is None else (lambda w: on_iterate(*tr.unpack(w))))
     s = nlp.var_scale
     start = time.perf_counter()
     result = solver(x0=w0 / s, lbx=tr.lbw / s, ubx=tr.ubw / s, lbg=tr.lbg, ubg=tr.ubg)
@@ -142,7 +142,8 @@ def _count_coarse(coarse, timing, iterations, elapsed):
 
 def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
           tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False, info=None,
-          ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None) -> Solution:
+          ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None, covariance: str = "direct",
+          on_iterate=None) -> Solution:
     """Transcribe Problem 1 (USOOC moments) and solve it.
 
     The start is `warm_start` (a Solution of the same grid) if given, else `initial_guess` along
@@ -157,17 +158,21 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     coarse_nodes: without a warm start, first solve the problem on this coarser grid (from `guess`
     resampled onto it) and start from that solution resampled onto the problem's grid; if the
     coarse solve fails, the problem is solved from `guess` as without it. The returned iterations
-    and solve time include the coarse solve's, and stats["coarse"] describes it.
+    and solve time include the coarse solve's, and stats["coarse"] describes it. covariance: the
+    variable that holds P, "direct" (vech P; a covariance wherever the defects hold) or "cholesky"
+    (its lower-triangular factor; a covariance at every iterate), `transcription.Transcription`.
+    on_iterate(m, P, D, u): called with every iterate Ipopt accepts on the problem's grid.
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
     coarse, warm_start = _coarse_start(solve, problem, coarse_nodes, warm_start, guess, max_iter=max_iter, tol=tol,
-                                       hessian=hessian, verbose=verbose, info=info, ipopt=ipopt)
+                                       hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
+                                       covariance=covariance)
     m, P, D, u = ((warm_start.m, warm_start.P, warm_start.D, warm_start.u) if warm_start is not None
                   else initial_guess(problem, path=guess))
-    tr = transcribe(problem, hessian, probe=(m, u))
+    tr = transcribe(problem, hessian, probe=(m, u), covariance=covariance)
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(m, P, D, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt)
+        tr, tr.pack(m, P, D, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt, on_iterate)
     iterations, elapsed = _count_coarse(coarse, timing, iterations, elapsed)
     m, P, D, u = tr.unpack(w)
     return Solution(

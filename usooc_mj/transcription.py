@@ -52,14 +52,17 @@ class Transcription(_Collocated):
     """The NLP of Problem 1; a node's z has the slices m, Pv, Dv, u.
 
     p = nxi, or 0 when Σ = 0 (α ∈ {0, 1}): ξ is then a constant, D ≡ 0 (D(0) = 0, D' = A D) and C
-    drops out of Eq. 3, so D is not a variable.
+    drops out of Eq. 3, so D is not a variable. covariance: "direct" (Pv = vech P) or "cholesky"
+    (Pv = vech L, P = L Lᵀ: a covariance at every iterate, not only where the defects hold).
     """
 
     p: int
+    covariance: str = "direct"
 
     def pack(self, m, P, D, u):
         """w from trajectories m (K, nx), P (K, nx, nx), D (K, nx, ≥p), u (K, nu)."""
-        Pv = np.stack([np.array(moments.vech(ca.DM(Pk))).ravel() for Pk in P])
+        factor = moments.lower_factor if self.covariance == "cholesky" else (lambda Pk: Pk)
+        Pv = np.stack([np.array(moments.vech(ca.DM(factor(Pk)))).ravel() for Pk in P])
         Dv = np.asarray(D)[:, :, :self.p].reshape(len(D), -1, order="F")
         return np.concatenate([m, Pv, Dv, u], axis=1).ravel()
 
@@ -67,7 +70,7 @@ class Transcription(_Collocated):
         """(m (K, nx), P (K, nx, nx), D (K, nx, nxi), u (K, nu)) from w."""
         dyn, s = self.problem.dynamics, self.slices
         Z = np.asarray(w, float).reshape(self.problem.N + 1, -1)
-        P = np.stack([np.array(moments.unvech(ca.DM(row), dyn.nx)) for row in Z[:, s["Pv"]]])
+        P = np.stack([np.array(covariance_of(ca.DM(row), dyn.nx, self.covariance)) for row in Z[:, s["Pv"]]])
         D = np.zeros((len(Z), dyn.nx, dyn.nxi))
         D[:, :, :self.p] = Z[:, s["Dv"]].reshape(len(Z), dyn.nx, self.p, order="F")
         return Z[:, s["m"]], P, D, Z[:, s["u"]]
@@ -81,7 +84,18 @@ def _slices(sizes):
     return out
 
 
-def interval_defects(node_model, nx, p, nu, Sigma, h) -> ca.Function:
+def covariance_of(Pv, n, covariance):
+    """P (n, n) from a node's Pv: vech P itself ("direct"), or the vech of its Cholesky factor L,
+    P = L Lᵀ ("cholesky")."""
+    if covariance == "cholesky":
+        L = moments.lower(Pv, n)
+        return L @ L.T
+    if covariance == "direct":
+        return moments.unvech(Pv, n)
+    raise ValueError(f"unknown covariance variable {covariance!r}; use 'direct' or 'cholesky'")
+
+
+def interval_defects(node_model, nx, p, nu, Sigma, h, covariance="direct") -> ca.Function:
     """One interval's defects (mean, vech of the P block, vec of the D block) as an SX function of
     the two nodes' z and node-model parameters."""
     nP = nx * (nx + 1) // 2
@@ -89,7 +103,7 @@ def interval_defects(node_model, nx, p, nu, Sigma, h) -> ca.Function:
     z0, z1 = ca.SX.sym("z0", s["u"].stop), ca.SX.sym("z1", s["u"].stop)
     p0, p1 = ca.SX.sym("p0", node_model.size), ca.SX.sym("p1", node_model.size)
     lin0, lin1 = (node_model.expressions(z[s["m"]], z[s["u"]], q) for z, q in ((z0, p0), (z1, p1)))
-    P0, P1 = moments.unvech(z0[s["Pv"]], nx), moments.unvech(z1[s["Pv"]], nx)
+    P0, P1 = (covariance_of(z[s["Pv"]], nx, covariance) for z in (z0, z1))
     D0, D1 = ca.reshape(z0[s["Dv"]], nx, p), ca.reshape(z1[s["Dv"]], nx, p)
     dm = moments.mean_defect(z0[s["m"]], z1[s["m"]], lin0.f, lin1.f, h)
     dP, dD = moments.covariance_defect(P0, D0, lin0.A, lin0.C[:, :p], lin0.G, P1, D1, lin1.A, lin1.C[:, :p],
@@ -127,7 +141,7 @@ def quadrature_weights(problem: Problem):
     return w
 
 
-def _node_cost(problem, slices, copies):
+def _node_cost(problem, slices, copies, covariance="direct"):
     """SX function (z, p, q, e) ↦ Σ_j w_j (q ℓ_j + e φ_j) over the node's copies j, each copy
     (weight, node model, m slice, Pv slice or None); the copies' parameters follow each other in p."""
     dyn = problem.dynamics
@@ -139,7 +153,7 @@ def _node_cost(problem, slices, copies):
     for weight, model, ms, Ps in copies:
         lin = model.expressions(z[ms], z[slices["u"]], p[start:start + model.size])
         start += model.size
-        Pv = z[Ps] if Ps is not None else zero_P
+        Pv = moments.vech(covariance_of(z[Ps], dyn.nx, covariance)) if Ps is not None else zero_P
         Cy = ca.vec(lin.Cy) if Ps is not None else ca.SX.zeros(dyn.ny * dyn.nx)
         total += weight * (q * running(z[ms], Pv, z[slices["u"]], lin.y, Cy) + e * terminal(z[ms], Pv))
     return ca.Function("node_cost", [z, p, q, e], [total])
@@ -157,10 +171,11 @@ def _bounds(problem, slices, K, mean_slices):
     return lo, hi
 
 
-def transcribe(problem: Problem, hessian=None, probe=None) -> Transcription:
+def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") -> Transcription:
     """The USOOC NLP of `problem`. hessian: a mode of `dynamics.HESSIANS` (the backend's default when
     None); probe: a path (m (K, nx), u (K, nu)) near which the backend's model is detected (the
-    solver's initial guess)."""
+    solver's initial guess); covariance: the variable P is held by, "direct" or "cholesky"
+    (`Transcription`)."""
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
     nx, nu, nw = dyn.nx, dyn.nu, dyn.nw
@@ -175,22 +190,24 @@ def transcribe(problem: Problem, hessian=None, probe=None) -> Transcription:
     s = _slices([("m", nx), ("Pv", nP), ("Dv", nx * p), ("u", nu)])
 
     lo, hi = _bounds(problem, s, K, [s["m"]])
-    lo[0, s["Pv"]] = hi[0, s["Pv"]] = np.array(moments.vech(ca.DM(problem.P0))).ravel()
+    P0 = moments.lower_factor(problem.P0) if covariance == "cholesky" else problem.P0
+    lo[0, s["Pv"]] = hi[0, s["Pv"]] = np.array(moments.vech(ca.DM(P0))).ravel()
     lo[0, s["Dv"]] = hi[0, s["Dv"]] = 0.0
     for i, value in problem.terminal_mean.items():
         lo[-1, i] = hi[-1, i] = value
-    if np.all(np.linalg.eigvalsh(problem.P0) > 0):  # only for a positive definite P0 (module docstring)
+    if np.all(np.linalg.eigvalsh(problem.P0) > 0):  # only for a positive definite P0 (module docstring);
+        # for a Cholesky factor, diag L ≥ 0 picks one of its sign-flipped copies
         diagonal = s["Pv"].start + np.array(_vech_diagonal(nx))
         lo[1:, diagonal] = np.maximum(lo[1:, diagonal], 0.0)
 
     def parameters(Z, second_order):
         return node_model.parameters(Z[s["m"]].T, Z[s["u"]].T, second_order)
 
-    nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h),
-                         _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"])]),
+    nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h, covariance),
+                         _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"])], covariance),
                          None, parameters, quadrature_weights(problem))
     zero = np.zeros(nlp.n_con)
-    return Transcription(nlp, lo.ravel(), hi.ravel(), zero, zero, s, problem, p=p)
+    return Transcription(nlp, lo.ravel(), hi.ravel(), zero, zero, s, problem, p=p, covariance=covariance)
 
 
 def _vech_diagonal(n):

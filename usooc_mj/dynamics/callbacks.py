@@ -186,15 +186,19 @@ class CollocationNLP:
         return values
 
     # -- Ipopt -----------------------------------------------------------------------------------------
-    def ipopt(self, options):
+    def ipopt(self, options, on_iterate=None):
         """A CasADi nlpsol of this NLP in the scaled variables, with every derivative from here.
-        options: Ipopt's options (without the "ipopt." prefix)."""
+        options: Ipopt's options (without the "ipopt." prefix); on_iterate(w): called with every
+        iterate (unscaled) that Ipopt accepts."""
         callbacks = [_Oracle(self, kind) for kind in ("nlp", "grad_f", "jac_g")]
         opts = {"grad_f": callbacks[1], "jac_g": callbacks[2], "print_time": False,
                 "ipopt": dict(options)}
+        if on_iterate is not None:
+            callbacks.append(_Iterate(self, on_iterate))
+            opts["iteration_callback"] = callbacks[-1]
         if options.get("hessian_approximation", "exact") == "exact":
             callbacks.append(_Oracle(self, "hess_l"))
-            opts["hess_lag"] = callbacks[3]
+            opts["hess_lag"] = callbacks[-1]
         solver = ca.nlpsol("usooc", "ipopt", callbacks[0], opts)
         solver._usooc_callbacks = callbacks  # CasADi keeps no reference to Python callbacks
         return solver
@@ -292,3 +296,30 @@ class _NlpJacobian(ca.Callback):
         w = np.array(arg[0]).ravel() * s
         J = nlp.constraint_jacobian(w) * s[nlp.jacobian.cols]
         return [ca.DM(nlp.gradient(w) * s).T, ca.DM(1, 0), ca.DM(nlp.jacobian.sparsity, J), ca.DM(nlp.n_con, 0)]
+
+
+class _Iterate(ca.Callback):
+    """nlpsol's iteration callback: hands each accepted iterate, unscaled, to a function."""
+
+    def __init__(self, nlp: CollocationNLP, on_iterate):
+        ca.Callback.__init__(self)
+        self.nlp, self.on_iterate = nlp, on_iterate
+        self.construct("on_iterate", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_sparsity_in(self, i):
+        n = {"x": self.nlp.n_var, "f": 1, "g": self.nlp.n_con, "lam_x": self.nlp.n_var,
+             "lam_g": self.nlp.n_con, "lam_p": 0}[ca.nlpsol_out(i)]
+        return ca.Sparsity.dense(n, 1)
+
+    def eval(self, arg):
+        self.on_iterate(np.array(arg[0]).ravel() * self.nlp.var_scale)
+        return [0]
