@@ -114,14 +114,14 @@ def test_reduced_sweep_writes_the_study_outputs(reduced):
 
 @pytest.fixture(scope="module")
 def full_sweep(tmp_path_factory):
-    """The default study: 31 α, N = 30, 1000 trials each (about 4 h on one core: 3.5-22 min per α)."""
+    """The default study: 31 α, N = 75, warm-started, 1000 trials each (about 18 min on two cores)."""
     return run(arm.STUDY, tmp_path_factory.mktemp("arm_full"), progress=lambda msg: None)
 
 
 @pytest.mark.slow
 def test_full_sweep_converges_and_lands_where_predicted(full_sweep):
     """Every α converges; the replayed mean hand lands within 5 mm of the predicted one (measured:
-    at most 3.18 mm, README)."""
+    at most 4.67 mm at N = 75, README)."""
     for r in full_sweep:
         assert r["converged"], (r["alpha"], r["solver_status"])
         assert r["montecarlo"]["n"] >= 1000

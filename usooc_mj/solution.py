@@ -63,7 +63,7 @@ class Solution:
         return {"cost": self.cost, "converged": self.converged, "solver_status": self.solver_status,
                 "iterations": self.iterations, "solve_time_s": self.solve_time_s, "backend": self.backend,
                 "state_names": list(self.state_names), "control_names": list(self.control_names),
-                "info": self.info}
+                "info": self.info, "stats": self.stats}
 
     def save(self, path):
         """Write the solution to `path` (.npz), atomically: a crash leaves no half-written file."""
