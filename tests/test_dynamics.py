@@ -89,9 +89,8 @@ def test_mujoco_nlp_derivatives_equal_the_symbolic_nlp():
         nlp = tr.nlp
         w = tr.pack(m, P, D, u) + 1e-3 * np.random.default_rng(0).standard_normal(nlp.n_var)
         lam = np.random.default_rng(1).standard_normal(nlp.n_con)
-        J, H = np.zeros((nlp.n_con, nlp.n_var)), np.zeros((nlp.n_var, nlp.n_var))
-        J[nlp.jacobian.rows, nlp.jacobian.cols] = nlp.constraint_jacobian(w)
-        H[nlp.hessian.rows, nlp.hessian.cols] = nlp.lagrangian_hessian(w, 1.0, lam)
+        J = np.array(nlp.constraint_jacobian(w).full())
+        H = np.array(nlp.lagrangian_hessian(w, 1.0, lam).full())
         out[backend] = (np.array([nlp.objective(w)]), nlp.constraints(w), nlp.gradient(w), J, H)
     # measured: 3e-13, 2e-12, 1e-16, 6e-12, 2e-10 (second differences at eps2 = 1e-4)
     for name, a, b, tol in zip(("f", "g", "∇f", "∂g/∂w", "∇²L"), out["mujoco"], out["symbolic"],

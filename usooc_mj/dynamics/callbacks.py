@@ -12,7 +12,7 @@ of the node model's expressions, so that at the point where p was computed they 
 values and its first and second derivatives in z. Their Jacobians and Hessians are taken once,
 symbolically, per interval and per node; at each iterate they are evaluated for all intervals at
 once (a mapped CasADi function), and their nonzeros are scattered into the global sparse matrices
-by index maps computed once. No derivative is taken through a callback: CasADi's chain rule around
+by a constant summing matrix, inside one compiled function per matrix. No derivative is taken through a callback: CasADi's chain rule around
 the MuJoCo evaluations is gone, and Ipopt gets ∇f, ∂g/∂w and, unless the mode is L-BFGS, the Hessian
 of the Lagrangian σ∇²f + Σ λ_i ∇²g_i.
 
@@ -41,23 +41,30 @@ class Timings:
 def _sx_nonzeros(expr):
     """(nonzeros as a dense column, rows, cols) of a sparse SX matrix."""
     rows, cols = expr.sparsity().get_triplet()
-    return expr.nz[:] if expr.nnz() else ca.SX(0, 1), np.array(rows, int), np.array(cols, int)
+    return ca.vec(expr.nz[:]) if expr.nnz() else ca.SX(0, 1), np.array(rows, int), np.array(cols, int)
 
 
 class _Scatter:
-    """Index map from blocks of local nonzeros (placed at row/column offsets) to the nonzeros of one
-    global sparse matrix (CasADi's column-major order); repeated positions are summed."""
+    """Where blocks of local nonzeros (placed at row/column offsets) go in one global sparse matrix:
+    its sparsity, the rows and columns of its nonzeros (CasADi's column-major order), and the
+    constant 0/1 matrix that sums the local nonzeros into the global ones (positions that repeat,
+    such as a node shared by two intervals, are added)."""
 
     def __init__(self, shape, rows, cols):
         rows, cols = np.concatenate(rows), np.concatenate(cols)
         keys = cols.astype(np.int64) * shape[0] + rows
-        unique, self.index = np.unique(keys, return_inverse=True)
+        unique, index = np.unique(keys, return_inverse=True)
         self.rows, self.cols = unique % shape[0], unique // shape[0]
         self.sparsity = ca.Sparsity.triplet(shape[0], shape[1], self.rows.tolist(), self.cols.tolist())
         self.nnz = len(unique)
+        gather = ca.Sparsity.triplet(self.nnz, len(index), index.ravel().tolist(), list(range(len(index))))
+        self._sum = ca.DM(gather, 1.0)
 
-    def __call__(self, values):
-        return np.bincount(self.index, weights=np.concatenate(values), minlength=self.nnz)
+    def assemble(self, local, row_scale, col_scale):
+        """The global matrix (MX) from the local nonzeros (MX column), each entry (i, j) scaled by
+        row_scale[i]·col_scale[j]."""
+        nz = ca.mtimes(self._sum, local) * row_scale[self.rows.tolist()] * col_scale[self.cols.tolist()]
+        return ca.sparsity_cast(nz, self.sparsity)
 
 
 class CollocationNLP:
@@ -122,6 +129,21 @@ class CollocationNLP:
         self.hessian = _Scatter((self.n_var, self.n_var), hess_rows, hess_cols)
         self.var_scale = np.ones(self.n_var)
 
+        # the global sparse ∂g/∂w and triu ∇²L as one compiled function each of (Z, P, …, scale)
+        Z, P = ca.MX.sym("Z", n, K), ca.MX.sym("P", p.shape[0], K)
+        L, LT, sig, S = ca.MX.sym("lam", nd, N), ca.MX.sym("lam_t", nt), ca.MX.sym("sigma"), ca.MX.sym("s", self.n_var)
+        args = (Z[:, :-1], Z[:, 1:], P[:, :-1], P[:, 1:])
+        jac_local = [ca.vec(self._jd(*args))]
+        hess_local = [ca.vec(self._hd(*args, L)), ca.vec(self._hc(Z, P, ca.DM(self.q).T, ca.DM(self.e).T, sig))]
+        if terminal is not None:
+            jac_local.append(self._jt(Z[:, -1]))
+            hess_local.append(self._ht(Z[:, -1], LT))
+        ones = ca.DM.ones(self.n_con)
+        self._jacobian = ca.Function("constraint_jacobian", [Z, P, S],
+                                     [self.jacobian.assemble(ca.vertcat(*jac_local), ones, S)])
+        self._hessian = ca.Function("lagrangian_hessian", [Z, P, L, LT, sig, S],
+                                    [self.hessian.assemble(ca.vertcat(*hess_local), S, S)])
+
     # -- evaluation at a point (unscaled w) ------------------------------------------------------------
     def _point(self, w, second_order):
         """(Z (n, K), P (npar, K), memo) at w; P computed once per point and order, and each oracle's
@@ -132,7 +154,7 @@ class CollocationNLP:
                 self._cache.clear()
             Z = w.reshape(self.K, self.n).T
             start = time.perf_counter()
-            P = np.asarray(self.parameters(Z, second_order), float).T
+            P = ca.DM(np.asarray(self.parameters(Z, second_order), float).T)  # converted once per point
             self.timings.parameters += time.perf_counter() - start
             self._cache[key] = (Z, P, {})
             if second_order:  # the second-order numbers also serve every first-order request there
@@ -148,7 +170,7 @@ class CollocationNLP:
         return memo[name]
 
     def _interval_args(self, Z, P):
-        return Z[:, :-1], Z[:, 1:], P[:, :-1], P[:, 1:]
+        return Z[:, :-1], Z[:, 1:], P[:, :self.N], P[:, 1:]
 
     def objective(self, w):
         return self._memo("f", w, False, lambda Z, P: float(ca.sum2(self._c(Z, P, self.q[None], self.e[None]))))
@@ -163,27 +185,22 @@ class CollocationNLP:
         return self._memo("grad_f", w, True,
                           lambda Z, P: np.array(self._gc(Z, P, self.q[None], self.e[None])).ravel(order="F"))
 
-    def constraint_jacobian(self, w):
-        """Nonzeros of ∂g/∂w in `self.jacobian.sparsity`'s order."""
-        def compute(Z, P):
-            blocks = [np.array(self._jd(*self._interval_args(Z, P))).ravel(order="F")]
-            if self.terminal is not None:
-                blocks.append(np.array(self._jt(Z[:, -1])).ravel())
-            return self.jacobian(blocks)
-        return self._memo("jac_g", w, True, compute)
+    def constraint_jacobian(self, w, scale=None):
+        """∂g/∂w (sparse DM, `self.jacobian.sparsity`), its columns multiplied by `scale` (n_var,)
+        if given (∂g/∂w̃ for w = scale ⊙ w̃)."""
+        scale = np.ones(self.n_var) if scale is None else scale
+        return self._memo(("jac_g", scale.tobytes()), w, True, lambda Z, P: self._jacobian(Z, P, scale))
 
-    def lagrangian_hessian(self, w, sigma, lam):
-        """Nonzeros of the upper triangle of σ∇²f + Σ λ_i ∇²g_i in `self.hessian.sparsity`'s order."""
+    def lagrangian_hessian(self, w, sigma, lam, scale=None):
+        """The upper triangle of σ∇²f + Σ λ_i ∇²g_i (sparse DM, `self.hessian.sparsity`), entry (i, j)
+        multiplied by scale_i·scale_j if `scale` is given."""
         Z, P, _ = self._point(w, True)
+        scale = np.ones(self.n_var) if scale is None else scale
         start = time.perf_counter()
-        L = lam[:self.nd * self.N].reshape(self.N, self.nd).T
-        blocks = [np.array(self._hd(*self._interval_args(Z, P), L)).ravel(order="F"),
-                  np.array(self._hc(Z, P, self.q[None], self.e[None], sigma)).ravel(order="F")]
-        if self.terminal is not None:
-            blocks.append(np.array(self._ht(Z[:, -1], lam[self.nd * self.N:])).ravel())
-        values = self.hessian(blocks)
+        n_defects = self.nd * self.N
+        H = self._hessian(Z, P, lam[:n_defects].reshape(self.N, self.nd).T, lam[n_defects:], sigma, scale)
         self.timings.assembly += time.perf_counter() - start
-        return values
+        return H
 
     # -- Ipopt -----------------------------------------------------------------------------------------
     def ipopt(self, options, on_iterate=None):
@@ -247,10 +264,8 @@ class _Oracle(ca.Callback):
         if self.kind == "grad_f":
             return [nlp.objective(w), nlp.gradient(w) * s]
         if self.kind == "jac_g":
-            return [nlp.constraints(w), ca.DM(nlp.jacobian.sparsity, nlp.constraint_jacobian(w) * s[nlp.jacobian.cols])]
-        lam = np.array(arg[3]).ravel()
-        H = nlp.lagrangian_hessian(w, float(arg[2]), lam) * s[nlp.hessian.rows] * s[nlp.hessian.cols]
-        return [ca.DM(nlp.hessian.sparsity, H)]
+            return [nlp.constraints(w), nlp.constraint_jacobian(w, s)]
+        return [nlp.lagrangian_hessian(w, float(arg[2]), np.array(arg[3]).ravel(), s)]
 
     def has_jacobian(self):
         return self.kind == "nlp"  # nlpsol builds its gradient of the Lagrangian from it, once
@@ -294,8 +309,7 @@ class _NlpJacobian(ca.Callback):
         nlp = self.nlp
         s = nlp.var_scale
         w = np.array(arg[0]).ravel() * s
-        J = nlp.constraint_jacobian(w) * s[nlp.jacobian.cols]
-        return [ca.DM(nlp.gradient(w) * s).T, ca.DM(1, 0), ca.DM(nlp.jacobian.sparsity, J), ca.DM(nlp.n_con, 0)]
+        return [ca.DM(nlp.gradient(w) * s).T, ca.DM(1, 0), nlp.constraint_jacobian(w, s), ca.DM(nlp.n_con, 0)]
 
 
 class _Iterate(ca.Callback):

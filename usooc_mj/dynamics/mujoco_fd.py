@@ -104,33 +104,41 @@ class FiniteDifferenceDynamics:
         f, y = self.system.evaluate(np.repeat(t, S), flat[:, :nx], flat[:, nx:nx + nu], flat[:, nx + nu:])
         return np.concatenate([f, y], axis=1).reshape(K, S, nx + self.ny)
 
-    def taylor(self, t, x, u, xi, pattern: CurvaturePattern = None):
+    def taylor(self, t, x, u, xi, pattern: CurvaturePattern = None, first=None):
         """g0 = g(z) (K, ng), J = ∂g/∂z (K, ng, nz) and, on `pattern`, H = ∂²g/∂z² (K, pattern.size), for
         g = (f, y) and z = (x, u, ξ) at K nodes: t (K,), x (K, nx), u (K, nu), xi (K, nxi).
 
-        Without a pattern H is (K, 0). Every evaluation is one mj_forward row of one batch.
+        Without a pattern H is (K, 0). first: (g0, J) already computed at these nodes, so that only
+        the second differences are evaluated. Every evaluation is one mj_forward row of one batch.
         """
         t, x, u, xi = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (t, x, u, xi))
         K = len(t)
         z = np.concatenate([x, u, xi.reshape(K, self.nxi)], axis=1)
         lo, hi = self._bounds()
-        pts1, h1 = _stencil(z, lo, hi, self.eps)
-        parts = [pts1]
-        if pattern is not None and pattern.size:
+        second = pattern is not None and pattern.size > 0
+        parts = []
+        if first is None:
+            pts1, h1 = _stencil(z, lo, hi, self.eps)
+            parts.append(pts1)
+        if second:
             pairs, which = pattern.pairs()
             pts2, h2, axis, mixed = _second_stencil(z, lo, hi, self.eps2, pairs)
             parts.append(pts2)
-        g = self._evaluate(t, np.concatenate(parts, axis=1))
-        S1 = pts1.shape[1]
-        g0 = g[:, 0]
-        J = np.swapaxes((g[:, 1:S1:2] - g[:, 2:S1:2]) / (2 * h1[:, :, None]), 1, 2)
-        if len(parts) == 1:
+        g = self._evaluate(t, np.concatenate(parts, axis=1)) if parts else None
+        if first is None:
+            S1 = pts1.shape[1]
+            g0 = g[:, 0]
+            J = np.swapaxes((g[:, 1:S1:2] - g[:, 2:S1:2]) / (2 * h1[:, :, None]), 1, 2)
+        else:
+            S1 = 0
+            g0, J = first
+        if not second:
             return g0, J, np.zeros((K, 0 if pattern is None else pattern.size))
         g2 = g[:, S1:]
         gc, n_axis = g2[:, 0], len(axis)
         plus, minus = g2[:, 1:1 + 2 * n_axis:2], g2[:, 2:2 + 2 * n_axis:2]  # (K, n_axis, ng)
         at = {a: i for i, a in enumerate(axis)}
-        Hpair = np.empty((K, len(pairs), g.shape[2]))
+        Hpair = np.empty((K, len(pairs), g0.shape[1]))
         diag = pairs[:, 0] == pairs[:, 1]
         ia = np.array([at[a] for a in pairs[:, 0]])
         ib = np.array([at[b] for b in pairs[:, 1]])
@@ -184,8 +192,8 @@ class FiniteDifferenceDynamics:
         pattern = self.curvature_pattern(np.tile(t_grid, 2), zs[:, :self.nx], zs[:, self.nx:], np.tile(xis, (2, 1)))
         layout = TaylorLayout(self.nx, self.nu, self.nxi, self.ny, pattern)
 
-        def compute(x, u, second_order):
-            g0, J, H = self.taylor(t_grid, x, u, xis, pattern if second_order else None)
+        def compute(x, u, second_order, first=None):
+            g0, J, H = self.taylor(t_grid, x, u, xis, pattern if second_order else None, first)
             return g0, J, H if second_order else np.zeros((K, pattern.size))
 
         act_index = self.system.act_index

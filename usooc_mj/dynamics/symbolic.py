@@ -86,7 +86,7 @@ class SymbolicDynamics:
         mapped = self._taylor.map(K)
         XI = np.tile(xi.reshape(-1, 1), (1, K))
 
-        def compute(x, u, second_order):
+        def compute(x, u, second_order, first=None):
             g, J, H = mapped(x.T, u.T, t_grid.reshape(1, -1), XI)
             ng, nz = J.shape[0], J.shape[1] // K
             J = np.array(J).reshape(ng, nz, K, order="F").transpose(2, 0, 1)

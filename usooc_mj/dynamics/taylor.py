@@ -116,19 +116,27 @@ def full_pattern(ng, nx, nu, nxi):
 class TaylorNodeModel:
     """A `NodeModel` whose expressions are a Taylor model's (`TaylorLayout.expansion`).
 
-    compute(x, u, second_order) returns (g0 (K, ng), J (K, ng, nz), H (K, pattern.size)) at the
-    nodes t_grid (H may be zeros when not second_order: the values and first derivatives of the NLP
-    do not depend on it); xi (nxi,) is the ξ of every node; diffusion(x, u, B, t) gives G of one
-    node in CasADi symbols. Parameters: the layout's, then the node's time.
+    compute(x, u, second_order, first) returns (g0 (K, ng), J (K, ng, nz), H (K, pattern.size)) at
+    the nodes t_grid (H may be zeros when not second_order: the NLP's values do not depend on it);
+    first, when not None, is (g0, J) already computed at these x, u, which compute may reuse. xi
+    (nxi,) is the ξ of every node; diffusion(x, u, B, t) gives G of one node in CasADi symbols.
+    Parameters: the layout's, then the node's time.
     """
 
     def __init__(self, layout: TaylorLayout, t_grid, xi, compute, diffusion):
         self.layout, self.compute, self.diffusion = layout, compute, diffusion
         self.t, self.xi = np.asarray(t_grid, float), np.asarray(xi, float)
         self.size = layout.size + 1
+        self._first = (None, None)  # (key of x, u; (g0, J)) of the last first-order evaluation
 
     def parameters(self, x, u, second_order):
-        g0, J, H = self.compute(x, u, second_order)
+        # Ipopt evaluates a trial point's values first and, once it accepts it, its derivatives: the
+        # second-order numbers there reuse the first-order ones
+        key = (x.tobytes(), u.tobytes())
+        first = self._first[1] if second_order and self._first[0] == key else None
+        g0, J, H = self.compute(x, u, second_order, first)
+        if not second_order:
+            self._first = (key, (g0, J))
         packed = self.layout.pack(x, u, np.tile(self.xi, (len(x), 1)), g0, J, H)
         return np.concatenate([packed, self.t[:, None]], axis=1)
 
