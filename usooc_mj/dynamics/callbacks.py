@@ -78,8 +78,7 @@ class CollocationNLP:
     """
 
     def __init__(self, interval, node_cost, terminal, parameters, weights):
-        self.interval, self.node_cost, self.terminal = interval, node_cost, terminal
-        self.parameters = parameters
+        self.terminal, self.parameters = terminal, parameters
         self.q = np.asarray(weights, float)
         self.K = K = len(self.q)
         self.N = N = K - 1
@@ -170,7 +169,7 @@ class CollocationNLP:
         return memo[name]
 
     def _interval_args(self, Z, P):
-        return Z[:, :-1], Z[:, 1:], P[:, :self.N], P[:, 1:]
+        return Z[:, :-1], Z[:, 1:], P[:, :-1], P[:, 1:]
 
     def objective(self, w):
         return self._memo("f", w, False, lambda Z, P: float(ca.sum2(self._c(Z, P, self.q[None], self.e[None]))))
