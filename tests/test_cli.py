@@ -95,9 +95,9 @@ def test_failed_solve_is_recorded_as_failed_and_retried(tmp_path, capsys):
 
 
 def test_a_grid_the_timestep_does_not_divide_fails_before_the_solve(tmp_path, capsys):
-    """T = 0.5 s in 7 intervals of 71.4 ms is not a whole number of 0.5 ms MuJoCo steps: the replay
+    """T = 0.5 s in 15 intervals of 33.3 ms is not a whole number of 0.5 ms MuJoCo steps: the replay
     could not follow the commands, and the sweep says so before solving or writing anything."""
-    code, _, err = run(capsys, "--alpha", "0.5", "--nodes", "7", "--out", str(tmp_path / "x"))
+    code, _, err = run(capsys, "--alpha", "0.5", "--nodes", "15", "--out", str(tmp_path / "x"))
     assert code == 2 and "must divide the grid step" in err
     assert not (tmp_path / "x").exists()
 

@@ -83,7 +83,7 @@ def test_mujoco_nlp_derivatives_equal_the_symbolic_nlp():
 
     out = {}
     for backend, hessian in (("mujoco", "gauss-newton"), ("symbolic", "exact")):
-        problem = wrist.problem(0.5, backend, nodes=8)
+        problem = wrist.problem(0.5, backend, nodes=10)
         m, P, D, u = initial_guess(problem)
         tr = transcribe(problem, hessian, probe=(m, u))
         nlp = tr.nlp

@@ -33,13 +33,39 @@ def minimum_jerk(t, T, q0, q1):
     return q, q_dot
 
 
+# the onset is a grid node when |t − onset| is below this (s): grid times are sums of floating steps
+_AT_ONSET = 1e-9
+
+
+def _where(condition, a, b):
+    return ca.if_else(condition, a, b) if _is_symbolic(condition) else np.where(condition, a, b)
+
+
 def sigmoid_torque(t, onset, tau_max=0.75, gamma=9.9903, sigma=0.0652):
-    """Disturbance torque of Eq. 24 delayed to `onset`: τ_max / (1 + 2 exp(−γ(t − onset − σ)))².
+    """The curve of Eq. 24 delayed to `onset`, for all t: τ_max / (1 + 2 exp(−γ(t − onset − σ)))².
 
     Returns N·m. Defaults are the paper's: τ_max = 0.75 N·m, γ = 9.9903 s⁻¹, σ = 0.0652 s (Eq. 24),
-    chosen there for 500 ms between 5 % and 95 % of the plateau. The formula is used as written for
-    all t: before the onset it is below 0.032 N·m and decays smoothly (1.7e-5 N·m at 0.4 s before),
-    which keeps the drift smooth in t for the collocation.
+    chosen there for 500 ms between 5 % and 95 % of the plateau. Before the onset this is a tail
+    (0.032 N·m at the onset, carrying about a fifth of the impulse over the wrist's movement) that
+    the paper's disturbance does not have: `triggered_sigmoid_torque` is the paper's. This one is
+    kept for a user who asks for the smooth shape by name.
     """
     t = t if _is_symbolic(t) else np.asarray(t, dtype=float)
     return tau_max / (1.0 + 2.0 * _exp(-gamma * (t - onset - sigma))) ** 2
+
+
+def triggered_sigmoid_torque(t, onset, tau_max=0.75, gamma=9.9903, sigma=0.0652):
+    """The disturbance of Eq. 24 as the Methods apply it: zero before `onset` (s), then
+    τe(t − onset) = τ_max / (1 + 2 exp(−γ(t − onset − σ)))² ("when the 90 % threshold was crossed,
+    the disturbance torque was generated as follows", Eq. 24; τp(t) = τe(t − 0.8 T)). Returns N·m.
+
+    At the onset the torque jumps from 0 to τe(0) ≈ 0.032 N·m. At t = onset itself (within 1 ns)
+    it takes the mean of the two one-sided limits, τe(0)/2: with the onset on a grid node, the
+    trapezoid of the interval that ends there then adds h·τe(0)/4 and the one that starts there
+    h·(τe(0)/2 + τe(h))/2, which sum to the trapezoid of the smooth piece after the onset,
+    h·(τe(0) + τe(h))/2: the jump's impulse is integrated as if each interval saw its own one-sided
+    limit. An onset between grid nodes would smear the jump over an interval instead.
+    """
+    after = sigmoid_torque(t, onset, tau_max, gamma, sigma)
+    t = t if _is_symbolic(t) else np.asarray(t, dtype=float)
+    return _where(t < onset - _AT_ONSET, 0.0 * after, _where(t > onset + _AT_ONSET, after, 0.5 * after))

@@ -10,7 +10,7 @@ from typing import Optional
 import casadi as ca
 import numpy as np
 
-from usooc_mj import mjmodels, profiles
+from usooc_mj import metrics, mjmodels, profiles
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.dynamics.symbolic import SymbolicDynamics
 from usooc_mj.mjsystem import AffineGainReference, JointTorque, MjSystem
@@ -31,6 +31,8 @@ P0 = 1e-5 * np.eye(4)
 # Success: |θ(T) − π/6| ≤ half the angle a 3 cm target subtends at the fingertip of a 19.7 cm hand
 # (target size and mean hand length from the Methods), assuming a 1:1 cursor.
 TARGET_HALFWIDTH = 0.5 * 0.03 / 0.197    # rad ≈ 0.076
+# The experiment's EMG window around the onset t0: [t0 − 150 ms, t0 + 20 ms] (Fig 6A-B)
+EMG_WINDOW = (ONSET - 0.150, ONSET + 0.020)
 
 
 def reference(t):
@@ -39,8 +41,8 @@ def reference(t):
 
 
 def disturbance_torque(t):
-    """τp(t) = τe(t − 0.8 T), N·m per unit ξ (Eq. 24)."""
-    return profiles.sigmoid_torque(t, ONSET)
+    """τp(t) = τe(t − 0.8 T), N·m per unit ξ: zero before the onset (Eq. 24 and the text before it)."""
+    return profiles.triggered_sigmoid_torque(t, ONSET)
 
 
 def system(model_path: Optional[Path] = None) -> MjSystem:
@@ -80,7 +82,12 @@ def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = 
     """Problem 1 for the wrist at disturbance probability α, on the MuJoCo or the symbolic backend.
 
     noise_free: no motor noise and x0 = m0 exactly (P0 = 0), for the exact-ensemble comparison.
+    Raises ValueError unless the disturbance's onset 0.8 T is a grid node (`nodes` a multiple of
+    5), where the trapezoid integrates its jump exactly (profiles.triggered_sigmoid_torque).
     """
+    if abs(ONSET / T * nodes - round(ONSET / T * nodes)) > 1e-9:
+        raise ValueError(f"the disturbance starts at 0.8 T = {ONSET} s, which must be a grid node: "
+                         f"use a number of intervals that is a multiple of 5, not {nodes}")
     xi = Bernoulli(alpha)
     noise = MotorNoise() if noise_free else NOISE
     if backend == "mujoco":
@@ -96,8 +103,19 @@ def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = 
                    terminal_mean={0: THETA_T, 1: 0.0})
 
 
+def emg_window_measures(system: MjSystem, solution):
+    """window_stiffness (N·m/rad) and window_cocontraction: the means of −∂τ/∂θ and min(a1, a2) at
+    the mean state over the EMG window [t0 − 150 ms, t0 + 20 ms] around the onset t0, what the
+    experiment of Fig 6A-B measured (the study's mean_* are over the whole movement)."""
+    pairs = (("flexor", "extensor"),)
+    return {"window_stiffness": float(metrics.window_mean(solution.t, metrics.joint_stiffness(system, solution),
+                                                          *EMG_WINDOW)),
+            "window_cocontraction": float(metrics.window_mean(
+                solution.t, metrics.cocontraction(system, solution, pairs), *EMG_WINDOW))}
+
+
 def plant(model_path: Optional[Path] = None) -> MujocoPlant:
-    return MujocoPlant(system(model_path), antagonists=(("flexor", "extensor"),))
+    return MujocoPlant(system(model_path), antagonists=(("flexor", "extensor"),), extra=emg_window_measures)
 
 
 STUDY = Study(
