@@ -12,6 +12,18 @@ def time_mean(t, y):
     return np.trapezoid(y, t, axis=0) / (t[-1] - t[0])
 
 
+def window_mean(t, y, start, stop):
+    """(1/(stop − start))∫_start^stop y dt of y (K, ...) on the grid t (K,) s, y linear between
+    nodes (the window's ends need not be nodes). Raises ValueError for a window outside [t0, tK]."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    if not (t[0] <= start < stop <= t[-1]):
+        raise ValueError(f"the window [{start}, {stop}] s must lie inside the grid [{t[0]}, {t[-1]}] s")
+    inside = t[(t > start) & (t < stop)]
+    ts = np.concatenate([[start], inside, [stop]])
+    ys = np.stack([np.interp(ts, t, column) for column in y.reshape(len(t), -1).T], axis=1)
+    return time_mean(ts, ys).reshape(y.shape[1:])
+
+
 def joint_stiffness(system: MjSystem, solution: Solution):
     """Mean joint stiffness on the grid (K,): mean of the diagonal of −∂τ/∂q at m(t), N·m/rad.
 
@@ -22,17 +34,38 @@ def joint_stiffness(system: MjSystem, solution: Solution):
     return np.einsum("kii->k", K) / system.nq
 
 
-def cocontraction(system: MjSystem, solution: Solution, antagonists):
-    """min(a_i, a_j) on the grid (K,), averaged over the antagonist pairs (names of actuators).
+def intrinsic_stiffness(system: MjSystem, solution: Solution):
+    """The actuators' own part of `joint_stiffness` on the grid (K,): mean of the diagonal of
+    −Rᵀ diag(∂F/∂L) R at m(t) (MjSystem.intrinsic_stiffness), N·m/rad."""
+    K = system.intrinsic_stiffness(solution.t, solution.m)
+    return np.einsum("kii->k", K) / system.nv
 
-    Uses each actuator's mean activation where it has one (state m), else its control u.
-    """
+
+def _pair_levels(system: MjSystem, solution: Solution, antagonists):
+    """[(level of a, level of b)] per antagonist pair on the grid: each actuator's mean activation
+    where it has one (state m), else its control u."""
     names = system.control_names
     level = [solution.m[:, a] if a >= 0 else solution.u[:, j] for j, a in enumerate(system.act_index)]
-    pairs = []
     for a, b in antagonists:
         for name in (a, b):
             if name not in names:
                 raise KeyError(f"antagonist {name!r} is not an actuator of the model; actuators are {names}")
-        pairs.append(np.minimum(level[names.index(a)], level[names.index(b)]))
-    return np.mean(pairs, axis=0)
+    return [(level[names.index(a)], level[names.index(b)]) for a, b in antagonists]
+
+
+def cocontraction(system: MjSystem, solution: Solution, antagonists):
+    """min(a_i, a_j) on the grid (K,), averaged over the antagonist pairs (names of actuators), the
+    paper's co-contraction index ("min(u1, u2)", Fig 2 and 4 text).
+
+    Uses each actuator's mean activation where it has one (state m), else its control u.
+    """
+    return np.mean([np.minimum(a, b) for a, b in _pair_levels(system, solution, antagonists)], axis=0)
+
+
+def activation_sum(system: MjSystem, solution: Solution, antagonists):
+    """a_i + a_j on the grid (K,), averaged over the antagonist pairs: the paper's stiffness index
+    "u1 + u2, where u1 and u2 are the normalized flexor and extensor torques" (Fig 2 and 4 text;
+    Fig 4A: "the mean stiffness from the 3 pairs of muscles"), with each muscle's activation as its
+    torque normalised by the maximal torque it can give at the current posture (see the studies'
+    READMEs for how far the two differ). Levels as in `cocontraction`."""
+    return np.mean([a + b for a, b in _pair_levels(system, solution, antagonists)], axis=0)

@@ -14,12 +14,24 @@ from .problem import Problem
 from .solution import Solution
 
 
-class MujocoPlant:
-    """`extra(system, solution) -> dict` adds study-specific measures to the two impedance ones."""
+# what `mean_stiffness` is: the model's −∂τ/∂q, or the paper's index u_f + u_e (metrics.activation_sum)
+STIFFNESS_INDICES = ("joint", "activation_sum")
 
-    def __init__(self, system: MjSystem, antagonists: Sequence,
+
+class MujocoPlant:
+    """`extra(system, solution) -> dict` adds study-specific measures to the impedance ones.
+
+    stiffness: what `mean_stiffness` reports, one of STIFFNESS_INDICES: "joint", the model's
+    −∂τ/∂q (for the wrist's Eq. 28 that is ks·(a1 + a2), the paper's), or "activation_sum", the
+    paper's index a_f + a_e averaged over the antagonist pairs (the pendulum's Fig 2, the arm's
+    Fig 4), whose −∂τ/∂q has more in it than the muscles' levels (moment arms that change with q).
+    """
+
+    def __init__(self, system: MjSystem, antagonists: Sequence, stiffness: str = "joint",
                  extra: Optional[Callable[[MjSystem, Solution], Dict[str, float]]] = None):
-        self.system, self.antagonists, self.extra = system, tuple(antagonists), extra
+        if stiffness not in STIFFNESS_INDICES:
+            raise ValueError(f"stiffness must be one of {STIFFNESS_INDICES}, got {stiffness!r}")
+        self.system, self.antagonists, self.stiffness, self.extra = system, tuple(antagonists), stiffness, extra
         self.model_path = system.model_path
         self.state_names = system.state_names
 
@@ -32,11 +44,16 @@ class MujocoPlant:
                              n, seed)
 
     def metrics(self, solution: Solution) -> Dict[str, float]:
-        """mean_stiffness (N·m/rad) and mean_cocontraction, time means over [0, T] at the mean state,
-        and the `extra` measures."""
-        out = {"mean_stiffness": float(metrics.time_mean(solution.t, metrics.joint_stiffness(self.system, solution))),
-               "mean_cocontraction": float(metrics.time_mean(
-                   solution.t, metrics.cocontraction(self.system, solution, self.antagonists)))}
+        """Time means over [0, T] at the mean state: mean_joint_stiffness (−∂τ/∂q, N·m/rad) and its
+        mean_intrinsic_stiffness part, mean_activation_sum (a_f + a_e) and mean_cocontraction
+        (min(a_f, a_e)) over the antagonist pairs, mean_stiffness (the one `stiffness` names), and
+        the `extra` measures."""
+        mean = lambda y: float(metrics.time_mean(solution.t, y))  # noqa: E731
+        out = {"mean_joint_stiffness": mean(metrics.joint_stiffness(self.system, solution)),
+               "mean_intrinsic_stiffness": mean(metrics.intrinsic_stiffness(self.system, solution)),
+               "mean_activation_sum": mean(metrics.activation_sum(self.system, solution, self.antagonists)),
+               "mean_cocontraction": mean(metrics.cocontraction(self.system, solution, self.antagonists))}
+        out["mean_stiffness"] = out["mean_joint_stiffness" if self.stiffness == "joint" else "mean_activation_sum"]
         if self.extra is not None:
             out.update(self.extra(self.system, solution))
         return out
