@@ -682,20 +682,27 @@ def _alpha_tag(alpha: float) -> str:
 
 
 def resolve_model(results) -> Path:
-    """The study's MJCF: the recorded path, else the shipped model of the same file name."""
+    """The study's MJCF: the recorded path, else the shipped model of the same file name. Warns on
+    stderr, naming both hashes, when that file's SHA-256 is not the one the study recorded."""
     from . import mjmodels
+    from .fingerprint import file_sha256
 
     recorded = results.model_path
     if recorded.is_file():
-        return recorded
-    try:
-        shipped = mjmodels.path(recorded.stem)
-    except FileNotFoundError:
-        shipped = None
-    if shipped is not None and shipped.is_file():
-        print(f"note: {recorded} is gone; rendering with the shipped {shipped}", file=sys.stderr)
-        return shipped
-    raise RenderError(f"the study's model {recorded} does not exist (moved?) and no shipped model has that name")
+        path = recorded
+    else:
+        try:
+            path = mjmodels.path(recorded.stem)
+        except FileNotFoundError:
+            path = None
+        if path is None or not path.is_file():
+            raise RenderError(f"the study's model {recorded} does not exist (moved?) and no shipped model has that name")
+        print(f"note: {recorded} is gone; rendering with the shipped {path}", file=sys.stderr)
+    sha = file_sha256(path)
+    if results.model_sha256 is not None and sha != results.model_sha256:
+        print(f"warning: {path} has changed since the study ran (SHA-256 {sha}, recorded {results.model_sha256}); "
+              "the replay is drawn on the model as it is now", file=sys.stderr)
+    return path
 
 
 def panel_from_results(results, alpha: float, trials: int, title: Optional[str] = None) -> Panel:

@@ -25,7 +25,13 @@ class StudyResults:
 
     @property
     def model_path(self) -> Path:
+        """The MJCF file the study ran on, as recorded (absolute since the sweep resolves it)."""
         return Path(self.summary["inputs"]["model"])
+
+    @property
+    def model_sha256(self):
+        """The SHA-256 (hex) of the MJCF file's bytes when the study ran; None if not recorded."""
+        return self.summary["inputs"].get("model_sha256")
 
     @property
     def alphas(self):

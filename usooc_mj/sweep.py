@@ -10,10 +10,11 @@ Outputs in the study's folder (`out`):
 
 A sweep that is interrupted keeps every finished α: run again with the same inputs and it picks up
 where it stopped (a record is reused only if it converged and its inputs match; its solution and
-replay are reused and its measures recomputed from them).
+replay are reused and its measures recomputed from them). The inputs hold, besides the options
+of the run, the digests of the problem without α and of the plant (usooc_mj.fingerprint), so a
+changed cost weight, target, initial state, profile, noise or model is solved again.
 """
 
-import hashlib
 import json
 import platform
 import time
@@ -27,6 +28,7 @@ import numpy as np
 
 from . import __version__
 from .dynamics import check_hessian
+from .fingerprint import file_sha256, plant_fingerprint, problem_fingerprint
 from .montecarlo import MonteCarlo
 from .problem import Bernoulli
 from .solution import Solution
@@ -107,10 +109,6 @@ def alpha_tag(alpha: float) -> str:
     return f"alpha_{alpha:.4f}"
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
 def _alpha_seed(seed: int, alpha: float) -> int:
     """Each α's replay seed, from the study seed and α alone (independent of sweep order)."""
     return int(np.random.SeedSequence([seed, int(round(alpha * 1e6))]).generate_state(1)[0])
@@ -169,13 +167,14 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
     noise = first.dynamics.noise
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    model = plant.model_path
+    model = None if plant.model_path is None else Path(plant.model_path).resolve()
     inputs = {"study": study.name, "model": None if model is None else str(model),
-              "model_sha256": None if model is None else _sha256(model), "backend": backend,
+              "model_sha256": None if model is None else file_sha256(model), "backend": backend,
               "transcription": transcription, "noise_free": noise_free, "nodes": nodes, "rollouts": rollouts,
               "seed": seed, "max_iter": max_iter, "warm_start": warm_start, "alphas": alphas,
               "outcome": vars(study.outcome), "noise": vars(noise), "disturbance_onset_s": study.disturbance_onset,
-              "solver_options": dict(study.solver_options), "hessian": hessian, "coarse_nodes": study.coarse_nodes}
+              "solver_options": dict(study.solver_options), "hessian": hessian, "coarse_nodes": study.coarse_nodes,
+              "problem_sha256": problem_fingerprint(first), "plant_sha256": plant_fingerprint(plant, first.t)}
     fingerprint = {k: v for k, v in inputs.items() if k != "alphas"}
     records, previous = [], None
     start = time.perf_counter()
