@@ -110,6 +110,18 @@ def test_the_same_problem_has_the_same_fingerprint_whatever_its_alpha_path_or_ar
     assert describe_problem(base)["xi"] == {"type": "Bernoulli"}
 
 
+def test_an_edit_of_an_included_file_changes_the_fingerprint(tmp_path):
+    """The file a sweep hashes (model_sha256) includes the model; the compiled model covers both."""
+    body = tmp_path / "body.xml"
+    body.write_text(wrist.system().model_path.read_text())
+    outer = tmp_path / "outer.xml"
+    outer.write_text('<mujoco model="outer"><include file="body.xml"/></mujoco>')
+    before, outer_sha = problem_fingerprint(wrist.problem(0.5, "mujoco", outer, nodes=10)), file_sha256(outer)
+    body.write_text(body.read_text().replace('damping="0.05"', 'damping="0.06"'))
+    assert file_sha256(outer) == outer_sha
+    assert problem_fingerprint(wrist.problem(0.5, "mujoco", outer, nodes=10)) != before
+
+
 def test_the_plant_fingerprint_follows_the_replay_model(tmp_path):
     t = wrist.problem(0.5, "mujoco", nodes=10).t
     assert plant_fingerprint(wrist.plant(_edited_model(tmp_path)), t) != plant_fingerprint(wrist.plant(), t)
@@ -128,9 +140,11 @@ def _scaled_R(problem_function):
 
 STUDY_CHANGES = {
     "a cost weight": lambda s: replace(s, problem=_scaled_R(s.problem)),
-    "the motor noise": lambda s: replace(s, problem=lambda *args: replace(s.problem(*args), dynamics=toy.dynamics(0.1))),
+    "the motor noise": lambda s: replace(s, problem=lambda *args: replace(s.problem(*args),
+                                                                          dynamics=toy.dynamics(0.1))),
     "the solver options": lambda s: replace(s, solver_options={"tol": 1e-9}),
-    "the replay plant": lambda s: replace(s, plant=lambda model_path=None: SymbolicPlant(toy.dynamics(0.1), toy.measures)),
+    "the replay plant": lambda s: replace(s, plant=lambda model_path=None: SymbolicPlant(toy.dynamics(0.1),
+                                                                                       toy.measures)),
 }
 
 

@@ -69,7 +69,8 @@ def canonical(value, times=None):
     if isinstance(value, Mapping):
         return {str(k): canonical(v, times) for k, v in value.items()}
     if is_dataclass(value) and not isinstance(value, type):
-        return {"type": type(value).__name__, **{f.name: canonical(getattr(value, f.name), times) for f in fields(value)}}
+        return {"type": type(value).__name__,
+                **{f.name: canonical(getattr(value, f.name), times) for f in fields(value)}}
     if callable(value):
         if times is None:
             raise TypeError(f"cannot fingerprint the function {value!r} without the times to sample it at")

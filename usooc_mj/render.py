@@ -696,7 +696,8 @@ def resolve_model(results) -> Path:
         except FileNotFoundError:
             path = None
         if path is None or not path.is_file():
-            raise RenderError(f"the study's model {recorded} does not exist (moved?) and no shipped model has that name")
+            raise RenderError(f"the study's model {recorded} does not exist (moved?) and no shipped model has "
+                              "that name")
         print(f"note: {recorded} is gone; rendering with the shipped {path}", file=sys.stderr)
     sha = file_sha256(path)
     if results.model_sha256 is not None and sha != results.model_sha256:
