@@ -5,12 +5,28 @@ not mechanical, such as the toy of Eq. 9) by Euler–Maruyama, x += f dt + G ΔW
 vectorised (one `mujoco.batch.Batch`, or one mapped CasADi call, per step); Python loops over
 time steps only.
 
-In MuJoCo the diffusion of `MotorNoise` is integrated by Euler–Maruyama with the model's timestep:
+In MuJoCo the diffusion of `MotorNoise` is integrated by Euler–Maruyama with the model's timestep,
+ΔW ~ N(0, dt) per Wiener process and step:
 
-- control noise: over each step the control is u(t) + (σm·u(t) + σc)·ΔW/dt, ΔW ~ N(0, dt), so that
-  for dynamics affine in u the step adds B·(σm·u + σc)·ΔW, the G column of Eq. 29. Control
-  clamping is disabled in the replay model so that this noise is never cut at ctrlrange;
+- control noise on an actuator whose activation dynamics are affine in its control (no activation
+  state, or dyntype filter, filterexact, integrator): over each step the control is
+  u(t) + (σm·u(t) + σc)·ΔW/dt, so that the step adds B·(σm·u + σc)·ΔW, the G column of Eq. 29.
+  Control clamping is disabled in the replay model so that this noise is never cut at ctrlrange;
+- control noise on a muscle (dyntype muscle): MuJoCo clamps a muscle's ctrl to [0, 1] inside its
+  activation dynamics whatever the clamping flag, and those dynamics are nonlinear in ctrl (the
+  time constant depends on ctrl − act), so noise in the ctrl would be cut near 0 and would not be
+  G·ΔW. The actuator's ctrl enters f only through its own activation ODE (force is gain·act), so
+  its G column B[:, j]·(σm·u_j + σc) is non-zero in the activation row only, and the replay adds
+  (∂ȧ_j/∂u_j)·(σm·u_j + σc)·ΔW_j to a_j after each step, with ∂ȧ_j/∂u_j differenced per trial at
+  its state at the start of the step (centred, with the step and the inward shift at a ctrlrange
+  bound of the finite-difference backend) while the ctrl itself stays at the mean command u(t);
 - activation noise: σa·ΔW is added to each activation after the step.
+
+Why not the activation-state path for every actuator with an activation state: for the affine
+dynamics the control path is the same Euler–Maruyama step, costs no extra mj_forward (the muscle
+path costs one forward of 2n rows a step) and replays the shipped filter-activation models draw for
+draw as before. A muscle with actearly (its force uses the next activation, so its ctrl enters
+the acceleration too) has no activation-only column and is refused under control noise.
 
 With integrator="Euler" (as in mjmodels/wrist.xml) this is the Euler–Maruyama scheme itself.
 """
@@ -74,17 +90,44 @@ def _steps_per_interval(t, dt):
     return spi
 
 
+def _muscles(system: MjSystem) -> np.ndarray:
+    """Indices of the actuators with MuJoCo's muscle activation dynamics (dyntype muscle)."""
+    return np.flatnonzero(system.model.actuator_dyntype == int(mujoco.mjtDyn.mjDYN_MUSCLE))
+
+
 def check_replayable(system: MjSystem, noise: MotorNoise, t):
     """Raise ModelError if commands on the grid t (s) with this noise cannot be replayed in MuJoCo:
-    the model's timestep must divide the grid step, and control noise cannot act on muscles.
-    Cheap; the sweep calls it before solving, so a bad setting fails before the solve, not after."""
+    the model's timestep must divide the grid step, and control noise cannot act on a muscle with
+    actearly (module docstring). Cheap; the sweep calls it before solving, so a bad setting fails
+    before the solve, not after."""
     m = system.model
     _steps_per_interval(np.asarray(t, float), m.opt.timestep)
     if noise.ctrl_multiplicative or noise.ctrl_additive:
-        muscles = [system.control_names[i] for i in range(m.nu) if m.actuator_dyntype[i] == int(mujoco.mjtDyn.mjDYN_MUSCLE)]
-        if muscles:
-            raise ModelError(f"control noise cannot be replayed on muscle actuators {muscles}: MuJoCo clamps "
-                             "a muscle's ctrl to [0, 1] internally, which would cut the noise")
+        early = [system.control_names[i] for i in _muscles(system) if m.actuator_actearly[i]]
+        if early:
+            raise ModelError(f"control noise cannot be replayed on muscles with actearly {early}: their ctrl "
+                             "enters the acceleration as well as the activation, and MuJoCo clamps it to [0, 1]")
+
+
+def _activation_slopes(system: MjSystem, probe, b, n, u, muscles, act_cols, eps=1e-5):
+    """∂ȧ_j/∂u_j (n, len(muscles)) in 1/s for each trial of batch b at its current (qpos, qvel, act),
+    by centred differences of MuJoCo's act_dot in the ctrl around the mean command u (nu,).
+
+    probe: a batch of ≥ 2n sims of the same model. The step is eps·max(1, |u_j|) and its centre is
+    shifted inside ctrlrange, as in dynamics.mujoco_fd, so that no evaluation crosses a bound where
+    MuJoCo clamps. Every muscle is perturbed at once: ȧ_j depends on ctrl only through u_j.
+    """
+    h = eps * np.maximum(1.0, np.abs(u[muscles]))
+    c = np.clip(u[muscles], system.ctrl_lo[muscles] + h, system.ctrl_hi[muscles] - h)
+    rows = np.arange(2 * n)
+    for name in ("qpos", "qvel", "act"):
+        probe.bind(name)[:2 * n] = np.tile(b.bind(name), (2, 1))
+    ctrl = np.tile(u, (2 * n, 1))
+    ctrl[:n, muscles], ctrl[n:, muscles] = c + h, c - h
+    probe.bind("ctrl")[:2 * n] = ctrl
+    probe.forward(ids=rows)
+    act_dot = probe.bind("act_dot")[:2 * n, act_cols]
+    return (act_dot[:n] - act_dot[n:]) / (2 * h)
 
 
 def _initial_draws(rng, m0, P0, n, xi_dist):
@@ -142,6 +185,11 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
         b.bind("act")[:] = x0[:, nq + nv:]
     act_of = system.act_index - nq - nv  # column of each actuator's activation in `act`, or < 0
     with_act = np.flatnonzero(system.act_index >= 0)
+    # control noise reaches a muscle through its activation, the other actuators through their ctrl
+    muscles = _muscles(system) if (noise.ctrl_multiplicative or noise.ctrl_additive) else np.zeros(0, int)
+    through_ctrl = np.ones(system.nu)
+    through_ctrl[muscles] = 0.0
+    probe = system.batch(2 * n, model=model) if len(muscles) else None
 
     states = np.empty((len(t), n, system.nx))
     for i in range(nsteps + 1):
@@ -156,7 +204,11 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
         ti = i * dt
         u = solution.control(ti)[0]
         dW = rng.standard_normal((n, 2 * system.nu)) * np.sqrt(dt)
-        ctrl = u + (noise.ctrl_multiplicative * u + noise.ctrl_additive) * dW[:, 1::2] / dt
+        gain = noise.control_gains(u)  # σm·u + σc per actuator
+        ctrl = u + through_ctrl * gain * dW[:, 1::2] / dt
+        if len(muscles):  # G at the state the step starts from (Euler–Maruyama)
+            muscle_noise = (_activation_slopes(system, probe, b, n, u, muscles, act_of[muscles])
+                            * gain[muscles] * dW[:, 2 * muscles + 1])
         system.set_controls(b, n, np.full(n, ti), ctrl, xi)
         b.step()
         # MuJoCo resets a simulation whose qacc went NaN/Inf/huge (time back to 0) and only prints a
@@ -167,6 +219,8 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
                                   f"trials at t = {ti:.4g} s (first: trial {reset[0]}); MuJoCo reset them")
         if len(with_act) and noise.act_additive:
             b.bind("act")[:, act_of[with_act]] += noise.act_additive * dW[:, 2 * with_act]
+        if len(muscles):
+            b.bind("act")[:, act_of[muscles]] += muscle_noise
     return _summarise(t, states, nq, xi, seed, dt)
 
 
