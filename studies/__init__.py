@@ -9,6 +9,7 @@ STUDIES = {
     "toy_noisy": ("toy", "NOISY"),
     "pendulum": ("pendulum", "STUDY"),
     "arm": ("arm", "STUDY"),
+    "tendon_arm": ("tendon_arm", "STUDY"),
 }
 NAMES = tuple(STUDIES)
 

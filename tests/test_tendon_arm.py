@@ -14,7 +14,7 @@ from usooc_mj.mjsystem import MjSystem
 from usooc_mj.montecarlo import replay_mujoco
 from usooc_mj.noise import MotorNoise
 from usooc_mj.problem import Bernoulli
-from usooc_mj.solver import solve
+from usooc_mj.solver import initial_guess, solve
 from usooc_mj.studies import tendon_arm
 
 
@@ -100,3 +100,42 @@ def test_muscle_activation_is_curved_in_u_and_the_fd_hessian_has_that_curvature(
         assert np.count_nonzero(np.abs(direct) > 10.0) >= n // 2
         # measured: ≤ 6e-4 relative (the O(h²) truncation of the direct difference at h = 1e-3)
         np.testing.assert_allclose(H[:, entry[0]], direct, rtol=2e-3, atol=0.5)
+
+
+COARSE = 20  # intervals of the reduced grid (h = 30 ms): the study's coarse start
+
+
+@pytest.fixture(scope="module")
+def reach():
+    """The study's reach at α = 0 on the reduced grid, solved cold from the study's guess with P held
+    by its Cholesky factor (as the study's first α is: README, "Start of the solver")."""
+    problem = tendon_arm.problem(0.0, nodes=COARSE)
+    solution = solve(problem, guess=tendon_arm.guess(problem), ipopt=dict(tendon_arm.STUDY.solver_options),
+                     covariance="cholesky", max_iter=500)
+    return problem, solution
+
+
+def test_a_usooc_reach_with_control_noise_on_the_muscles_converges(reach):
+    problem, solution = reach
+    assert solution.converged, (solution.solver_status, solution.iterations)
+    q_T = [problem.terminal_mean[i] for i in range(2)]
+    np.testing.assert_allclose(solution.m[-1, :2], q_T, atol=1e-6)
+    assert np.all(solution.u >= -1e-8) and np.all(solution.u <= 1 + 1e-8)
+
+
+def test_control_noise_replayed_through_the_activations_has_the_linearised_variance(reach):
+    """Control noise only (σm = 2 %, no activation noise, ξ ≡ 0, P0 = 0) along the reach's mean and
+    command: the Monte Carlo variance of q(T) over n = 1000 trials against P(T) of Eq. 3 integrated
+    along the same path at the model's 0.5 ms (`solver.initial_guess` with the path), whose G is
+    B·σm·u with B from MuJoCo's muscle activation. The sampling error of a variance from n Gaussian
+    trials is var·√(2/(n − 1)) (4.5 % here); the tolerance is 4 of those. Measured: ratios 1.03,
+    1.02 at N = 60. Without the noise on the activations the replayed variance would be zero."""
+    problem, solution = reach
+    noise = MotorNoise(ctrl_multiplicative=0.02)
+    quiet = dataclasses.replace(tendon_arm.problem(0.0, nodes=COARSE, noise=noise), P0=np.zeros((8, 8)))
+    steps = int(round((solution.t[1] - solution.t[0]) / tendon_arm.system().model.opt.timestep))
+    _, P, _, _ = initial_guess(quiet, substeps=steps, path=(solution.m, solution.u))
+    mc = replay_mujoco(tendon_arm.system(), noise, solution, Bernoulli(0.0), quiet.m0, quiet.P0, 1000, seed=0)
+    predicted, sampled = P[-1].diagonal()[:2], mc.final[:, :2].var(axis=0, ddof=1)
+    se = predicted * np.sqrt(2 / (mc.n - 1))
+    assert np.all(np.abs(sampled - predicted) < 4 * se), (sampled, predicted)
