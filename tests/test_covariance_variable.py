@@ -26,15 +26,15 @@ def smallest_eigenvalues(problem, covariance, **options):
 
 CASES = {
     "pendulum": lambda: (pd.problem(1.0, backend="mujoco", nodes=20), {}),
-    "arm": lambda: (lambda p: (p, {"guess": arm.guess(p), "ipopt": dict(arm.STUDY.solver_options)}))(
-        arm.problem(0.2, nodes=10)),
+    # Ipopt's adaptive barrier: with the study's monotone one the factor stalled (3000 iterations)
+    "arm": lambda: (lambda p: (p, {"guess": arm.guess(p)}))(arm.problem(0.2, nodes=10)),
 }
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_no_iterate_has_an_indefinite_covariance_with_the_cholesky_factor(case):
-    """Measured: the direct variable had an indefinite P at 21 of 47 iterates (pendulum) and 25 of
-    79 (arm, N = 10), down to −3.8; the factor at none. On the arm both reach the same optimum; on
+    """Measured: the direct variable had an indefinite P at 21 of 47 iterates (pendulum) and at
+    some of the arm's (N = 10), down to −3.8; the factor at none. On the arm both reach the same optimum; on
     the pendulum the factor takes 1042 iterations and stops in another local optimum (cost 1.86
     against 1.55), which is why it is not the default (README, "Covariance variable")."""
     problem, options = CASES[case]()
@@ -56,3 +56,37 @@ def test_lower_factor_reproduces_a_semidefinite_matrix(rank, rng):
     np.testing.assert_allclose(L @ L.T, P, atol=1e-12)
     np.testing.assert_array_equal(L, np.tril(L))
     assert np.all(np.diag(L) >= 0)
+
+
+def test_output_variance_is_that_of_the_joint_state_and_xi():
+    """The running cost's output term is E‖y‖²_Wy with y ≈ y(m, μ) + Cy (x − m) + Ey (ξ − μ): its
+    variance part, from `cost_terms`, against Monte Carlo of that affine y over a joint Gaussian
+    (x, ξ) with covariance [[P, D], [Dᵀ, Σ]] (200 000 draws: sampling error ≈ 0.5 % here)."""
+    import casadi as ca
+
+    from usooc_mj import moments
+    from usooc_mj.studies import arm
+    from usooc_mj.transcription import cost_terms
+
+    problem = arm.problem(0.5, nodes=5)
+    dyn, rng = problem.dynamics, np.random.default_rng(3)
+    nx, ny = dyn.nx, dyn.ny
+    running, _ = cost_terms(problem, p=1)
+    L = rng.standard_normal((nx + 1, nx + 1)) * 0.1
+    S = L @ L.T
+    S[nx, nx] = problem.xi.cov[0, 0]  # Σ = α(1 − α) = 0.25
+    S[:nx, nx] *= 0.5 / np.sqrt(np.diag(S)[:nx] * S[nx, nx] / 0.25).max()  # keep S positive definite
+    S[nx, :nx] = S[:nx, nx]
+    assert np.linalg.eigvalsh(S).min() > 0
+    P, D = S[:nx, :nx], S[:nx, nx:]
+    Cy, Ey = rng.standard_normal((ny, nx)), rng.standard_normal((ny, 1))
+    m, u, y = np.zeros(nx), np.zeros(dyn.nu), np.zeros(ny)
+    value = float(running(m, moments.vech(ca.DM(P)), D.ravel(order="F"), u, y, Cy.ravel(order="F"),
+                          Ey.ravel(order="F")))
+    draws = rng.multivariate_normal(np.zeros(nx + 1), S, 200_000)
+    samples = draws[:, :nx] @ Cy.T + draws[:, nx:] @ Ey.T
+    Wy = np.asarray(problem.cost.Wy)
+    expected = np.mean(np.einsum("ni,ij,nj->n", samples, Wy, samples))
+    assert value == pytest.approx(expected, rel=0.02)
+    without_xi = float(np.trace(Wy @ Cy @ P @ Cy.T))
+    assert abs(value - without_xi) > 0.05 * value  # the ξ terms matter at these numbers

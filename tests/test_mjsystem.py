@@ -75,3 +75,18 @@ def test_site_outputs_are_position_and_acceleration(arm, rng):
 def test_unknown_site_is_named(rng):
     with pytest.raises(ModelError, match="no site named 'fingertip'"):
         MjSystem(mjmodels.path("arm"), [SiteVelocityField("fingertip", GAIN, 0, 1)])
+
+
+def test_output_sensitivity_to_xi_is_the_fields_acceleration(arm, rng):
+    """Ey = ∂y/∂ξ: the field F_x = 1.5 ξ ẏ is linear in ξ, so the hand's acceleration moves by
+    exactly y(ξ = 1) − y(ξ = 0) per unit ξ, and the position not at all. Independent of the
+    differencing: two plain evaluations."""
+    m = arm.model
+    x = random_states(rng, m, 6)
+    u = rng.uniform(0, 1, (6, m.nu))
+    lin = FiniteDifferenceDynamics(arm).derivatives(np.zeros(6), x, u, np.full((6, 1), 0.3))
+    _, y1 = arm.evaluate(np.zeros(6), x, u, np.ones((6, 1)))
+    _, y0 = arm.evaluate(np.zeros(6), x, u, np.zeros((6, 1)))
+    np.testing.assert_allclose(lin.Ey[:, :2, 0], (y1 - y0)[:, :2], rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(lin.Ey[:, 2:, 0], 0.0, atol=1e-9)
+    assert np.abs(lin.Ey[:, :2, 0]).max() > 0.1  # m/s² per unit ξ: the field is felt at the hand

@@ -115,3 +115,33 @@ def test_a_resampled_solution_interpolates_between_nodes_and_keeps_P_a_covarianc
     np.testing.assert_allclose(r.P[k], (1 - w) * s.P[i] + w * s.P[i + 1], rtol=1e-12)
     assert not r.converged and np.isnan(r.cost)
     assert min(np.linalg.eigvalsh(P).min() for P in r.P) >= -1e-12
+
+
+def test_a_transcription_and_its_solver_outlive_the_problem():
+    """The NLP evaluates through the dynamics' callbacks: a Transcription keeps its problem (and so
+    its dynamics) alive, and an Ipopt solver made from it keeps its CasADi callbacks alive, so
+    dropping the Problem, then the Transcription, leaves both usable (no "Callback object has been
+    deleted"). Checked against the same evaluations on a problem kept alive throughout."""
+    import gc
+
+    from usooc_mj.solver import initial_guess
+    from usooc_mj.transcription import transcribe
+
+    def build():
+        problem = wrist.problem(0.5, "mujoco", nodes=10)
+        m, P, D, u = initial_guess(problem)
+        tr = transcribe(problem, probe=(m, u))
+        return problem, tr, tr.pack(m, P, D, u)
+
+    kept_problem, kept, w0 = build()
+    tr = build()[1]  # its Problem is dropped here
+    gc.collect()
+    assert float(tr.nlp.objective(w0)) == pytest.approx(float(kept.nlp.objective(w0)), rel=1e-12)
+    s, bounds = tr.nlp.var_scale, (tr.lbw / tr.nlp.var_scale, tr.ubw / tr.nlp.var_scale, tr.lbg, tr.ubg)
+    solver = tr.nlp.ipopt({"print_level": 0, "max_iter": 5, "sb": "yes"})
+    del tr
+    gc.collect()
+    result = solver(x0=w0 / s, lbx=bounds[0], ubx=bounds[1], lbg=bounds[2], ubg=bounds[3])
+    reference = kept.nlp.ipopt({"print_level": 0, "max_iter": 5, "sb": "yes"})(
+        x0=w0 / s, lbx=bounds[0], ubx=bounds[1], lbg=bounds[2], ubg=bounds[3])
+    np.testing.assert_allclose(np.array(result["x"]), np.array(reference["x"]), rtol=1e-10, atol=1e-12)

@@ -46,8 +46,9 @@ class Bernoulli:
 class QuadraticCost:
     """J = E[(x_T − r)ᵀ Qf (x_T − r) + ∫ uᵀ R u + xᵀ Q x + (y − ry)ᵀ Wy (y − ry) dt] (Eq. 6 with a
     target r, and outputs y(x, u) of the dynamics such as a hand's acceleration), written in m and P
-    as in Eq. 7; for the outputs, to first order: (y(m) − ry)ᵀ Wy (y(m) − ry) + tr(Wy Cy P Cyᵀ),
-    Cy = ∂y/∂x. Matrices as nested lists or arrays; Q and Wy default to zero."""
+    as in Eq. 7; for the outputs, to first order: (y(m, μ) − ry)ᵀ Wy (y(m, μ) − ry) + tr(Wy V),
+    V = [Cy Ey] [[P, D], [Dᵀ, Σ]] [Cy Ey]ᵀ the outputs' covariance over (x, ξ), Cy = ∂y/∂x,
+    Ey = ∂y/∂ξ. Matrices as nested lists or arrays; Q and Wy default to zero."""
 
     R: Any
     Qf: Any

@@ -111,9 +111,11 @@ def interval_defects(node_model, nx, p, nu, Sigma, h, covariance="direct") -> ca
     return ca.Function("interval_defects", [z0, z1, p0, p1], [ca.vertcat(dm, moments.vech(dP), ca.vec(dD))])
 
 
-def cost_terms(problem: Problem):
-    """SX functions of one node: running cost ℓ(m, vech P, u, y, vec Cy) and terminal cost
-    φ(m, vech P) (Eq. 7, with the outputs' first-order term of QuadraticCost)."""
+def cost_terms(problem: Problem, p: int):
+    """SX functions of one node: running cost ℓ(m, vech P, vec D, u, y, vec Cy, vec Ey) and terminal
+    cost φ(m, vech P) (Eq. 7, with the outputs' first-order term of QuadraticCost). The outputs'
+    variance is that of y ≈ y(m, μ) + Cy (x − m) + Ey (ξ − μ) over the joint covariance of (x, ξ):
+    [Cy Ey] [[P, D], [Dᵀ, Σ]] [Cy Ey]ᵀ, with the first p components of ξ (those with Σ ≠ 0)."""
     dyn = problem.dynamics
     nx, nu, ny = dyn.nx, dyn.nu, dyn.ny
     spec = problem.cost
@@ -124,11 +126,14 @@ def cost_terms(problem: Problem):
     if Wy.shape != (ny, ny):
         raise ValueError(f"QuadraticCost.Wy must be {ny}×{ny} for the dynamics' {ny} outputs, got {Wy.shape}")
     m, Pv, u = ca.SX.sym("m", nx), ca.SX.sym("Pv", nx * (nx + 1) // 2), ca.SX.sym("u", nu)
-    y, Cyv = ca.SX.sym("y", ny), ca.SX.sym("Cy", ny * nx)
-    P, Cy = moments.unvech(Pv, nx), ca.reshape(Cyv, ny, nx)
+    Dv, y = ca.SX.sym("Dv", nx * p), ca.SX.sym("y", ny)
+    Cyv, Eyv = ca.SX.sym("Cy", ny * nx), ca.SX.sym("Ey", ny * dyn.nxi)
+    P, D, Sigma = moments.unvech(Pv, nx), ca.reshape(Dv, nx, p), ca.DM(np.asarray(problem.xi.cov, float)[:p, :p])
+    Cy, Ey = ca.reshape(Cyv, ny, nx), ca.reshape(Eyv, ny, dyn.nxi)[:, :p]
+    V = Cy @ P @ Cy.T + Cy @ D @ Ey.T + Ey @ D.T @ Cy.T + Ey @ Sigma @ Ey.T
     ell = (u.T @ R @ u + moments.expected_quadratic(m, P, Q, ca.DM.zeros(nx))
-           + moments.expected_quadratic(y, Cy @ P @ Cy.T, Wy, ry))
-    running = ca.Function("running_cost", [m, Pv, u, y, Cyv], [ell])
+           + moments.expected_quadratic(y, V, Wy, ry))
+    running = ca.Function("running_cost", [m, Pv, Dv, u, y, Cyv, Eyv], [ell])
     terminal = ca.Function("terminal_cost", [m, Pv], [moments.expected_quadratic(m, P, Qf, r)])
     return running, terminal
 
@@ -141,22 +146,24 @@ def quadrature_weights(problem: Problem):
     return w
 
 
-def _node_cost(problem, slices, copies, covariance="direct"):
+def _node_cost(problem, slices, copies, covariance="direct", p=0):
     """SX function (z, p, q, e) ↦ Σ_j w_j (q ℓ_j + e φ_j) over the node's copies j, each copy
-    (weight, node model, m slice, Pv slice or None); the copies' parameters follow each other in p."""
+    (weight, node model, m slice, Pv slice or None, Dv slice or None); the copies' parameters
+    follow each other in p. p: the number of ξ components with a covariance (`cost_terms`)."""
     dyn = problem.dynamics
-    running, terminal = cost_terms(problem)
-    z, p = ca.SX.sym("z", slices["u"].stop), ca.SX.sym("p", sum(c[1].size for c in copies))
+    running, terminal = cost_terms(problem, p)
+    z, params = ca.SX.sym("z", slices["u"].stop), ca.SX.sym("p", sum(c[1].size for c in copies))
     q, e = ca.SX.sym("q"), ca.SX.sym("e")
-    zero_P = ca.SX.zeros(dyn.nx * (dyn.nx + 1) // 2)
+    nP = dyn.nx * (dyn.nx + 1) // 2
     total, start = 0, 0
-    for weight, model, ms, Ps in copies:
-        lin = model.expressions(z[ms], z[slices["u"]], p[start:start + model.size])
+    for weight, model, ms, Ps, Ds in copies:
+        lin = model.expressions(z[ms], z[slices["u"]], params[start:start + model.size])
         start += model.size
-        Pv = moments.vech(covariance_of(z[Ps], dyn.nx, covariance)) if Ps is not None else zero_P
-        Cy = ca.vec(lin.Cy) if Ps is not None else ca.SX.zeros(dyn.ny * dyn.nx)
-        total += weight * (q * running(z[ms], Pv, z[slices["u"]], lin.y, Cy) + e * terminal(z[ms], Pv))
-    return ca.Function("node_cost", [z, p, q, e], [total])
+        Pv = moments.vech(covariance_of(z[Ps], dyn.nx, covariance)) if Ps is not None else ca.SX.zeros(nP)
+        Dv = z[Ds] if Ds is not None else ca.SX.zeros(dyn.nx * p)
+        total += weight * (q * running(z[ms], Pv, Dv, z[slices["u"]], lin.y, ca.vec(lin.Cy), ca.vec(lin.Ey))
+                           + e * terminal(z[ms], Pv))
+    return ca.Function("node_cost", [z, params, q, e], [total])
 
 
 def _bounds(problem, slices, K, mean_slices):
@@ -204,7 +211,7 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
         return node_model.parameters(Z[s["m"]].T, Z[s["u"]].T, second_order)
 
     nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h, covariance),
-                         _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"])], covariance),
+                         _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], covariance, p),
                          None, parameters, quadrature_weights(problem))
     zero = np.zeros(nlp.n_con)
     return Transcription(nlp, lo.ravel(), hi.ravel(), zero, zero, s, problem, p=p, covariance=covariance)
@@ -273,7 +280,7 @@ def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleT
     targets = sorted(problem.terminal_mean)
     terminal = ca.Function("terminal_means", [zT],
                            [ca.vertcat(*[sum(wj * zT[c][i] for wj, c in zip(w, copies)) for i in targets])])
-    cost = _node_cost(problem, s, [(wj, model, c, None) for wj, model, c in zip(w, models, copies)])
+    cost = _node_cost(problem, s, [(wj, model, c, None, None) for wj, model, c in zip(w, models, copies)])
 
     def parameters(Z, second_order):
         return np.concatenate([m.parameters(Z[c].T, Z[s["u"]].T, second_order) for m, c in zip(models, copies)],

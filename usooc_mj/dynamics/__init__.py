@@ -22,7 +22,8 @@ class Linearization(NamedTuple):
     (`Dynamics.derivatives`), or CasADi expressions of one node (`NodeModel.expressions`).
 
     f (nx) drift · A = ∂f/∂x (nx, nx) · B = ∂f/∂u (nx, nu) · C = ∂f/∂ξ (nx, nxi) · G (nx, nw)
-    diffusion · y (ny) outputs · Cy = ∂y/∂x (ny, nx).
+    diffusion · y (ny) outputs · Cy = ∂y/∂x (ny, nx) · Ey = ∂y/∂ξ (ny, nxi), the outputs' direct
+    dependence on ξ (a hand's acceleration in a force field).
     """
 
     f: Any
@@ -32,6 +33,7 @@ class Linearization(NamedTuple):
     G: Any
     y: Any
     Cy: Any
+    Ey: Any
 
 
 @runtime_checkable

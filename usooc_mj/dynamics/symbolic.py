@@ -46,7 +46,8 @@ class SymbolicDynamics:
         y = output(x, u, t) if output is not None else ca.SX(0, 1)
         self.ny = y.shape[0]
         A, B, C, Cy = ca.jacobian(f, x), ca.jacobian(f, u), ca.jacobian(f, xi), ca.jacobian(y, x)
-        self._node = ca.Function("node", [x, u, t, xi], [f, A, B, C, G, y, Cy])
+        Ey = ca.SX.zeros(y.shape[0], nxi)  # output(x, u, t) does not see ξ
+        self._node = ca.Function("node", [x, u, t, xi], [f, A, B, C, G, y, Cy, Ey])
         self._fG = ca.Function("drift_diffusion", [x, u, t, xi], [f, ca.vec(G)])
         self._G = ca.Function("diffusion", [x, u, t], [G])
         # the second-order Taylor model of g = (f, y) in z = (x, u, ξ), its curvature pattern structural

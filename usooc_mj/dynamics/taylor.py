@@ -145,4 +145,4 @@ class TaylorNodeModel:
         g, dg = self.layout.expansion(x, u, p[:self.layout.size])
         B = dg[:nx, nx:nx + nu]
         return Linearization(f=g[:nx], A=dg[:nx, :nx], B=B, C=dg[:nx, nx + nu:],
-                             G=self.diffusion(x, u, B, p[self.layout.size]), y=g[nx:], Cy=dg[nx:, :nx])
+                             G=self.diffusion(x, u, B, p[self.layout.size]), y=g[nx:], Cy=dg[nx:, :nx], Ey=dg[nx:, nx + nu:])
