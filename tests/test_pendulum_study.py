@@ -34,8 +34,7 @@ def check_fig2_must_hold(records):
     ends, interior = (alphas[0], alphas[-1]), alphas[1:-1]
     assert ends == (0.0, pytest.approx(1.0))
     assert rec[0.0]["mean_cocontraction"] > 0.1
-    assert rec[0.0]["mean_u_min"] == rec[0.0]["mean_cocontraction"]
-    for key in ("mean_stiffness", "mean_cocontraction", "mean_u_sum"):
+    for key in ("mean_stiffness", "mean_cocontraction", "mean_joint_stiffness"):
         for a in interior:
             assert rec[a][key] > max(rec[e][key] for e in ends), (key, a)
     net = [rec[a]["mean_net_torque"] for a in alphas]
@@ -80,9 +79,10 @@ def test_monte_carlo_matches_the_predicted_spread(reduced):
 
 
 def test_fig2_quantities_follow_from_the_activations(reduced):
-    """Stiffness is ks(a1 + a2) and the net torque kn(a1 − a2) near the upright."""
+    """The model's −∂τ/∂θ is ks(a1 + a2), ks times the paper's index, and the net torque kn(a1 − a2)
+    near the upright."""
     for r in reduced[1]:
-        assert r["mean_stiffness"] == pytest.approx(pd.KS * r["mean_u_sum"], rel=1e-4)
+        assert r["mean_joint_stiffness"] == pytest.approx(pd.KS * r["mean_stiffness"], rel=1e-4)
         assert r["mean_net_torque"] == pytest.approx(pd.KN * r["mean_u_diff"], abs=0.02)
 
 

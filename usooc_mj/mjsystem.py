@@ -339,6 +339,33 @@ class MjSystem:
         tm = self.actuator_torque(tt, minus.reshape(-1, self.nx)).reshape(rows, nq, self.nv)
         return -np.swapaxes((tp - tm) / (2 * eps), 1, 2)
 
+    def normalised_active_force(self, t, x):
+        """Each actuator's active force over the largest active force it could give isometrically at
+        the same length: (F(a, L, L') − F(0, L, L')) / (F(1, L, 0) − F(0, L, 0)) at the states x
+        (rows, nx), times t (rows,); returns (rows, nu), dimensionless. The passive force F(0, ·)
+        is left out of both. For a MuJoCo muscle this is a·FV(L'), the activation times the
+        force-velocity factor; for an affine gain g0 + g1 L + g2 L' it is a·(1 + g2 L'/(g0 + g1 L)).
+        The paper's "normalized torques" are this, each muscle's torque over its maximal torque at
+        the current posture (the moment arm cancels)."""
+        t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+        nq, nv = self.nq, self.nv
+        model = copy.deepcopy(self.model)  # the reference's gain offsets are written into it per row
+        d = mujoco.MjData(model)
+        out = np.empty((len(t), self.nu))
+        for row, (time, state) in enumerate(zip(t, x)):
+            if self.reference is not None:
+                model.actuator_gainprm[self._ref_actuators, 0] = self.gain_offsets(time)
+            forces = {}
+            for name, qvel, act in (("active", state[nq:nq + nv], state[nq + nv:]), ("passive", state[nq:nq + nv], 0.0),
+                                    ("max", 0.0, 1.0), ("rest", 0.0, 0.0)):
+                d.time, d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = time, state[:nq], qvel, act, 0
+                mujoco.mj_fwdPosition(model, d)
+                mujoco.mj_fwdVelocity(model, d)
+                mujoco.mj_fwdActuation(model, d)
+                forces[name] = d.actuator_force.copy()
+            out[row] = (forces["active"] - forces["passive"]) / (forces["max"] - forces["rest"])
+        return out
+
     def intrinsic_stiffness(self, t, x, eps=1e-7):
         """The actuators' own part of `joint_stiffness`: K_m = −Rᵀ diag(∂F/∂L) R (rows, nv, nv), N·m/rad.
 

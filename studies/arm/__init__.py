@@ -114,6 +114,16 @@ def guess(problem: Problem):
     return np.concatenate([q, q_dot, act], axis=1), np.full((len(problem.t), problem.dynamics.nu), 0.05)
 
 
+def hand_path(system: MjSystem, solution):
+    """The mean hand path p(m_q(t)) (K, 2) m, and its excursions from the straight reach: backward_mm,
+    the largest distance behind the start along the start-to-end direction, and lateral_mm, the
+    largest distance from that line (both ≥ 0, mm)."""
+    p, _ = hand_kinematics(system, solution.m[:, :system.nq])
+    d = (p[-1] - p[0]) / np.linalg.norm(p[-1] - p[0])
+    along, across = (p - p[0]) @ d, (p - p[0]) @ np.array([-d[1], d[0]])
+    return p, 1e3 * max(0.0, -along.min()), 1e3 * float(np.abs(across).max())
+
+
 def timecourses(system: MjSystem, solution):
     """Fig 3B-D on the grid: the six mean activations, min(a_flexor, a_extensor) per pair, the joint
     stiffness −∂τ_j/∂q_j of the muscle torques at the mean state (N·m/rad) per joint and its
@@ -133,25 +143,31 @@ def timecourses(system: MjSystem, solution):
 
 
 def extra_measures(system: MjSystem, solution):
-    """Time means over [0, T] of each joint's stiffness and its intrinsic part (N·m/rad), each
-    pair's co-contraction and each pair's a_flexor + a_extensor; mean_intrinsic_stiffness is the
-    intrinsic part averaged over the joints (as mean_stiffness is the whole), mean_activation_sum
-    the index averaged over the three pairs, the paper's "mean stiffness from the 3 pairs of
-    muscles" (Fig 4A caption)."""
+    """Time means over [0, T], per joint, of the model's stiffness −∂τ_j/∂q_j and its intrinsic
+    part (N·m/rad), and per pair of the co-contraction and the paper's index a_flexor + a_extensor
+    (the plant's mean_* are their means over the joints and the pairs); mean_stiffness_from_torques,
+    the index with normalised torques in place of activations; hand_backward_mm and hand_lateral_mm,
+    the mean hand path's excursions (`hand_path`)."""
     tc = timecourses(system, solution)
     mean = lambda y: float(metrics.time_mean(solution.t, y))  # noqa: E731
-    out = {f"mean_stiffness_{j}": mean(k) for j, k in tc["stiffness"].items()}
+    out = {f"mean_joint_stiffness_{j}": mean(k) for j, k in tc["stiffness"].items()}
     out.update({f"mean_intrinsic_stiffness_{j}": mean(k) for j, k in tc["intrinsic_stiffness"].items()})
-    out["mean_intrinsic_stiffness"] = float(np.mean([out[f"mean_intrinsic_stiffness_{j}"]
-                                                     for j in tc["intrinsic_stiffness"]]))
     out.update({f"mean_cocontraction_{p}": mean(c) for p, c in tc["cocontraction"].items()})
-    out.update({f"mean_activation_sum_{p}": mean(c) for p, c in tc["activation_sum"].items()})
-    out["mean_activation_sum"] = float(np.mean([out[f"mean_activation_sum_{a.split('_')[0]}"] for a, _ in PAIRS]))
+    out.update({f"mean_stiffness_{p}": mean(c) for p, c in tc["activation_sum"].items()})
+    # the index from the muscles' torques normalised by their maximal isometric torque at the current
+    # posture instead of their activations (MjSystem.normalised_active_force): a·FV(L')
+    u = system.normalised_active_force(solution.t, solution.m)
+    names = system.control_names
+    out["mean_stiffness_from_torques"] = float(np.mean(
+        [mean(u[:, names.index(f)] + u[:, names.index(e)]) for f, e in PAIRS]))
+    _, out["hand_backward_mm"], out["hand_lateral_mm"] = hand_path(system, solution)
     return out
 
 
 def plant(model_path: Optional[Path] = None) -> MujocoPlant:
-    return MujocoPlant(system(model_path), antagonists=PAIRS, extra=extra_measures)
+    """mean_stiffness is the paper's index: a_flexor + a_extensor averaged over the three pairs
+    ("the mean stiffness from the 3 pairs of muscles", Fig 4A caption; README, "Stiffness")."""
+    return MujocoPlant(system(model_path), antagonists=PAIRS, stiffness="activation_sum", extra=extra_measures)
 
 
 def replay_check(plant: MujocoPlant, solution, montecarlo):
@@ -216,6 +232,27 @@ def draw_timecourses(results, path, alphas=(0.0, 0.2)):
     plt.close(fig)
 
 
+def draw_paths(results, path, alphas=(0.0, 0.2, 0.5)):
+    """Fig 3A: the mean hand path for the converged α nearest to each of `alphas`, with the target."""
+    plt = _pyplot()
+    done = [r for r in results.records if r["converged"]]
+    sys_ = system(results.model_path if results.model_path.is_file() else None)
+    picked = list(dict.fromkeys(min(done, key=lambda r: abs(r["alpha"] - a))["alpha"] for a in alphas))
+    fig, ax = plt.subplots(figsize=(5, 6), layout="constrained")
+    for alpha in picked:
+        p, back, lateral = hand_path(sys_, results.solution(alpha))
+        ax.plot(1e2 * p[:, 0], 1e2 * p[:, 1], "-", label=f"α = {alpha:.3f}: back {back:.1f} mm, lateral {lateral:.1f} mm")
+    ax.plot(1e2 * p[[0, -1], 0], 1e2 * p[[0, -1], 1], "ko")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x, lateral (cm; the field pushes to +x)")
+    ax.set_ylabel("y, forward (cm)")
+    ax.set_title("A  mean hand paths", loc="left", fontweight="bold")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _log_fit_panel(ax, alphas, y, ylabel, letter):
     """y against α(1 − α), coloured by α, with the logarithmic fit of `log_fit` over the interior α."""
     var = alphas * (1 - alphas)
@@ -233,24 +270,23 @@ def _log_fit_panel(ax, alphas, y, ylabel, letter):
 
 
 def draw_impedance(results, path):
-    """Fig 4A-C and three more panels. A: the model's mean joint stiffness against α, with its
-    intrinsic part (muscle force-length slopes through fixed moment arms) and the rest (what moment
-    arms changing with q add); B: mean co-contraction against α; C: mean stiffness against
-    α(1 − α) with the logarithmic fit of `log_fit` over the interior α; D, E, F: the same fit for the
-    paper's stiffness index (mean a_flexor + a_extensor of the three pairs), the intrinsic stiffness
-    and the co-contraction."""
+    """Fig 4A-C from the paper's indices, and the model's joint stiffness in panels of their own.
+    A: the stiffness index (mean a_flexor + a_extensor of the three pairs) against α; B: the
+    co-contraction min(a_f, a_e) against α; C, D: the two against α(1 − α) with the logarithmic fit
+    of `log_fit` over the interior α; E: the model's −∂τ/∂q against α, with its intrinsic part
+    (muscle force-length slopes through fixed moment arms) and the rest (what moment arms changing
+    with q add); F: the intrinsic part against α(1 − α) with its log fit."""
     plt = _pyplot()
     done = sorted((r for r in results.records if r["converged"]), key=lambda r: r["alpha"])
     alphas = np.array([r["alpha"] for r in done])
-    K = np.array([r["mean_stiffness"] for r in done])
-    C = np.array([r["mean_cocontraction"] for r in done])
-    K_m = np.array([r["mean_intrinsic_stiffness"] for r in done])
-    S = np.array([r["mean_activation_sum"] for r in done])
+    S, C = (np.array([r[k] for r in done]) for k in ("mean_stiffness", "mean_cocontraction"))
+    K, K_m = (np.array([r[k] for r in done]) for k in ("mean_joint_stiffness", "mean_intrinsic_stiffness"))
     fig, axes = plt.subplots(2, 3, figsize=(16, 7.6), layout="constrained")
     for ax, curves, label, letter in (
-            (axes[0, 0], ((K, "−∂τ/∂q"), (K_m, "intrinsic part"), (K - K_m, "moment-arm part")),
-             "mean joint stiffness (N·m/rad)", "A"),
-            (axes[0, 1], ((C, None),), "mean co-contraction min(a_f, a_e)", "B")):
+            (axes[0, 0], ((S, None),), "stiffness index: mean a_f + a_e", "A"),
+            (axes[0, 1], ((C, None),), "co-contraction: mean min(a_f, a_e)", "B"),
+            (axes[1, 1], ((K, "−∂τ/∂q"), (K_m, "intrinsic part"), (K - K_m, "moment-arm part")),
+             "model's mean joint stiffness (N·m/rad)", "E")):
         for y, name in curves:
             ax.plot(alphas, y, "o-", ms=4, label=name)
         if len(curves) > 1:
@@ -259,12 +295,11 @@ def draw_impedance(results, path):
         ax.set_ylabel(label)
         ax.set_title(letter, loc="left", fontweight="bold")
         ax.grid(alpha=0.3)
-    _log_fit_panel(axes[0, 2], alphas, K, "mean joint stiffness −∂τ/∂q (N·m/rad)", "C")
-    _log_fit_panel(axes[1, 0], alphas, S, "paper's stiffness index: mean a_f + a_e", "D")
-    _log_fit_panel(axes[1, 1], alphas, K_m, "mean intrinsic stiffness −Rᵀ(∂F/∂L)R (N·m/rad)", "E")
-    _log_fit_panel(axes[1, 2], alphas, C, "mean co-contraction min(a_f, a_e)", "F")
-    fig.suptitle("Planar arm: impedance against the disturbance probability (Fig 4A-C; D-F: the paper's "
-                 "index, the intrinsic stiffness and the co-contraction against α(1 − α))")
+    _log_fit_panel(axes[0, 2], alphas, S, "stiffness index: mean a_f + a_e", "C")
+    _log_fit_panel(axes[1, 0], alphas, C, "co-contraction: mean min(a_f, a_e)", "D")
+    _log_fit_panel(axes[1, 2], alphas, K_m, "intrinsic stiffness −Rᵀ(∂F/∂L)R (N·m/rad)", "F")
+    fig.suptitle("Planar arm: impedance against the disturbance probability (A-C: Fig 4A-C, the paper's "
+                 "indices; E-F: the model's joint stiffness)")
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -288,10 +323,10 @@ STUDY = Study(
     # convergence at N = 25); at N = 25, α = 0.2061 monotone from 0.1 took 229 iterations, from 0.01
     # 274, with the power 1.2 146 (1.1: 145, 1.3: 158); README, "Start of the solver"
     solver_options={"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2},
-    panels=(Panel("mean_stiffness", "mean joint stiffness (N·m/rad)"),
+    panels=(Panel("mean_stiffness", "stiffness index: mean a_f + a_e (3 pairs)"),
             Panel("mean_cocontraction", "mean co-contraction (3 pairs)"),
-            Panel("mean_stiffness", "mean joint stiffness (N·m/rad)", x="variance")),
-    figures={"timecourses": draw_timecourses, "impedance": draw_impedance},
+            Panel("mean_stiffness", "stiffness index: mean a_f + a_e (3 pairs)", x="variance")),
+    figures={"timecourses": draw_timecourses, "impedance": draw_impedance, "paths": draw_paths},
     guess=guess,
     replay_check=replay_check,
 )

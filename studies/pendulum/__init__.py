@@ -125,16 +125,17 @@ def timecourses(system: MjSystem, solution):
 
 
 def extra_measures(system: MjSystem, solution):
-    """Time means over [0, T] of Fig 2's quantities (Fig 2D-F) and of the net muscle torque (N·m)."""
+    """Time means over [0, T] of Fig 2F's net torque a1 − a2 and of the net muscle torque (N·m); Fig
+    2D-E's a1 + a2 and min(a1, a2) are the plant's mean_stiffness and mean_cocontraction."""
     tc = timecourses(system, solution)
     mean = lambda y: float(metrics.time_mean(solution.t, y))  # noqa: E731
-    return {"mean_net_torque": mean(tc["net_torque"]),
-            "mean_u_sum": mean(tc["stiffness"]), "mean_u_min": mean(tc["cocontraction"]),
-            "mean_u_diff": mean(tc["net"])}
+    return {"mean_net_torque": mean(tc["net_torque"]), "mean_u_diff": mean(tc["net"])}
 
 
 def plant(model_path: Optional[Path] = None) -> MujocoPlant:
-    return MujocoPlant(system(model_path), antagonists=(("flexor", "extensor"),), extra=extra_measures)
+    """mean_stiffness is the paper's index a1 + a2 (Fig 2 text), mean_joint_stiffness ks(a1 + a2)."""
+    return MujocoPlant(system(model_path), antagonists=(("flexor", "extensor"),), stiffness="activation_sum",
+                       extra=extra_measures)
 
 
 def draw(results, path):
@@ -149,8 +150,8 @@ def draw(results, path):
     sys_ = system(results.model_path if results.model_path.is_file() else None)
     cmap = plt.get_cmap("viridis")
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), layout="constrained")
-    keys = (("stiffness", "mean_u_sum", "stiffness a₁ + a₂"),
-            ("cocontraction", "mean_u_min", "co-contraction min(a₁, a₂)"),
+    keys = (("stiffness", "mean_stiffness", "stiffness a₁ + a₂"),
+            ("cocontraction", "mean_cocontraction", "co-contraction min(a₁, a₂)"),
             ("net", "mean_u_diff", "net torque a₁ − a₂"))
     for r in done:
         sol = results.solution(r["alpha"])
@@ -190,7 +191,7 @@ STUDY = Study(
     disturbance_onset=0.0,  # ξ acts over the whole horizon
     backends=("mujoco", "symbolic"),
     warm_start=True,
-    panels=(Panel("mean_stiffness", "mean stiffness ks(a₁+a₂) (N·m/rad)"),
+    panels=(Panel("mean_stiffness", "mean stiffness a₁ + a₂"),
             Panel("mean_cocontraction", "mean co-contraction min(a₁, a₂)"),
             Panel("mean_net_torque", "mean net muscle torque (N·m)")),
     figures={"timecourses": draw},
