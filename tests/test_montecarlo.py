@@ -25,18 +25,23 @@ def constant_command(u, T=wrist.T, N=wrist.N):
                     solve_time_s=0.0, backend="test", state_names=[], control_names=[])
 
 
-def check_moments(sol, mc, n_sd_tol):
+def check_moments(sol, mc):
+    """θ(T) replayed against predicted, to four standard errors of the sample: the mean within
+    4 sd/√n plus 1e-3 rad, twice the grid's bias on it (5.1e-4 rad: the noise-free replay at α = 1
+    against the collocated mean); the sd within 4·√(1/(2(n − 1))) relative (measured: within 0.8 %
+    at α = 0.5, n = 1000, and 3.4 % at n = 2000 over the five α; issue 2's bar is 10 %)."""
     theta = mc.final[:, 0]
     pred_mean, pred_sd = sol.m[-1, 0], np.sqrt(sol.P[-1, 0, 0])
-    assert abs(theta.mean() - pred_mean) <= 0.01
-    assert abs(theta.std(ddof=1) / pred_sd - 1) <= n_sd_tol
+    n = len(theta)
+    assert abs(theta.mean() - pred_mean) <= 4 * pred_sd / np.sqrt(n) + 1e-3
+    assert abs(theta.std(ddof=1) / pred_sd - 1) <= 4 * np.sqrt(1 / (2 * (n - 1)))
 
 
 def test_predicted_moments_match_monte_carlo(system):
     """Issue 2's bar on a fast configuration: α = 0.5, 1000 trials."""
     sol = solve(wrist.problem(0.5, "symbolic"))
     mc = replay_mujoco(system, wrist.NOISE, sol, Bernoulli(0.5), wrist.M0, wrist.P0, 1000, seed=1)
-    check_moments(sol, mc, 0.10)
+    check_moments(sol, mc)
 
 
 @pytest.mark.slow
@@ -44,7 +49,7 @@ def test_predicted_moments_match_monte_carlo(system):
 def test_predicted_moments_match_monte_carlo_2000_trials(system, alpha):
     sol = solve(wrist.problem(alpha, "mujoco"))
     mc = replay_mujoco(system, wrist.NOISE, sol, Bernoulli(alpha), wrist.M0, wrist.P0, 2000, seed=0)
-    check_moments(sol, mc, 0.10)
+    check_moments(sol, mc)
 
 
 def test_deterministic_replay_lands_where_the_nlp_predicts(system):

@@ -37,9 +37,9 @@ def test_stiffness_is_ks_times_mean_activation(impedance):
     sol = solve(wrist.problem(0.25, "symbolic"))
     expected = np.trapezoid(wrist.KS * (sol.m[:, 2] + sol.m[:, 3]), sol.t) / wrist.T
     assert metrics.time_mean(sol.t, metrics.joint_stiffness(wrist.system(), sol)) == pytest.approx(expected, rel=1e-7)
-    # and the MuJoCo path agrees: its L-BFGS stops at tol 1e-6, and the optimum is flat along
-    # co-contraction (a 2e-6 cost difference moves the stiffness by ~0.1 %)
-    assert impedance[0.25][0] == pytest.approx(expected, rel=5e-3)
+    # and the MuJoCo path agrees: measured 5.6e-6 relative (its optimum is within 6e-9 in cost,
+    # and the optimum is flat along co-contraction)
+    assert impedance[0.25][0] == pytest.approx(expected, rel=3e-5)
 
 
 def test_disturbance_is_zero_before_its_onset_and_eq24_after():
