@@ -50,8 +50,7 @@
   Why not MuJoCo's muscle activation (time constants (0.01, 0.04) s, scaled by 0.5 + 1.5 act):
   at the low activations of this reach its rise time is 5 ms, too stiff for a collocation step
   that the NLP can afford (the open-loop replay missed the target by 18 mm at h = 25 ms, where
-  Eq. 27's 40 ms is resolved), and MuJoCo clamps a muscle's ctrl to [0, 1] inside its dynamics, so
-  the control noise of Eq. 29 could not be replayed. Paper 001 lumps a 150 ms excitation delay
+  Eq. 27's 40 ms is resolved; mjmodels/tendon_arm.xml is an arm with MuJoCo's activation). Paper 001 lumps a 150 ms excitation delay
   into its activation; that is not a muscle property and is left to the controller. Length ranges are computed by the compiler (<lengthrange>,
   mode "muscle") over the joint ranges below.
 

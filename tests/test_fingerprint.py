@@ -190,3 +190,19 @@ def test_the_summary_records_the_resolved_model_and_render_warns_when_it_changed
     assert resolve_model(results) == wrist_xml.resolve()
     err = capsys.readouterr().err
     assert "warning" in err and recorded in err and file_sha256(wrist_xml) in err
+
+
+def test_cold_solves_hold_the_covariance_the_study_names_and_warm_ones_hold_it_directly(tmp_path, monkeypatch):
+    """Study.cold_covariance reaches the solver on the α solved from the guess only; the α
+    warm-started from it hold P directly (the tendon arm's setting), and the choice is an input."""
+    calls = []
+
+    def recording(problem, **kwargs):
+        calls.append((kwargs.get("warm_start") is None, kwargs.get("covariance", "direct")))
+        return solver.solve(problem, **kwargs)
+
+    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", recording)
+    study = replace(TOY, alphas=(0.2, 0.4), warm_start=True, cold_covariance="cholesky")
+    records = sweep.run(study, tmp_path, progress=lambda msg: None)
+    assert calls == [(True, "cholesky"), (False, "direct")]
+    assert all(r["converged"] for r in records) and records[0]["inputs"]["cold_covariance"] == "cholesky"

@@ -98,6 +98,9 @@ class Study:
     # a solve that is not warm-started first solves on this many intervals and starts from that
     # (solver.solve's `coarse_nodes`); None: straight from `guess`
     coarse_nodes: Optional[int] = None
+    # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
+    # "direct" or "cholesky"; a warm-started solve always holds P directly
+    cold_covariance: str = "direct"
 
 
 def versions():
@@ -174,6 +177,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
               "seed": seed, "max_iter": max_iter, "warm_start": warm_start, "alphas": alphas,
               "outcome": vars(study.outcome), "noise": vars(noise), "disturbance_onset_s": study.disturbance_onset,
               "solver_options": dict(study.solver_options), "hessian": hessian, "coarse_nodes": study.coarse_nodes,
+              "cold_covariance": study.cold_covariance,
               "problem_sha256": problem_fingerprint(first), "plant_sha256": plant_fingerprint(plant, first.t)}
     fingerprint = {k: v for k, v in inputs.items() if k != "alphas"}
     records, previous = [], None
@@ -202,7 +206,9 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
                                             guess=study.guess(problem) if study.guess and warm is None else None,
                                             info={"study": study.name, "alpha": alpha},
                                             hessian=hessian, ipopt=dict(study.solver_options),
-                                            coarse_nodes=study.coarse_nodes)
+                                            coarse_nodes=study.coarse_nodes,
+                                            **({"covariance": study.cold_covariance}
+                                               if transcription == "usooc" and warm is None else {}))
         files = {"solution": f"{tag}.solution.npz"}
         sol.save(out / files["solution"])
         mc, alpha_seed = None, _alpha_seed(seed, alpha)

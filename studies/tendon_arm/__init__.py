@@ -90,6 +90,9 @@ STUDY = Study(
     backends=("mujoco",),
     warm_start=True,  # each α from its neighbour's optimum; the first from the coarse optimum: README
     coarse_nodes=COARSE_N,
+    # a cold solve holds P by its Cholesky factor: held directly, P turned indefinite and the cost
+    # negative after 400-500 iterations at α = 0 (README, "Start of the solver")
+    cold_covariance="cholesky",
     # the arm study's barrier settings (monotone from μ = 0.01, μ ← μ^1.2), and a tolerance of 1e-6,
     # the floor of the dual infeasibility that the finite differences reach here: README, "Start of the solver"
     solver_options={"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2, "tol": 1e-6},
