@@ -34,10 +34,12 @@ PAIRS = (("shoulder_flexor", "shoulder_extensor"), ("elbow_flexor", "elbow_exten
 NOISE = MotorNoise(act_additive=2e-4, ctrl_multiplicative=2e-2)
 ACT0 = 1e-4              # initial activations, as the paper's m0 for the wrist (Methods, after Eq. 29)
 P0_SCALE = 1e-6          # P0 = 1e-6·I: a small initial covariance (sd 1 mrad, 1 mrad/s, 0.001 activation)
-# Cost weights (ours; the paper gives none for this task, README): effort Σu² with R = I; hand
-# acceleration (m/s²)² with 1e-3; endpoint variance of the hand position (m²) with 1e3.
-W_ACCELERATION = 1e-3
-W_ENDPOINT = 1e3
+# Cost weights (ours; the paper gives none for this task; README, "Cost weights"): effort Σu² with
+# R = I; endpoint variance of the hand position (m²) with W_ENDPOINT, the weight at which it equals
+# the effort at α = 0; hand acceleration (m/s²)² with W_ACCELERATION, the smallest power of ten at
+# which the mean hand path goes no more than 5 mm backwards at any α (Fig 3A's forward reach).
+W_ACCELERATION = 1e-2
+W_ENDPOINT = 5.6
 # 31 values (issue 3: the Chebyshev extrema of order 30), each solved from `guess` (README)
 ALPHAS = chebyshev_extrema(30)
 
