@@ -78,13 +78,14 @@ def hand_kinematics(system: MjSystem, qpos):
 
 
 def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = None, nodes: int = N,
-            noise_free: bool = False) -> Problem:
+            noise_free: bool = False, w_acceleration: float = W_ACCELERATION, w_endpoint: float = W_ENDPOINT) -> Problem:
     """Problem 1 for the reach at disturbance probability α.
 
     J = E[w_e ‖J_h (q(T) − q_T)‖² + ∫ uᵀu + w_a ‖p̈_hand‖² dt] with E[q(T)] = q_T, E[q̇(T)] = 0:
     with the mean pinned to the target, the terminal term is the endpoint variance tr(J_h P_qq J_hᵀ)
     of the hand (m²) to first order, J_h the hand Jacobian at the target.
     noise_free: no motor noise and x0 = m0 exactly (P0 = 0), for the exact-ensemble comparison.
+    w_acceleration, w_endpoint: the weights w_a of ∫‖p̈‖² dt ((m/s²)²·s) and w_e of the endpoint variance (m²).
     """
     if backend != "mujoco":
         raise ValueError(f"the arm study runs on the MuJoCo backend only (its muscles are MuJoCo's), not {backend!r}")
@@ -94,9 +95,9 @@ def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = 
     q0, qT = keyframe(sys_, "reach_start"), keyframe(sys_, "reach_end")
     _, (J,) = hand_kinematics(sys_, qT)
     Qf = np.zeros((nx, nx))
-    Qf[:nq, :nq] = W_ENDPOINT * J.T @ J
+    Qf[:nq, :nq] = w_endpoint * J.T @ J
     r = np.concatenate([qT, np.zeros(nx - nq)])
-    cost = QuadraticCost(R=np.eye(sys_.nu), Qf=Qf, r=r, Wy=W_ACCELERATION * np.eye(sys_.ny))
+    cost = QuadraticCost(R=np.eye(sys_.nu), Qf=Qf, r=r, Wy=w_acceleration * np.eye(sys_.ny))
     m0 = np.concatenate([q0, np.zeros(sys_.nv), np.full(sys_.na, ACT0)])
     P0 = np.zeros((nx, nx)) if noise_free else P0_SCALE * np.eye(nx)
     terminal = {i: float(qT[i]) for i in range(nq)} | {nq + i: 0.0 for i in range(sys_.nv)}
