@@ -237,7 +237,12 @@ class MjSystem:
         return qfrc
 
     def _apply_fields(self, b: mjbatch.Batch, rows, xi):
-        """xfrc_applied of the SiteVelocityField components at the sims' current (qpos, qvel)."""
+        """xfrc_applied of the SiteVelocityField components at the sims' current (qpos, qvel).
+
+        This costs a velocity-stage pass per row before the forward pass. MuJoCo's hook for it
+        (mjcb_passive, applying the force inside the one pass) is refused by `mujoco.batch` when it
+        is a Python function ("a batch accepts only C callbacks", MuJoCo 4.0.1), and no actuator
+        gives a force along one axis from the velocity along another, so the pass stays."""
         ids = np.arange(rows)
         b.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_VEL)  # site velocities (sensors) and positions
         xfrc = b.bind("xfrc_applied")[:rows]
