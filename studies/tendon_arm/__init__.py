@@ -20,8 +20,7 @@ from usooc_mj.mjsystem import JointTorque, MjSystem, SiteOutput
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
-from usooc_mj.studies.arm import (ACT0, HAND, NOISE, P0_SCALE, W_ACCELERATION, W_ENDPOINT, guess,
-                                  hand_kinematics, keyframe, replay_check)
+from usooc_mj.studies.arm import ACT0, HAND, NOISE, P0_SCALE, guess, hand_kinematics, keyframe, replay_check
 from usooc_mj.sweep import Outcome, Study
 
 T = 0.6                  # s: 20 cm at the arm study's mean speed (25 cm in 0.75 s, Fig 3-4 text)
@@ -32,6 +31,10 @@ ALPHAS = (0.0, 0.25, 0.5, 0.75, 1.0)
 # N·m on the elbow, negative = extending, when ξ = 1 (ours: the arm study's field 1.5·ξ·ẏ, about
 # 1 N at the hand, and an elbow torque of 0.05 N·m did not converge; README, "Disturbance")
 ELBOW_TORQUE = -0.02
+# Cost weights: the arm study's until issue 11, with which this study was designed and measured
+# (hand acceleration (m/s²)² 1e-3, endpoint variance m² 1e3; README). Not the arm's Fig 4 choice.
+W_ACCELERATION = 1e-3
+W_ENDPOINT = 1e3
 
 
 def _elbow_torque(t):
