@@ -241,18 +241,20 @@ def draw_paths(results, path, alphas=(0.0, 0.2, 0.5)):
     done = [r for r in results.records if r["converged"]]
     sys_ = system(results.model_path if results.model_path.is_file() else None)
     picked = list(dict.fromkeys(min(done, key=lambda r: abs(r["alpha"] - a))["alpha"] for a in alphas))
-    fig, ax = plt.subplots(figsize=(5, 6), layout="constrained")
+    fig, ax = plt.subplots(figsize=(6, 6.5), layout="constrained")
     for alpha in picked:
         p, back, lateral = hand_path(sys_, results.solution(alpha))
         ax.plot(1e2 * p[:, 0], 1e2 * p[:, 1], "-", label=f"α = {alpha:.3f}: back {back:.1f} mm, lateral {lateral:.1f} mm")
     ax.plot(1e2 * p[[0, -1], 0], 1e2 * p[[0, -1], 1], "ko")
+    reach = 1e2 * abs(p[-1, 1] - p[0, 1])
+    ax.set_xlim(1e2 * p[0, 0] - 0.4 * reach, 1e2 * p[0, 0] + 0.4 * reach)
     ax.set_aspect("equal")
     ax.set_xlabel("x, lateral (cm; the field pushes to +x)")
     ax.set_ylabel("y, forward (cm)")
     ax.set_title("A  mean hand paths", loc="left", fontweight="bold")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.savefig(path, dpi=110)
+    ax.legend(fontsize=7, loc="lower left")
+    fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
