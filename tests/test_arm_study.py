@@ -97,14 +97,20 @@ def test_activations_stand_for_the_normalised_torques(reduced):
         assert r["mean_stiffness_from_torques"] == pytest.approx(r["mean_stiffness"], rel=0.05), r["alpha"]
 
 
-def test_monte_carlo_spread_of_the_hand_matches_the_prediction(reduced):
-    """300 trials: the sampled sd of the hand at T against √(J P Jᵀ), both axes, and the mean hand
-    lands within a few mm of the prediction (the grid's discretisation error, see the README)."""
-    for r in reduced[1]:
-        mc = r["montecarlo"]
-        for pred, sampled in zip(mc["hand_T_sd_predicted_mm"], mc["hand_T_sd_mm"]):
-            assert sampled == pytest.approx(pred, rel=0.25), r["alpha"]
-        assert mc["hand_T_error_mm"] < 15, r["alpha"]
+@pytest.mark.parametrize("alpha", [0.0, pytest.param(0.2, marks=pytest.mark.xfail(strict=True, reason=(
+    "measured not to hold at the issue-11 weights: the forward hand sd at T is 29 % below the "
+    "prediction (N = 15; 21 % at N = 75), where the endpoint spread is large and the field's ξ·δẏ "
+    "term, which the first-order moments drop, matters (studies/arm/README.md, Results)")))])
+def test_monte_carlo_spread_of_the_hand_matches_the_prediction(reduced, alpha):
+    """300 trials: the sampled sd of the hand at T against √(J P Jᵀ), both axes, within four
+    standard errors of a sample sd (4·√(1/(2·299)) = 16 %; measured at α = 0: 3 % and 0 % at
+    N = 75), and the mean hand within 5 mm of the prediction (the grid's discretisation error;
+    measured 1.1 mm at α = 0, N = 75)."""
+    r = by_alpha(reduced[1])[alpha]
+    mc = r["montecarlo"]
+    for pred, sampled in zip(mc["hand_T_sd_predicted_mm"], mc["hand_T_sd_mm"]):
+        assert sampled == pytest.approx(pred, rel=4 * np.sqrt(1 / (2 * (mc["n"] - 1))))
+    assert mc["hand_T_error_mm"] < 5
 
 
 def test_reduced_sweep_writes_the_study_outputs(reduced):
