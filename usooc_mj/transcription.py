@@ -185,7 +185,7 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
     (`Transcription`)."""
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
-    nx, nu, nw = dyn.nx, dyn.nu, dyn.nw
+    nx, nu = dyn.nx, dyn.nu
     N, h, t = problem.N, problem.T / problem.N, problem.t
     K = N + 1
     mu, Sigma = problem.xi.mean, np.asarray(problem.xi.cov, float)

@@ -77,20 +77,18 @@ def hand_kinematics(system: MjSystem, qpos):
     return p, J
 
 
-def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = None, nodes: int = N,
-            noise_free: bool = False, w_acceleration: float = W_ACCELERATION, w_endpoint: float = W_ENDPOINT) -> Problem:
-    """Problem 1 for the reach at disturbance probability α.
+def reach_problem(sys_: MjSystem, alpha: float, T: float, nodes: int, noise: MotorNoise, noise_free: bool,
+                  w_acceleration: float, w_endpoint: float) -> Problem:
+    """Problem 1 for a reach of `sys_` from its keyframe "reach_start" to "reach_end" in T s on
+    `nodes` intervals, at disturbance probability α:
 
     J = E[w_e ‖J_h (q(T) − q_T)‖² + ∫ uᵀu + w_a ‖p̈_hand‖² dt] with E[q(T)] = q_T, E[q̇(T)] = 0:
     with the mean pinned to the target, the terminal term is the endpoint variance tr(J_h P_qq J_hᵀ)
-    of the hand (m²) to first order, J_h the hand Jacobian at the target.
-    noise_free: no motor noise and x0 = m0 exactly (P0 = 0), for the exact-ensemble comparison.
-    w_acceleration, w_endpoint: the weights w_a of ∫‖p̈‖² dt ((m/s²)²·s) and w_e of the endpoint variance (m²).
+    of the hand (m²) to first order, J_h the hand Jacobian at the target; w_a weighs ∫‖p̈‖² dt
+    ((m/s²)²·s), the outputs of `sys_`. noise_free: x0 = m0 exactly (P0 = 0) and `noise` should
+    be MotorNoise(), for the exact-ensemble comparison.
     """
-    if backend != "mujoco":
-        raise ValueError(f"the arm study runs on the MuJoCo backend only (its muscles are MuJoCo's), not {backend!r}")
-    sys_ = system(model_path)
-    dyn = FiniteDifferenceDynamics(sys_, MotorNoise() if noise_free else NOISE)
+    dyn = FiniteDifferenceDynamics(sys_, noise)
     nq, nx = sys_.nq, sys_.nx
     q0, qT = keyframe(sys_, "reach_start"), keyframe(sys_, "reach_end")
     _, (J,) = hand_kinematics(sys_, qT)
@@ -103,6 +101,19 @@ def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = 
     terminal = {i: float(qT[i]) for i in range(nq)} | {nq + i: 0.0 for i in range(sys_.nv)}
     return Problem(dynamics=dyn, xi=Bernoulli(alpha), m0=m0, P0=P0, T=T, N=nodes, cost=cost,
                    terminal_mean=terminal)
+
+
+def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = None, nodes: int = N,
+            noise_free: bool = False, w_acceleration: float = W_ACCELERATION, w_endpoint: float = W_ENDPOINT) -> Problem:
+    """Problem 1 for the arm's reach at disturbance probability α (`reach_problem`, T = 0.75 s).
+
+    noise_free: no motor noise and x0 = m0 exactly (P0 = 0), for the exact-ensemble comparison.
+    w_acceleration, w_endpoint: the cost weights w_a, w_e (the study's by default).
+    """
+    if backend != "mujoco":
+        raise ValueError(f"the arm study runs on the MuJoCo backend only (its muscles are MuJoCo's), not {backend!r}")
+    return reach_problem(system(model_path), alpha, T, nodes, MotorNoise() if noise_free else NOISE, noise_free,
+                         w_acceleration, w_endpoint)
 
 
 def guess(problem: Problem):

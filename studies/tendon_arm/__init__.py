@@ -15,12 +15,11 @@ from typing import Optional
 import numpy as np
 
 from usooc_mj import mjmodels
-from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.mjsystem import JointTorque, MjSystem, SiteOutput
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
-from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
-from usooc_mj.studies.arm import ACT0, HAND, NOISE, P0_SCALE, guess, hand_kinematics, keyframe, replay_check
+from usooc_mj.problem import Problem
+from usooc_mj.studies.arm import HAND, NOISE, guess, keyframe, reach_problem, replay_check
 from usooc_mj.sweep import Outcome, Study
 
 T = 0.6                  # s: 20 cm at the arm study's mean speed (25 cm in 0.75 s, Fig 3-4 text)
@@ -59,20 +58,8 @@ def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = 
     """
     if backend != "mujoco":
         raise ValueError(f"the tendon arm study runs on the MuJoCo backend only, not {backend!r}")
-    sys_ = system(model_path)
-    dyn = FiniteDifferenceDynamics(sys_, MotorNoise() if noise_free else noise)
-    nq, nx = sys_.nq, sys_.nx
-    q0, qT = keyframe(sys_, "reach_start"), keyframe(sys_, "reach_end")
-    _, (J,) = hand_kinematics(sys_, qT)
-    Qf = np.zeros((nx, nx))
-    Qf[:nq, :nq] = W_ENDPOINT * J.T @ J
-    r = np.concatenate([qT, np.zeros(nx - nq)])
-    cost = QuadraticCost(R=np.eye(sys_.nu), Qf=Qf, r=r, Wy=W_ACCELERATION * np.eye(sys_.ny))
-    m0 = np.concatenate([q0, np.zeros(sys_.nv), np.full(sys_.na, ACT0)])
-    P0 = np.zeros((nx, nx)) if noise_free else P0_SCALE * np.eye(nx)
-    terminal = {i: float(qT[i]) for i in range(nq)} | {nq + i: 0.0 for i in range(sys_.nv)}
-    return Problem(dynamics=dyn, xi=Bernoulli(alpha), m0=m0, P0=P0, T=T, N=nodes, cost=cost,
-                   terminal_mean=terminal)
+    return reach_problem(system(model_path), alpha, T, nodes, MotorNoise() if noise_free else noise, noise_free,
+                         W_ACCELERATION, W_ENDPOINT)
 
 
 def plant(model_path: Optional[Path] = None) -> MujocoPlant:
