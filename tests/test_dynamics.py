@@ -32,8 +32,8 @@ def rel_err(a, b):
 def test_drift_and_derivatives_match_the_equations(backends, rng):
     mj, sym = backends
     t, x, u, xi = random_points(rng, N_POINTS)
-    f_mj, A_mj, B_mj, C_mj, G_mj, _, _ = mj.derivatives(t, x, u, xi)
-    f_s, A_s, B_s, C_s, G_s, _, _ = sym.derivatives(t, x, u, xi)
+    f_mj, A_mj, B_mj, C_mj, G_mj = mj.derivatives(t, x, u, xi)[:5]
+    f_s, A_s, B_s, C_s, G_s = sym.derivatives(t, x, u, xi)[:5]
     for k in range(N_POINTS):  # per point, relative to that point's scale
         assert rel_err(f_mj[k], f_s[k]) <= 1e-9
         assert rel_err(A_mj[k], A_s[k]) <= 1e-5

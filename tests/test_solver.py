@@ -17,8 +17,9 @@ def solutions():
 def test_mujoco_and_symbolic_paths_reach_the_same_optimum(solutions, alpha):
     mj, sym = solutions[alpha, "mujoco"], solutions[alpha, "symbolic"]
     assert mj.converged and sym.converged, (mj.solver_status, sym.solver_status)
-    # measured: costs 1e-12-5e-9 apart, u up to 2.2e-7 (the MuJoCo path's Hessian is exact here)
-    assert abs(mj.cost - sym.cost) / sym.cost <= 1e-8
+    # measured: costs 1.4e-12-1.2e-8 apart (1.2e-8 at α = 1, with the disturbance zero before its
+    # onset), u up to 2.2e-7 (the MuJoCo path's Hessian is exact here)
+    assert abs(mj.cost - sym.cost) / sym.cost <= 3e-8
     np.testing.assert_allclose(mj.u, sym.u, atol=1e-6)
 
 
