@@ -134,9 +134,12 @@ def full_sweep(tmp_path_factory):
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "measured not to hold at the issue-11 weights: α = 0.9755 does not converge, and the mean hand "
+    "lands up to 14 mm from the prediction (studies/arm/README.md, Results)"))
 def test_full_sweep_converges_and_lands_where_predicted(full_sweep):
-    """Every α converges; the replayed mean hand lands within 5 mm of the predicted one (measured:
-    at most 4.67 mm at N = 75, README)."""
+    """Every α converges; the replayed mean hand lands within 5 mm of the predicted one (measured
+    at the former weights: at most 4.67 mm at N = 75)."""
     for r in full_sweep:
         assert r["converged"], (r["alpha"], r["solver_status"])
         assert r["montecarlo"]["n"] >= 1000
@@ -152,6 +155,9 @@ def test_full_sweep_impedance_at_alpha_02_exceeds_that_at_0(full_sweep, key):
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "measured not to hold at the issue-11 weights: both rise on both branches, but a line in "
+    "α(1 − α) fits the interior better than the log (R² 0.98 vs 0.79, 0.95 vs 0.81; README, Results)"))
 @pytest.mark.parametrize("key", ["mean_stiffness", "mean_cocontraction"])
 def test_full_sweep_impedance_is_increasing_and_concave_in_the_variance(full_sweep, key):
     """Fig 4C, for the paper's stiffness index (mean a_f + a_e of the pairs) and co-contraction.
