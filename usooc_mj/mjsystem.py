@@ -53,11 +53,12 @@ class SiteVelocityField:
 
 @dataclass(frozen=True)
 class SiteOutput:
-    """An output y(x, u) for the cost: a site's world position or linear acceleration (MuJoCo's
-    framepos / framelinacc, the latter including −g) along the given world axes."""
+    """An output y(x, u) for costs, constraints and feedback: a site's world position, linear velocity
+    or linear acceleration (MuJoCo's framepos / framelinvel / framelinacc, the last including −g)
+    along the given world axes."""
 
     site: str
-    quantity: str  # "position" or "acceleration"
+    quantity: str  # "position", "velocity" or "acceleration"
     axes: Sequence[int] = (0, 1, 2)
 
 
@@ -122,7 +123,8 @@ class MjSystem:
             spec = mujoco.MjSpec.from_file(str(self.model_path))
         except ValueError as err:
             raise ModelError(f"MuJoCo could not read {self.model_path}: {err}") from err
-        kinds = {"position": mujoco.mjtSensor.mjSENS_FRAMEPOS, "acceleration": mujoco.mjtSensor.mjSENS_FRAMELINACC}
+        kinds = {"position": mujoco.mjtSensor.mjSENS_FRAMEPOS, "velocity": mujoco.mjtSensor.mjSENS_FRAMELINVEL,
+                 "acceleration": mujoco.mjtSensor.mjSENS_FRAMELINACC}
         sites = {s.name for s in spec.sites}
         wanted = [(f"usooc_field{i}", mujoco.mjtSensor.mjSENS_FRAMELINVEL, d.site)
                   for i, d in enumerate(self.disturbances) if isinstance(d, SiteVelocityField)]
@@ -172,6 +174,12 @@ class MjSystem:
             raise ModelError(f"{self.model_path.name} has plugin or history state, outside x = (qpos, qvel, act)")
         if np.any(m.actuator_actnum > 1):
             raise ModelError("actuators with more than one activation variable are not supported")
+
+    @property
+    def output_columns(self):
+        """The columns of sensordata that hold the outputs y, in their order (ny,)."""
+        return np.concatenate([adr + np.asarray(axes, int) for adr, axes in self._output_adr]) \
+            if self.ny else np.zeros(0, int)
 
     def smooth_state_range(self):
         """(lo, hi), each (nx,): the box of states in which MuJoCo's drift is smooth.

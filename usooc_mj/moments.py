@@ -100,6 +100,31 @@ def covariance_defect(P0, D0, A0, C0, G0, P1, D1, A1, C1, G1, Sigma, h):
     return residual[:n, :n], residual[:n, n:]
 
 
+def joint_variance(Cx, Cxi, P, D, Sigma):
+    """The covariance of q ≈ q̄ + Cx (x − m) + Cξ (ξ − μ) over (x, ξ): [Cx Cξ] S [Cx Cξ]ᵀ, S the
+    augmented covariance [[P, D], [Dᵀ, Σ]]."""
+    return Cx @ P @ Cx.T + Cx @ D @ Cxi.T + Cxi @ D.T @ Cx.T + Cxi @ Sigma @ Cxi.T
+
+
+def closed_loop(A, B, C, G, S, Es, K, Ls):
+    """(Ā, C̄, Ḡ): the linearisation of x' = f(x, u_ff + K (s(x) − s(m) + w_s), ξ) + G ẇ about the mean,
+    with s ≈ s(m) + S (x − m) + Es (ξ − μ) and w_s white noise of intensity Σ_s = Ls Lsᵀ
+    (Van Wouwe et al. 2022, S1 text Eq. 3 and 7-9, with ξ kept beside the noise):
+
+        Ā = A + B K S,   C̄ = C + B K Es,   Ḡ = [G, B K Ls].
+
+    Eq. 3 with these in place of A, C, G propagates the closed loop's P and D."""
+    BK = B @ K
+    return A + BK @ S, C + BK @ Es, ca.horzcat(G, BK @ Ls)
+
+
+def feedback_effort(R, K, Vs, Sigma_s):
+    """tr(R K (Vs + Σ_s) Kᵀ): the expected effort of the feedback part K (s − s(m) + w_s) of the
+    command, Vs the sensed signals' covariance (S1 text Eq. 27 and 37, with a weight R). Σ_s enters
+    as a covariance, as in Eq. 27; a white noise's own variance is unbounded."""
+    return ca.trace(R @ K @ (Vs + Sigma_s) @ K.T)
+
+
 def expected_quadratic(m, P, W, r):
     """E[(x − r)ᵀ W (x − r)] for x with mean m and covariance P: (m − r)ᵀ W (m − r) + tr(W P) (Eq. 7)."""
     e = m - r

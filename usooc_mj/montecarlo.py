@@ -29,6 +29,13 @@ draw as before. A muscle with actearly (its force uses the next activation, so i
 the acceleration too) has no activation-only column and is refused under control noise.
 
 With integrator="Euler" (as in mjmodels/wrist.xml) this is the Euler–Maruyama scheme itself.
+
+A plan with feedback (`Solution.K`, `feedback.Feedback`) is replayed under its control law at every
+step: u = u_ff(t) + K(t) (s(x) − s(m(t))) + K(t) L_s ΔW_s/dt, K and m linear between nodes, s read
+from each trial's own state (and, for sensed outputs, from a forward pass at that state), and the
+sensory noise an Euler–Maruyama increment of intensity Σ_s = L_s L_sᵀ that takes the control noise's
+path (through the ctrl, or a muscle's activation). Signal-dependent motor noise keeps its gain at the
+feedforward command u_ff(t), where the linearised G is evaluated.
 """
 
 import copy
@@ -41,8 +48,9 @@ import numpy as np
 
 from .errors import ModelError, SimulationError
 from .mjsystem import MjSystem
+from .moments import lower_factor
 from .noise import MotorNoise
-from .solution import Solution
+from .solution import Solution, resample
 
 
 @dataclass
@@ -111,18 +119,18 @@ def check_replayable(system: MjSystem, noise: MotorNoise, t):
 
 def _activation_slopes(system: MjSystem, probe, b, n, u, muscles, act_cols, eps=1e-5):
     """∂ȧ_j/∂u_j (n, len(muscles)) in 1/s for each trial of batch b at its current (qpos, qvel, act),
-    by centred differences of MuJoCo's act_dot in the ctrl around the mean command u (nu,).
+    by centred differences of MuJoCo's act_dot in the ctrl around each trial's command u (n, nu).
 
     probe: a batch of ≥ 2n sims of the same model. The step is eps·max(1, |u_j|) and its centre is
     shifted inside ctrlrange, as in dynamics.mujoco_fd, so that no evaluation crosses a bound where
     MuJoCo clamps. Every muscle is perturbed at once: ȧ_j depends on ctrl only through u_j.
     """
-    h = eps * np.maximum(1.0, np.abs(u[muscles]))
-    c = np.clip(u[muscles], system.ctrl_lo[muscles] + h, system.ctrl_hi[muscles] - h)
+    h = eps * np.maximum(1.0, np.abs(u[:, muscles]))
+    c = np.clip(u[:, muscles], system.ctrl_lo[muscles] + h, system.ctrl_hi[muscles] - h)
     rows = np.arange(2 * n)
     for name in ("qpos", "qvel", "act"):
         probe.bind(name)[:2 * n] = np.tile(b.bind(name), (2, 1))
-    ctrl = np.tile(u, (2 * n, 1))
+    ctrl = np.tile(u, (2, 1))
     ctrl[:n, muscles], ctrl[n:, muscles] = c + h, c - h
     probe.bind("ctrl")[:2 * n] = ctrl
     probe.forward(ids=rows)
@@ -154,9 +162,36 @@ def _check_finite(states_k, t, n):
         raise SimulationError(f"NaN/Inf in {len(bad)} of {n} trials at t = {t:.4g} s (first: trial {bad[0]})")
 
 
+def _sensory_factor(feedback, solution):
+    """L_s (ns, ns) with L_s L_sᵀ = Σ_s, or None for an open-loop plan. Raises ValueError when the
+    plan's gains and the feedback do not match."""
+    if solution.K is None and feedback is None:
+        return None
+    if solution.K is None or feedback is None or solution.K.shape[2] != feedback.ns:
+        raise ValueError("the plan's feedback gains and the problem's Feedback do not match: "
+                         f"gains {None if solution.K is None else solution.K.shape}, "
+                         f"{None if feedback is None else feedback.ns} sensed signals")
+    return lower_factor(feedback.Sigma_s)
+
+
+def _feedback_part(solution, feedback, Ls, ti, x, y, rng, dt):
+    """(K(t) (s(x) − s(m(t))), K(t) L_s ΔW_s) for each trial, both (n, nu): the feedback command and
+    the sensory noise's increment over the step. x (n, nx): the trials' states; y: None, or for
+    sensed outputs (the trials' outputs (n, ny), the outputs on the mean path at t (ny,))."""
+    K = solution.gains(ti)[0]
+    m = solution.mean(ti)[0]
+    s = x[:, list(feedback.states)] - m[list(feedback.states)]
+    if feedback.outputs:
+        s = np.concatenate([s, y[0][:, list(feedback.outputs)] - y[1][list(feedback.outputs)]], axis=1)
+    dWs = rng.standard_normal((len(x), feedback.ns)) * np.sqrt(dt)
+    return s @ K.T, (dWs @ Ls.T) @ K.T
+
+
 def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_dist, m0, P0, n: int,
-                  seed: int) -> MonteCarlo:
-    """Simulate n trials of solution.u(t) on `system` and return their statistics on the grid.
+                  seed: int, feedback=None) -> MonteCarlo:
+    """Simulate n trials of the plan on `system` and return their statistics on the grid: the
+    open-loop command solution.u(t), or with `feedback` (the problem's Feedback; the plan holds its
+    gains) the control law of the module docstring.
 
     x0 ~ N(m0, P0), ξ ~ xi_dist (one draw per trial), noise as in the module docstring; all from
     numpy.random.default_rng(seed). Raises SimulationError if a trial goes non-finite or MuJoCo
@@ -165,6 +200,7 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
     if n < 2:
         raise ValueError(f"a Monte Carlo replay needs at least 2 trials, got {n}")
     check_replayable(system, noise, solution.t)
+    Ls = _sensory_factor(feedback, solution)
     m = system.model
     model = copy.deepcopy(m)
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CLAMPCTRL)
@@ -186,10 +222,14 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
     act_of = system.act_index - nq - nv  # column of each actuator's activation in `act`, or < 0
     with_act = np.flatnonzero(system.act_index >= 0)
     # control noise reaches a muscle through its activation, the other actuators through their ctrl
-    muscles = _muscles(system) if (noise.ctrl_multiplicative or noise.ctrl_additive) else np.zeros(0, int)
+    noisy_ctrl = noise.ctrl_multiplicative or noise.ctrl_additive or Ls is not None
+    muscles = _muscles(system) if noisy_ctrl else np.zeros(0, int)
     through_ctrl = np.ones(system.nu)
     through_ctrl[muscles] = 0.0
     probe = system.batch(2 * n, model=model) if len(muscles) else None
+    # the mean path's outputs, which sensed outputs are measured against
+    y_mean = system.evaluate(t, solution.m, solution.u, np.tile(xi_dist.mean, (len(t), 1)))[1] \
+        if Ls is not None and feedback.outputs else None
 
     states = np.empty((len(t), n, system.nx))
     for i in range(nsteps + 1):
@@ -204,11 +244,21 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
         ti = i * dt
         u = solution.control(ti)[0]
         dW = rng.standard_normal((n, 2 * system.nu)) * np.sqrt(dt)
-        gain = noise.control_gains(u)  # σm·u + σc per actuator
-        ctrl = u + through_ctrl * gain * dW[:, 1::2] / dt
+        increment = noise.control_gains(u) * dW[:, 1::2]  # (σm·u + σc)·ΔW per actuator
+        command = np.tile(u, (n, 1))
+        if Ls is not None:
+            x = np.concatenate([b.bind("qpos"), b.bind("qvel"), b.bind("act")], axis=1)
+            y = None
+            if feedback.outputs:  # the sensors at this state, before the step's controls are set
+                b.forward(ids=np.arange(n))
+                y = (b.bind("sensordata")[:, system.output_columns], resample(t, y_mean, [ti])[0])
+            sensed, sensory = _feedback_part(solution, feedback, Ls, ti, x, y, rng, dt)
+            command += sensed
+            increment += sensory
+        ctrl = command + through_ctrl * increment / dt
         if len(muscles):  # G at the state the step starts from (Euler–Maruyama)
-            muscle_noise = (_activation_slopes(system, probe, b, n, u, muscles, act_of[muscles])
-                            * gain[muscles] * dW[:, 2 * muscles + 1])
+            muscle_noise = (_activation_slopes(system, probe, b, n, command, muscles, act_of[muscles])
+                            * increment[:, muscles])
         system.set_controls(b, n, np.full(n, ti), ctrl, xi)
         b.step()
         # MuJoCo resets a simulation whose qacc went NaN/Inf/huge (time back to 0) and only prints a
@@ -225,14 +275,17 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
 
 
 def replay_symbolic(dynamics, solution: Solution, xi_dist, m0, P0, n: int, seed: int,
-                    steps_per_interval: int = 20) -> MonteCarlo:
-    """Simulate n trials of solution.u(t) on a SymbolicDynamics model by Euler–Maruyama.
+                    steps_per_interval: int = 20, feedback=None) -> MonteCarlo:
+    """Simulate n trials of the plan on a SymbolicDynamics model by Euler–Maruyama: solution.u(t),
+    or with `feedback` its control law (module docstring), the sensory noise's increment added to
+    the command's effect as B K L_s ΔW_s.
 
     dt = grid step / steps_per_interval; x0 ~ N(m0, P0), ξ ~ xi_dist, ΔW ~ N(0, dt I), all from
     numpy.random.default_rng(seed). Raises SimulationError on NaN/Inf.
     """
     if n < 2:
         raise ValueError(f"a Monte Carlo replay needs at least 2 trials, got {n}")
+    Ls = _sensory_factor(feedback, solution)
     t = solution.t
     dt = (t[1] - t[0]) / steps_per_interval
     rng = np.random.default_rng(seed)
@@ -247,8 +300,16 @@ def replay_symbolic(dynamics, solution: Solution, xi_dist, m0, P0, n: int, seed:
         if k == len(t) - 1:
             break
         ti = t[0] + i * dt
-        u = solution.control(ti)[0]
-        f, G = step(x.T, np.tile(u[:, None], (1, n)), np.full((1, n), ti), xi.T)
+        u = np.tile(solution.control(ti)[0], (n, 1))
+        if Ls is not None:
+            y = None
+            if feedback.outputs:
+                y_map = dynamics.output_map(n)
+                y_mean = np.array(dynamics.output_map(1)(solution.mean(ti).T, solution.control(ti).T, ti)).ravel()
+                y = (np.array(y_map(x.T, u.T, np.full((1, n), ti))).T, y_mean)
+            sensed, sensory = _feedback_part(solution, feedback, Ls, ti, x, y, rng, dt)
+            u = u + sensed + sensory / dt  # over the step, the noise's increment enters as B K L_s ΔW_s
+        f, G = step(x.T, u.T, np.full((1, n), ti), xi.T)
         f = np.array(f).T
         x = x + f * dt
         if dynamics.nw:

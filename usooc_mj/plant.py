@@ -41,7 +41,7 @@ class MujocoPlant:
 
     def replay(self, solution: Solution, problem: Problem, n: int, seed: int) -> MonteCarlo:
         return replay_mujoco(self.system, problem.dynamics.noise, solution, problem.xi, problem.m0, problem.P0,
-                             n, seed)
+                             n, seed, feedback=problem.feedback)
 
     def metrics(self, solution: Solution) -> Dict[str, float]:
         """Time means over [0, T] at the mean state: mean_joint_stiffness (−∂τ/∂q, N·m/rad) and its
@@ -78,7 +78,8 @@ class SymbolicPlant:
         """Euler–Maruyama replays any grid: nothing to check."""
 
     def replay(self, solution: Solution, problem: Problem, n: int, seed: int) -> MonteCarlo:
-        return replay_symbolic(self.dynamics, solution, problem.xi, problem.m0, problem.P0, n, seed)
+        return replay_symbolic(self.dynamics, solution, problem.xi, problem.m0, problem.P0, n, seed,
+                               feedback=problem.feedback)
 
     def metrics(self, solution: Solution) -> Dict[str, float]:
         return self.measures(solution)

@@ -2,9 +2,11 @@
 boundary conditions and the time grid."""
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
+
+from .feedback import Feedback
 
 
 @dataclass(frozen=True)
@@ -63,7 +65,9 @@ class Problem:
     """Problem 1 of Berret et al. (2024) on a fixed grid of N trapezoidal intervals over [0, T] s.
 
     `terminal_mean` maps state indices to the value their mean must take at T. The dynamics object
-    (a backend from usooc_mj.dynamics) carries f, its derivatives and the noise G.
+    (a backend from usooc_mj.dynamics) carries f, its derivatives and the noise G. `feedback`: the
+    control law u = u_ff + K (s(x) − s(m) + w_s) whose gains are solved for beside u_ff (None: open
+    loop, Problem 1 itself); `constraints`: chance constraints and sd bounds (usooc_mj.feedback).
     """
 
     dynamics: Any
@@ -74,6 +78,8 @@ class Problem:
     N: int
     cost: QuadraticCost
     terminal_mean: Mapping[int, float] = field(default_factory=dict)
+    feedback: Optional[Feedback] = None
+    constraints: Sequence = ()
 
     def __post_init__(self):
         nx = self.dynamics.nx
@@ -83,6 +89,13 @@ class Problem:
             raise ValueError(f"P0 must be {nx}×{nx}, got shape {np.shape(self.P0)}")
         if not (self.T > 0 and int(self.N) == self.N and self.N >= 1):
             raise ValueError(f"need T > 0 and an integer N ≥ 1, got T={self.T!r}, N={self.N!r}")
+        dyn = self.dynamics
+        if self.feedback is not None:
+            if not isinstance(self.feedback, Feedback):
+                raise ValueError(f"Problem.feedback must be a usooc_mj.feedback.Feedback, got {type(self.feedback).__name__}")
+            self.feedback.check(nx, dyn.ny)
+        for c in self.constraints:
+            c.check(nx, dyn.ny, dyn.nu)
 
     @property
     def t(self):

@@ -2,7 +2,8 @@
 
 Saved as one `.npz` (NumPy arrays, loadable without usooc_mj) holding:
 
-    t (K,) s · m (K, nx) · P (K, nx, nx) · D (K, nx, nxi) · u (K, nu)
+    t (K,) s · m (K, nx) · P (K, nx, nx) · D (K, nx, nxi) · u (K, nu) · with feedback, the gains
+    K (K, nu, ns) of u = u + K (s(x) − s(m) + w_s) (usooc_mj.feedback)
     meta: a JSON string with cost, converged, solver_status, iterations, solve_time_s, backend,
           state_names, control_names, any study inputs passed as `info`, and the solver's `stats`.
 """
@@ -10,6 +11,7 @@ Saved as one `.npz` (NumPy arrays, loadable without usooc_mj) holding:
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -39,10 +41,19 @@ class Solution:
     control_names: list
     info: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)  # how the solve went: Hessian mode, time split, oracle calls
+    K: Optional[np.ndarray] = None  # feedback gains (K, nu, ns), None for an open-loop plan
 
     def control(self, t):
         """u(t) (len(t), nu): linear between nodes, as the trapezoidal transcription assumes."""
         return resample(self.t, self.u, np.atleast_1d(t))
+
+    def gains(self, t):
+        """K(t) (len(t), nu, ns), linear between nodes; None for an open-loop plan."""
+        return None if self.K is None else resample(self.t, self.K, np.atleast_1d(t))
+
+    def mean(self, t):
+        """m(t) (len(t), nx), linear between nodes: the reference the feedback senses against."""
+        return resample(self.t, self.m, np.atleast_1d(t))
 
     def resampled(self, t):
         """This solution linearly interpolated onto the grid t (a start for a solve on that grid): m,
@@ -53,7 +64,7 @@ class Solution:
         return Solution(t=t, m=m, P=P, D=D, u=u, cost=float("nan"), converged=False,
                         solver_status="resampled", iterations=0, solve_time_s=0.0, backend=self.backend,
                         state_names=list(self.state_names), control_names=list(self.control_names),
-                        info=dict(self.info, resampled_from_nodes=len(self.t) - 1))
+                        info=dict(self.info, resampled_from_nodes=len(self.t) - 1), K=self.gains(t))
 
     def sd(self, i):
         """Predicted standard deviation of state i on the grid: sqrt(P_ii) (K,)."""
@@ -69,11 +80,12 @@ class Solution:
         """Write the solution to `path` (.npz), atomically: a crash leaves no half-written file."""
         path = Path(path)
         tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, t=self.t, m=self.m, P=self.P, D=self.D, u=self.u, meta=json.dumps(self.meta()))
+        gains = {} if self.K is None else {"K": self.K}
+        np.savez(tmp, t=self.t, m=self.m, P=self.P, D=self.D, u=self.u, meta=json.dumps(self.meta()), **gains)
         tmp.replace(path)
 
     @classmethod
     def load(cls, path):
         with np.load(path) as z:
             meta = json.loads(str(z["meta"]))
-            return cls(t=z["t"], m=z["m"], P=z["P"], D=z["D"], u=z["u"], **meta)
+            return cls(t=z["t"], m=z["m"], P=z["P"], D=z["D"], u=z["u"], K=z["K"] if "K" in z else None, **meta)

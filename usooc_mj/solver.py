@@ -170,15 +170,29 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
                                        covariance=covariance)
     m, P, D, u = ((warm_start.m, warm_start.P, warm_start.D, warm_start.u) if warm_start is not None
                   else initial_guess(problem, path=guess))
+    K = _start_gains(problem, warm_start)
     tr = transcribe(problem, hessian, probe=(m, u), covariance=covariance)
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(m, P, D, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt, on_iterate)
+        tr, tr.pack(m, P, D, u, K), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt, on_iterate)
     iterations, elapsed = _count_coarse(coarse, timing, iterations, elapsed)
     m, P, D, u = tr.unpack(w)
     return Solution(
         t=problem.t, m=m, P=P, D=D, u=u, cost=cost, converged=converged, solver_status=status,
         iterations=iterations, solve_time_s=elapsed, backend=dyn.name, state_names=list(dyn.state_names),
-        control_names=list(dyn.control_names), info=dict(info or {}, transcription="usooc"), stats=timing)
+        control_names=list(dyn.control_names), info=dict(info or {}, transcription="usooc"), stats=timing,
+        K=tr.gains(w))
+
+
+def _start_gains(problem, warm_start):
+    """The feedback gains to start from: the warm start's when it has gains of the problem's shape,
+    else zero (the open-loop plan, where the closed loop's moments start); None without feedback."""
+    fb = problem.feedback
+    if fb is None:
+        return None
+    shape = (problem.N + 1,) + fb.gain_shape(problem.dynamics.nu)
+    if warm_start is not None and warm_start.K is not None and np.shape(warm_start.K) == shape:
+        return warm_start.K
+    return np.zeros(shape)
 
 
 def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
@@ -194,6 +208,9 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
     coarse_nodes, ipopt: as in `solve`.
     """
     dyn = problem.dynamics
+    if problem.feedback is not None or problem.constraints:
+        raise ValueError("the exact ensemble is open-loop: it has no feedback gains or chance constraints; "
+                         "use the USOOC transcription (solve)")
     hessian = check_hessian(dyn, hessian)
     coarse, warm_start = _coarse_start(solve_ensemble, problem, coarse_nodes, warm_start, guess, max_iter=max_iter,
                                        tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt)

@@ -53,18 +53,32 @@ class Transcription(_Collocated):
 
     p = nxi, or 0 when Σ = 0 (α ∈ {0, 1}): ξ is then a constant, D ≡ 0 (D(0) = 0, D' = A D) and C
     drops out of Eq. 3, so D is not a variable. covariance: "direct" (Pv = vech P) or "cholesky"
-    (Pv = vech L, P = L Lᵀ: a covariance at every iterate, not only where the defects hold).
+    (Pv = vech L, P = L Lᵀ: a covariance at every iterate, not only where the defects hold). With
+    the problem's `feedback`, a node's z also has the slice K = vec K (nu × ns, column by column).
     """
 
     p: int
     covariance: str = "direct"
 
-    def pack(self, m, P, D, u):
-        """w from trajectories m (K, nx), P (K, nx, nx), D (K, nx, ≥p), u (K, nu)."""
+    def pack(self, m, P, D, u, K=None):
+        """w from trajectories m (K, nx), P (K, nx, nx), D (K, nx, ≥p), u (K, nu) and, with feedback,
+        the gains K (K, nu, ns) (zero when None)."""
         factor = moments.lower_factor if self.covariance == "cholesky" else (lambda Pk: Pk)
         Pv = np.stack([np.array(moments.vech(ca.DM(factor(Pk)))).ravel() for Pk in P])
         Dv = np.asarray(D)[:, :, :self.p].reshape(len(D), -1, order="F")
-        return np.concatenate([m, Pv, Dv, u], axis=1).ravel()
+        nK = self.slices["K"].stop - self.slices["K"].start
+        Kv = np.zeros((len(m), nK)) if K is None else np.asarray(K, float).reshape(len(m), -1, order="F")
+        if Kv.shape != (len(m), nK):
+            raise ValueError(f"feedback gains must be {len(m)} matrices of {nK} entries, got shape {np.shape(K)}")
+        return np.concatenate([m, Pv, Dv, u, Kv], axis=1).ravel()
+
+    def gains(self, w):
+        """The feedback gains K (K, nu, ns) at w, or None without feedback."""
+        fb = self.problem.feedback
+        if fb is None:
+            return None
+        Z = np.asarray(w, float).reshape(self.problem.N + 1, -1)
+        return Z[:, self.slices["K"]].reshape(len(Z), self.problem.dynamics.nu, fb.ns, order="F")
 
     def unpack(self, w):
         """(m (K, nx), P (K, nx, nx), D (K, nx, nxi), u (K, nu)) from w."""
@@ -84,6 +98,11 @@ def _slices(sizes):
     return out
 
 
+def _node_size(slices):
+    """The number of variables of a node: the end of its last slice."""
+    return max(sl.stop for sl in slices.values())
+
+
 def covariance_of(Pv, n, covariance):
     """P (n, n) from a node's Pv: vech P itself ("direct"), or the vech of its Cholesky factor L,
     P = L Lᵀ ("cholesky")."""
@@ -95,20 +114,46 @@ def covariance_of(Pv, n, covariance):
     raise ValueError(f"unknown covariance variable {covariance!r}; use 'direct' or 'cholesky'")
 
 
-def interval_defects(node_model, nx, p, nu, Sigma, h, covariance="direct") -> ca.Function:
-    """One interval's defects (mean, vech of the P block, vec of the D block) as an SX function of
-    the two nodes' z and node-model parameters."""
-    nP = nx * (nx + 1) // 2
-    s = _slices([("m", nx), ("Pv", nP), ("Dv", nx * p), ("u", nu)])
-    z0, z1 = ca.SX.sym("z0", s["u"].stop), ca.SX.sym("z1", s["u"].stop)
+def node_slices(nx, p, nu, feedback=None):
+    """The named slices of a node's z: m, Pv, Dv, u and, with feedback, K."""
+    nK = nu * feedback.ns if feedback is not None else 0
+    return _slices([("m", nx), ("Pv", nx * (nx + 1) // 2), ("Dv", nx * p), ("u", nu), ("K", nK)])
+
+
+def closed_loop_node(lin, z, slices, feedback):
+    """(Linearization, K, S, Es) at one node: without feedback the node model's own Linearization
+    and K = S = Es = None; with it, A, C, G of the closed loop (`moments.closed_loop`) and the
+    outputs' Cy + Dy K S, Ey + Dy K Es, K (nu, ns) from z, and the sensed signals' Jacobians
+    S = ∂s/∂x (ns, nx), Es = ∂s/∂ξ (ns, nxi) (rows of I for sensed states, of Cy, Ey for outputs)."""
+    if feedback is None:
+        return lin, None, None, None
+    nx, nu, nxi = lin.A.shape[0], lin.B.shape[1], lin.C.shape[1]
+    K = ca.reshape(z[slices["K"]], nu, feedback.ns)
+    eye = ca.DM.eye(nx)
+    rows_x = [eye[i, :] for i in feedback.states] + [lin.Cy[j, :] for j in feedback.outputs]
+    rows_xi = [ca.DM.zeros(1, nxi) for _ in feedback.states] + [lin.Ey[j, :] for j in feedback.outputs]
+    S, Es = ca.vertcat(*rows_x), ca.vertcat(*rows_xi)
+    A, C, G = moments.closed_loop(lin.A, lin.B, lin.C, lin.G, S, Es, K, ca.DM(moments.lower_factor(feedback.Sigma_s)))
+    return lin._replace(A=A, C=C, G=G, Cy=lin.Cy + lin.Dy @ K @ S, Ey=lin.Ey + lin.Dy @ K @ Es), K, S, Es
+
+
+def interval_defects(node_model, nx, p, nu, Sigma, h, covariance="direct", feedback=None) -> ca.Function:
+    """One interval's defects (mean, vech of the P block, vec of the D block and, for constant
+    feedback gains, K₁ − K₀) as an SX function of the two nodes' z and node-model parameters."""
+    s = node_slices(nx, p, nu, feedback)
+    z0, z1 = ca.SX.sym("z0", _node_size(s)), ca.SX.sym("z1", _node_size(s))
     p0, p1 = ca.SX.sym("p0", node_model.size), ca.SX.sym("p1", node_model.size)
-    lin0, lin1 = (node_model.expressions(z[s["m"]], z[s["u"]], q) for z, q in ((z0, p0), (z1, p1)))
+    lin0, lin1 = (closed_loop_node(node_model.expressions(z[s["m"]], z[s["u"]], q), z, s, feedback)[0]
+                  for z, q in ((z0, p0), (z1, p1)))
     P0, P1 = (covariance_of(z[s["Pv"]], nx, covariance) for z in (z0, z1))
     D0, D1 = ca.reshape(z0[s["Dv"]], nx, p), ca.reshape(z1[s["Dv"]], nx, p)
     dm = moments.mean_defect(z0[s["m"]], z1[s["m"]], lin0.f, lin1.f, h)
     dP, dD = moments.covariance_defect(P0, D0, lin0.A, lin0.C[:, :p], lin0.G, P1, D1, lin1.A, lin1.C[:, :p],
                                        lin1.G, ca.DM(Sigma), h)
-    return ca.Function("interval_defects", [z0, z1, p0, p1], [ca.vertcat(dm, moments.vech(dP), ca.vec(dD))])
+    defects = [dm, moments.vech(dP), ca.vec(dD)]
+    if feedback is not None and feedback.constant:
+        defects.append(z1[s["K"]] - z0[s["K"]])
+    return ca.Function("interval_defects", [z0, z1, p0, p1], [ca.vertcat(*defects)])
 
 
 def cost_terms(problem: Problem, p: int):
@@ -149,27 +194,96 @@ def quadrature_weights(problem: Problem):
 def _node_cost(problem, slices, copies, covariance="direct", p=0):
     """SX function (z, p, q, e) ↦ Σ_j w_j (q ℓ_j + e φ_j) over the node's copies j, each copy
     (weight, node model, m slice, Pv slice or None, Dv slice or None); the copies' parameters
-    follow each other in p. p: the number of ξ components with a covariance (`cost_terms`)."""
-    dyn = problem.dynamics
+    follow each other in p. p: the number of ξ components with a covariance (`cost_terms`). With
+    the problem's feedback (one copy), ℓ also holds the feedback's expected effort
+    tr(R K (Vs + Σ_s) Kᵀ) (`moments.feedback_effort`) and the sensory noise's share of the outputs'
+    variance, Dy K Σ_s Kᵀ Dyᵀ."""
+    dyn, fb = problem.dynamics, problem.feedback
     running, terminal = cost_terms(problem, p)
-    z, params = ca.SX.sym("z", slices["u"].stop), ca.SX.sym("p", sum(c[1].size for c in copies))
+    z, params = ca.SX.sym("z", _node_size(slices)), ca.SX.sym("p", sum(c[1].size for c in copies))
     q, e = ca.SX.sym("q"), ca.SX.sym("e")
     nP = dyn.nx * (dyn.nx + 1) // 2
     total, start = 0, 0
     for weight, model, ms, Ps, Ds in copies:
-        lin = model.expressions(z[ms], z[slices["u"]], params[start:start + model.size])
+        lin, K, S, Es = closed_loop_node(model.expressions(z[ms], z[slices["u"]], params[start:start + model.size]),
+                                         z, slices, fb)
         start += model.size
         Pv = moments.vech(covariance_of(z[Ps], dyn.nx, covariance)) if Ps is not None else ca.SX.zeros(nP)
         Dv = z[Ds] if Ds is not None else ca.SX.zeros(dyn.nx * p)
-        total += weight * (q * running(z[ms], Pv, Dv, z[slices["u"]], lin.y, ca.vec(lin.Cy), ca.vec(lin.Ey))
-                           + e * terminal(z[ms], Pv))
+        ell = running(z[ms], Pv, Dv, z[slices["u"]], lin.y, ca.vec(lin.Cy), ca.vec(lin.Ey))
+        if fb is not None:
+            P, D = moments.unvech(Pv, dyn.nx), ca.reshape(Dv, dyn.nx, p)
+            Sigma, Sigma_s = ca.DM(np.asarray(problem.xi.cov, float)[:p, :p]), ca.DM(fb.Sigma_s)
+            Vs = moments.joint_variance(S, Es[:, :p], P, D, Sigma)
+            ell += moments.feedback_effort(ca.DM(problem.cost.R), K, Vs, Sigma_s)
+            if problem.cost.Wy is not None:
+                DyK = lin.Dy @ K
+                ell += ca.trace(ca.DM(problem.cost.Wy) @ DyK @ Sigma_s @ DyK.T)
+        total += weight * (q * ell + e * terminal(z[ms], Pv))
     return ca.Function("node_cost", [z, params, q, e], [total])
+
+
+def _quantity_moments(kind, index, z, slices, lin, K, S, Es, P, D, Sigma, Sigma_s):
+    """(mean, variance) at one node of a constrained quantity (`feedback.QUANTITIES`): a state, an
+    output (first order in (x, ξ), plus the sensory noise that feedback routes into it), or a total
+    control u_ff + K (s − s(m) + w_s), whose mean is u_ff."""
+    p = D.shape[1]
+    if kind == "state":
+        return z[slices["m"]][index], P[index, index]
+    if kind == "output":
+        v = moments.joint_variance(lin.Cy[index, :], lin.Ey[index, :p], P, D, Sigma)
+        if K is not None:
+            DyK = lin.Dy[index, :] @ K
+            v += DyK @ Sigma_s @ DyK.T
+        return lin.y[index], v
+    mean = z[slices["u"]][index]
+    if K is None:
+        return mean, ca.SX(0)
+    Vs = moments.joint_variance(S, Es[:, :p], P, D, Sigma)
+    return mean, (K[index, :] @ (Vs + Sigma_s) @ K[index, :].T)
+
+
+def path_constraints(problem, node_model, slices, covariance, p):
+    """(SX function (z, p) ↦ r, lbr (K, nr), ubr (K, nr)): the problem's chance constraints and sd
+    bounds at every node, ±inf outside each one's window (`feedback.ChanceConstraint`, `SdBound`);
+    None when it has none."""
+    from .feedback import ChanceConstraint, window_mask
+
+    if not problem.constraints:
+        return None
+    dyn, fb = problem.dynamics, problem.feedback
+    z, params = ca.SX.sym("z", _node_size(slices)), ca.SX.sym("p", node_model.size)
+    lin, K, S, Es = closed_loop_node(node_model.expressions(z[slices["m"]], z[slices["u"]], params), z, slices, fb)
+    P = covariance_of(z[slices["Pv"]], dyn.nx, covariance)
+    D = ca.reshape(z[slices["Dv"]], dyn.nx, p)
+    Sigma = ca.DM(np.asarray(problem.xi.cov, float)[:p, :p])
+    Sigma_s = ca.DM(fb.Sigma_s) if fb is not None else None
+    rows, bounds = [], []  # bounds: (lower, upper) per row, each (K,)
+    t = problem.t
+    free = np.full(len(t), np.inf)
+    for c in problem.constraints:
+        mean, v = _quantity_moments(c.quantity, c.index, z, slices, lin, K, S, Es, P, D, Sigma, Sigma_s)
+        off = np.where(window_mask(t, c.t_from, c.t_to), 0.0, np.inf)  # +inf where the row does not apply
+        if isinstance(c, ChanceConstraint):
+            # q̄ + γ sd ≤ upper as q̄ ≤ upper and γ² v ≤ (upper − q̄)²: the same set, polynomial in (q̄, v),
+            # smooth where v = 0 (√v is not); likewise for the lower bound
+            for bound, sign in ((c.upper, 1.0), (c.lower, -1.0)):
+                if bound is not None:
+                    margin = sign * (bound - mean)  # ≥ 0 on the allowed side
+                    rows += [margin, c.gamma ** 2 * v - margin ** 2]
+                    bounds += [(-off, free), (-free, off)]
+        else:
+            rows.append(v)
+            bounds.append((-free, c.sd_max ** 2 + off))
+    function = ca.Function("path_constraints", [z, params], [ca.vertcat(*rows)])
+    lower, upper = (np.stack(b, axis=1) for b in zip(*bounds))
+    return function, lower, upper
 
 
 def _bounds(problem, slices, K, mean_slices):
     """lbw, ubw (K, n) with the control bounds and the state range on every mean slice."""
     dyn = problem.dynamics
-    n = slices["u"].stop
+    n = _node_size(slices)
     lo, hi = np.full((K, n), -np.inf), np.full((K, n), np.inf)
     lo[:, slices["u"]], hi[:, slices["u"]] = dyn.ctrl_lo, dyn.ctrl_hi
     for ms in mean_slices:
@@ -182,8 +296,10 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
     """The USOOC NLP of `problem`. hessian: a mode of `dynamics.HESSIANS` (the backend's default when
     None); probe: a path (m (K, nx), u (K, nu)) near which the backend's model is detected (the
     solver's initial guess); covariance: the variable P is held by, "direct" or "cholesky"
-    (`Transcription`)."""
-    dyn = problem.dynamics
+    (`Transcription`). With the problem's feedback, every node also holds the gains K and the
+    moments are those of the closed loop (`closed_loop_node`); its chance constraints and sd bounds
+    are path constraints (`path_constraints`)."""
+    dyn, fb = problem.dynamics, problem.feedback
     hessian = check_hessian(dyn, hessian)
     nx, nu = dyn.nx, dyn.nu
     N, h, t = problem.N, problem.T / problem.N, problem.t
@@ -193,8 +309,9 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
         raise ValueError(f"ξ has {mu.shape[0]} components but the dynamics expect {dyn.nxi}")
     p = dyn.nxi if np.any(Sigma) else 0
     node_model = dyn.node_model(t, mu, hessian, probe)
-    nP = nx * (nx + 1) // 2
-    s = _slices([("m", nx), ("Pv", nP), ("Dv", nx * p), ("u", nu)])
+    if fb is not None and fb.outputs and probe is not None:
+        _check_sensed_outputs(dyn, problem, probe)
+    s = node_slices(nx, p, nu, fb)
 
     lo, hi = _bounds(problem, s, K, [s["m"]])
     P0 = moments.lower_factor(problem.P0) if covariance == "cholesky" else problem.P0
@@ -202,6 +319,8 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
     lo[0, s["Dv"]] = hi[0, s["Dv"]] = 0.0
     for i, value in problem.terminal_mean.items():
         lo[-1, i] = hi[-1, i] = value
+    if fb is not None and fb.gain_limit is not None:
+        lo[:, s["K"]], hi[:, s["K"]] = -fb.gain_limit, fb.gain_limit
     if np.all(np.linalg.eigvalsh(problem.P0) > 0):  # only for a positive definite P0 (module docstring);
         # for a Cholesky factor, diag L ≥ 0 picks one of its sign-flipped copies
         diagonal = s["Pv"].start + np.array(_vech_diagonal(nx))
@@ -210,11 +329,29 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
     def parameters(Z, second_order):
         return node_model.parameters(Z[s["m"]].T, Z[s["u"]].T, second_order)
 
-    nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h, covariance),
+    path = path_constraints(problem, node_model, s, covariance, p)
+    nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h, covariance, fb),
                          _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], covariance, p),
-                         None, parameters, quadrature_weights(problem))
-    zero = np.zeros(nlp.n_con)
-    return Transcription(nlp, lo.ravel(), hi.ravel(), zero, zero, s, problem, p=p, covariance=covariance)
+                         None, parameters, quadrature_weights(problem), path=None if path is None else path[0])
+    lbg, ubg = np.zeros(nlp.nd * N), np.zeros(nlp.nd * N)
+    if path is not None:
+        lbg, ubg = np.concatenate([lbg, path[1].ravel()]), np.concatenate([ubg, path[2].ravel()])
+    return Transcription(nlp, lo.ravel(), hi.ravel(), lbg, ubg, s, problem, p=p, covariance=covariance)
+
+
+def _check_sensed_outputs(dyn, problem, probe):
+    """Raise ValueError if a sensed output depends on the control at the probe path (an acceleration
+    does: feedback of it would be an algebraic loop, u in terms of itself)."""
+    m, u = (np.asarray(a, float) for a in probe)
+    idx = np.unique(np.linspace(0, len(m) - 1, 3).astype(int))
+    lin = dyn.derivatives(problem.t[idx], m[idx], u[idx], np.tile(problem.xi.mean, (len(idx), 1)))
+    outputs = list(problem.feedback.outputs)
+    Dy = np.abs(lin.Dy[:, outputs, :]).max(axis=(0, 2))
+    scale = 1e-6 * max(1.0, float(np.abs(lin.Cy[:, outputs, :]).max()))
+    bad = [j for j, d in zip(outputs, Dy) if d > scale]
+    if bad:
+        raise ValueError(f"feedback senses outputs {bad} that depend on the control directly (∂y/∂u ≠ 0, such as an "
+                         "acceleration): the command would be defined in terms of itself; sense positions or velocities")
 
 
 def _vech_diagonal(n):

@@ -23,7 +23,8 @@ class Linearization(NamedTuple):
 
     f (nx) drift · A = ∂f/∂x (nx, nx) · B = ∂f/∂u (nx, nu) · C = ∂f/∂ξ (nx, nxi) · G (nx, nw)
     diffusion · y (ny) outputs · Cy = ∂y/∂x (ny, nx) · Ey = ∂y/∂ξ (ny, nxi), the outputs' direct
-    dependence on ξ (a hand's acceleration in a force field).
+    dependence on ξ (a hand's acceleration in a force field) · Dy = ∂y/∂u (ny, nu), their direct
+    dependence on the control (what feedback adds to an output's variance: `moments.closed_loop`).
     """
 
     f: Any
@@ -34,6 +35,7 @@ class Linearization(NamedTuple):
     y: Any
     Cy: Any
     Ey: Any
+    Dy: Any
 
 
 @runtime_checkable

@@ -5,9 +5,10 @@ computed outside CasADi from z_k (a backend's `NodeModel.parameters`: MuJoCo fin
 exact numbers):
 
     min  Σ_k c(z_k, p_k, q_k, e_k)
-    s.t. d(z_k, z_{k+1}, p_k, p_{k+1}) = 0   (k = 0 … N−1),   lbt ≤ t(z_N) ≤ ubt,   lbw ≤ w ≤ ubw
+    s.t. d(z_k, z_{k+1}, p_k, p_{k+1}) = 0   (k = 0 … N−1),   lbr_k ≤ r(z_k, p_k) ≤ ubr_k   (k = 0 … N),
+         lbt ≤ t(z_N) ≤ ubt,   lbw ≤ w ≤ ubw
 
-c, d, t are CasADi SX functions of one node or one interval, written by the transcription in terms
+c, d, r, t are CasADi SX functions of one node or one interval, written by the transcription in terms
 of the node model's expressions, so that at the point where p was computed they have the model's
 values and its first and second derivatives in z. Their Jacobians and Hessians are taken once,
 symbolically, per interval and per node; at each iterate they are evaluated for all intervals at
@@ -72,13 +73,15 @@ class CollocationNLP:
 
     interval: SX Function (z0, z1, p0, p1) → d (nd); node_cost: SX Function (z, p, q, e) → c (scalar),
     q_k the quadrature weight and e_k 1 at the last node (0 elsewhere); terminal: SX Function
-    (z) → t (nt) or None. parameters(Z (n, K), second_order) → (K, npar); second_order=False
-    where only values are needed (Ipopt's trial points), True for every derivative (the
-    derivatives of d involve those of A, i.e. second derivatives of f). weights: q (K,).
+    (z) → t (nt) or None; path: SX Function (z, p) → r (nr) or None, constrained at every node (its
+    bounds, per node, are the caller's: ±inf where a row does not apply). parameters(Z (n, K),
+    second_order) → (K, npar); second_order=False where only values are needed (Ipopt's trial
+    points), True for every derivative (the derivatives of d involve those of A, i.e. second
+    derivatives of f). weights: q (K,). The constraint vector is (d_0, …, d_{N−1}, r_0, …, r_N, t).
     """
 
-    def __init__(self, interval, node_cost, terminal, parameters, weights):
-        self.terminal, self.parameters = terminal, parameters
+    def __init__(self, interval, node_cost, terminal, parameters, weights, path=None):
+        self.terminal, self.parameters, self.path = terminal, parameters, path
         self.q = np.asarray(weights, float)
         self.K = K = len(self.q)
         self.N = N = K - 1
@@ -87,6 +90,7 @@ class CollocationNLP:
         self.n = n = interval.size1_in(0)
         self.nd = nd = interval.size1_out(0)
         self.nt = nt = terminal.size1_out(0) if terminal is not None else 0
+        self.nr = nr = path.size1_out(0) if path is not None else 0
         self.timings = Timings()
         self._cache = {}
 
@@ -112,6 +116,18 @@ class CollocationNLP:
         jac_rows, jac_cols = [jr + k * nd for k in range(N)], [jc + k * n for k in range(N)]
         hess_rows = [hr + k * n for k in range(N)] + [hcr + k * n for k in range(K)]
         hess_cols = [hc + k * n for k in range(N)] + [hcc + k * n for k in range(K)]
+        if path is not None:
+            r = path(z, p)
+            jr_nz, jrr, jrc = _sx_nonzeros(ca.jacobian(r, z))
+            lr = ca.SX.sym("lr", nr)
+            hr_nz, hrr, hrc = _sx_nonzeros(ca.triu(ca.hessian(ca.dot(lr, r), z)[0]))
+            self._r = path.map(K)
+            self._jr = ca.Function("path_jacobian", [z, p], [jr_nz]).map(K)
+            self._hr = ca.Function("path_hessian", [z, p, lr], [hr_nz]).map(K)
+            jac_rows += [jrr + N * nd + k * nr for k in range(K)]
+            jac_cols += [jrc + k * n for k in range(K)]
+            hess_rows += [hrr + k * n for k in range(K)]
+            hess_cols += [hrc + k * n for k in range(K)]
         if terminal is not None:
             t = terminal(z)
             jt, jtr, jtc = _sx_nonzeros(ca.jacobian(t, z))
@@ -119,11 +135,11 @@ class CollocationNLP:
             ht, htr, htc = _sx_nonzeros(ca.triu(ca.hessian(ca.dot(lt, t), z)[0]))
             self._jt = ca.Function("terminal_jacobian", [z], [jt])
             self._ht = ca.Function("terminal_hessian", [z, lt], [ht])
-            jac_rows.append(jtr + N * nd)
+            jac_rows.append(jtr + N * nd + K * nr)
             jac_cols.append(jtc + N * n)
             hess_rows.append(htr + N * n)
             hess_cols.append(htc + N * n)
-        self.n_var, self.n_con = n * K, nd * N + nt
+        self.n_var, self.n_con = n * K, nd * N + nr * K + nt
         self.jacobian = _Scatter((self.n_con, self.n_var), jac_rows, jac_cols)
         self.hessian = _Scatter((self.n_var, self.n_var), hess_rows, hess_cols)
         self.var_scale = np.ones(self.n_var)
@@ -131,16 +147,20 @@ class CollocationNLP:
         # the global sparse ∂g/∂w and triu ∇²L as one compiled function each of (Z, P, …, scale)
         Z, P = ca.MX.sym("Z", n, K), ca.MX.sym("P", p.shape[0], K)
         L, LT, sig, S = ca.MX.sym("lam", nd, N), ca.MX.sym("lam_t", nt), ca.MX.sym("sigma"), ca.MX.sym("s", self.n_var)
+        LR = ca.MX.sym("lam_r", nr, K)
         args = (Z[:, :-1], Z[:, 1:], P[:, :-1], P[:, 1:])
         jac_local = [ca.vec(self._jd(*args))]
         hess_local = [ca.vec(self._hd(*args, L)), ca.vec(self._hc(Z, P, ca.DM(self.q).T, ca.DM(self.e).T, sig))]
+        if path is not None:
+            jac_local.append(ca.vec(self._jr(Z, P)))
+            hess_local.append(ca.vec(self._hr(Z, P, LR)))
         if terminal is not None:
             jac_local.append(self._jt(Z[:, -1]))
             hess_local.append(self._ht(Z[:, -1], LT))
         ones = ca.DM.ones(self.n_con)
         self._jacobian = ca.Function("constraint_jacobian", [Z, P, S],
                                      [self.jacobian.assemble(ca.vertcat(*jac_local), ones, S)])
-        self._hessian = ca.Function("lagrangian_hessian", [Z, P, L, LT, sig, S],
+        self._hessian = ca.Function("lagrangian_hessian", [Z, P, L, LR, LT, sig, S],
                                     [self.hessian.assemble(ca.vertcat(*hess_local), S, S)])
 
     # -- evaluation at a point (unscaled w) ------------------------------------------------------------
@@ -176,8 +196,12 @@ class CollocationNLP:
 
     def constraints(self, w):
         def compute(Z, P):
-            d = np.array(self._d(*self._interval_args(Z, P))).ravel(order="F")
-            return d if self.terminal is None else np.concatenate([d, np.array(self.terminal(Z[:, -1])).ravel()])
+            parts = [np.array(self._d(*self._interval_args(Z, P))).ravel(order="F")]
+            if self.path is not None:
+                parts.append(np.array(self._r(Z, P)).ravel(order="F"))
+            if self.terminal is not None:
+                parts.append(np.array(self.terminal(Z[:, -1])).ravel())
+            return np.concatenate(parts)
         return self._memo("g", w, False, compute)
 
     def gradient(self, w):
@@ -196,8 +220,10 @@ class CollocationNLP:
         Z, P, _ = self._point(w, True)
         scale = np.ones(self.n_var) if scale is None else scale
         start = time.perf_counter()
-        n_defects = self.nd * self.N
-        H = self._hessian(Z, P, lam[:n_defects].reshape(self.N, self.nd).T, lam[n_defects:], sigma, scale)
+        n_defects, n_path = self.nd * self.N, self.nr * self.K
+        H = self._hessian(Z, P, lam[:n_defects].reshape(self.N, self.nd).T,
+                          lam[n_defects:n_defects + n_path].reshape(self.K, self.nr).T, lam[n_defects + n_path:],
+                          sigma, scale)
         self.timings.assembly += time.perf_counter() - start
         return H
 

@@ -157,7 +157,8 @@ class FiniteDifferenceDynamics:
         nx, nu = self.nx, self.nu
         B = J[:, :nx, nx:nx + nu]
         return Linearization(f=g0[:, :nx], A=J[:, :nx, :nx], B=B, C=J[:, :nx, nx + nu:],
-                             G=self.noise.diffusion(B, u, self.system.act_index), y=g0[:, nx:], Cy=J[:, nx:, :nx], Ey=J[:, nx:, nx + nu:])
+                             G=self.noise.diffusion(B, u, self.system.act_index), y=g0[:, nx:], Cy=J[:, nx:, :nx],
+                             Ey=J[:, nx:, nx + nu:], Dy=J[:, nx:, nx:nx + nu])
 
     def curvature_pattern(self, t, x, u, xi, noise_factor=100.0):
         """The second derivatives of (f, y) that are non-zero at any of the probe rows (t, x, u, xi).

@@ -47,7 +47,8 @@ class SymbolicDynamics:
         self.ny = y.shape[0]
         A, B, C, Cy = ca.jacobian(f, x), ca.jacobian(f, u), ca.jacobian(f, xi), ca.jacobian(y, x)
         Ey = ca.SX.zeros(y.shape[0], nxi)  # output(x, u, t) does not see ξ
-        self._node = ca.Function("node", [x, u, t, xi], [f, A, B, C, G, y, Cy, Ey])
+        self._node = ca.Function("node", [x, u, t, xi], [f, A, B, C, G, y, Cy, Ey, ca.jacobian(y, u)])
+        self._y = ca.Function("output", [x, u, t], [y])
         self._fG = ca.Function("drift_diffusion", [x, u, t, xi], [f, ca.vec(G)])
         self._G = ca.Function("diffusion", [x, u, t], [G])
         # the second-order Taylor model of g = (f, y) in z = (x, u, ξ), its curvature pattern structural
@@ -95,6 +96,13 @@ class SymbolicDynamics:
 
         layout = TaylorLayout(self.nx, self.nu, self.nxi, self.ny, pattern)
         return TaylorNodeModel(layout, t_grid, xi, compute, lambda x, u, B, t: self._G(x, u, t))
+
+    def output_map(self, n: int) -> ca.Function:
+        """(X, U, T) ↦ Y for n columns (trials) at once: the outputs a feedback senses."""
+        key = ("output", n)
+        if key not in self._maps:
+            self._maps[key] = self._y.map(n)
+        return self._maps[key]
 
     def drift_diffusion_map(self, n: int) -> ca.Function:
         """(X, U, T, XI) ↦ (F, vec G) for n columns (trials) at once: the Monte Carlo step."""

@@ -7,7 +7,7 @@ derivatives in z = (x, u, ξ). A Taylor model holds, per node,
 
 and writes, for CasADi symbols x, u of one node and δ = (x − x̄, u − ū, ξ − ξ̄),
 
-    g(δ) = g0 + J δ + ½ δᵀ H δ,     A = ∂g/∂x, B = ∂g/∂u, C = ∂g/∂ξ (rows of f), Cy, Dy (rows of y)
+    g(δ) = g0 + J δ + ½ δᵀ H δ,     A = ∂g/∂x, B = ∂g/∂u, C = ∂g/∂ξ (rows of f), Cy, Dy, Ey (rows of y)
 
 at ξ = ξ̄. Where the NLP evaluates, δ = 0 and every value is the model's own (f = g0, A = J_x …); its
 first derivatives are J's, and its second derivatives are H's: the exact curvature of f and y. The
@@ -145,4 +145,5 @@ class TaylorNodeModel:
         g, dg = self.layout.expansion(x, u, p[:self.layout.size])
         B = dg[:nx, nx:nx + nu]
         return Linearization(f=g[:nx], A=dg[:nx, :nx], B=B, C=dg[:nx, nx + nu:],
-                             G=self.diffusion(x, u, B, p[self.layout.size]), y=g[nx:], Cy=dg[nx:, :nx], Ey=dg[nx:, nx + nu:])
+                             G=self.diffusion(x, u, B, p[self.layout.size]), y=g[nx:], Cy=dg[nx:, :nx], Ey=dg[nx:, nx + nu:],
+                             Dy=dg[nx:, nx:nx + nu])
