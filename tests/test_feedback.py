@@ -211,3 +211,30 @@ def test_sensing_an_output_that_depends_on_the_control_is_refused():
     with pytest.raises(ValueError, match="depend on the control"):
         solve(problem)
     assert solve(dataclasses.replace(problem, feedback=Feedback(outputs=(0,), noise=0.01))).converged
+
+
+def test_stationary_gain_is_the_analytic_optimum_and_holds_its_variance():
+    """x' = a x + b u + σ ẇ held at x̄ = 0 by constant feedback of x (sensory noise Σ_s): the stationary
+    variance is P(K) = (σ² + b²K²Σ_s) / (−2(a + bK)) and the effort K²(P + Σ_s); the solver's K, P and
+    cost against that function's minimum over a fine grid of K, and a 20000-trial replay of the
+    plan from x ~ N(0, P) over 3 s (a closed-loop time constant) against P: a stationary P stays."""
+    from usooc_mj.problem import StationaryProblem
+    from usooc_mj.solver import solve_stationary
+
+    dyn = linear_dynamics()  # its ξ is 0 here: a stationary problem has none, the replay draws ξ ~ Bernoulli(0)
+    fb = Feedback(states=(0,), noise=SENSORY, constant=True)
+    sol = solve_stationary(StationaryProblem(dyn, R=[[1.0]], fixed={0: 0.0}, feedback=fb), guess=([0.0], [0.0]),
+                           K0=[[-1.0]])
+    assert sol.converged
+    k = np.linspace(-20.0, -A_ / B_ - 1e-3, 400001)
+    P = (SIGMA ** 2 + B_ ** 2 * k ** 2 * SENSORY) / (-2 * (A_ + B_ * k))
+    best = np.argmin(k ** 2 * (P + SENSORY))
+    assert sol.K[0, 0, 0] == pytest.approx(k[best], rel=1e-3)
+    assert sol.P[0, 0, 0] == pytest.approx(P[best], rel=1e-4)
+    assert sol.cost == pytest.approx(k[best] ** 2 * (P[best] + SENSORY), rel=1e-6)
+    t = np.linspace(0.0, 3.0, 61)
+    plan = dataclasses.replace(sol, t=t, m=np.zeros((61, 1)), P=np.zeros((61, 1, 1)), D=np.zeros((61, 1, 1)),
+                               u=np.zeros((61, 1)), K=np.tile(sol.K[0], (61, 1, 1)))
+    mc = replay_symbolic(dyn, plan, Bernoulli(0.0), np.zeros(1), sol.P[0], 20000, seed=4, steps_per_interval=20,
+                         feedback=fb)
+    assert mc.final[:, 0].var(ddof=1) == pytest.approx(sol.P[0, 0, 0], rel=0.04)  # SE of a variance: 1 %

@@ -101,3 +101,50 @@ class Problem:
     def t(self):
         """The N + 1 grid times, s."""
         return np.linspace(0.0, self.T, self.N + 1)
+
+
+@dataclass(frozen=True)
+class StationaryProblem:
+    """An operating point held under noise, with no time grid (Van Wouwe et al. 2022, standing
+    balance: "the mean state derivatives to be zero … and the state covariance derivatives to be
+    zero: Ṗ = 0"): find x̄, u_ff and constant gains K with
+
+        f(x̄, u_ff) = 0,   Ā P + P Āᵀ + Ḡ Ḡᵀ = 0   (Ā, Ḡ of the closed loop, `moments.closed_loop`),
+
+    P a covariance (which, with Ḡ Ḡᵀ ≻ 0, makes Ā stable), minimising the expected effort per unit
+    time u_ffᵀ R u_ff + tr(R K (S P Sᵀ + Σ_s) Kᵀ) (+ tr(Q P) + x̄ᵀ Q x̄ when Q is given), subject to
+    `constraints` (chance constraints at the point). `fixed` maps state indices to the value x̄
+    takes there (an upright posture); the others are free. `time`: the t at which a time-varying
+    model is evaluated. There is no random parameter ξ (the model's disturbances act at ξ = 0).
+    """
+
+    dynamics: Any
+    R: Any
+    fixed: Mapping[int, float] = field(default_factory=dict)
+    feedback: Optional[Feedback] = None
+    Q: Any = None
+    constraints: Sequence = ()
+    time: float = 0.0
+
+    def __post_init__(self):
+        dyn = self.dynamics
+        if np.shape(self.R) != (dyn.nu, dyn.nu):
+            raise ValueError(f"R must be {dyn.nu}×{dyn.nu}, got shape {np.shape(self.R)}")
+        bad = [i for i in self.fixed if not (isinstance(i, (int, np.integer)) and 0 <= i < dyn.nx)]
+        if bad:
+            raise ValueError(f"StationaryProblem.fixed names states {bad} the dynamics' {dyn.nx} states do not have")
+        if self.feedback is not None:
+            if not self.feedback.constant:
+                raise ValueError("a stationary problem has one gain matrix: give Feedback(constant=True)")
+            self.feedback.check(dyn.nx, dyn.ny)
+        for c in self.constraints:
+            c.check(dyn.nx, dyn.ny, dyn.nu)
+
+    def as_problem(self) -> Problem:
+        """The same costs and constraints as a Problem on two coincident nodes (T = 1 s, N = 1), the
+        form in which the transcription's cost and constraint terms are written: its running cost
+        integrates to the effort per unit time."""
+        nx = self.dynamics.nx
+        cost = QuadraticCost(R=self.R, Qf=np.zeros((nx, nx)), r=np.zeros(nx), Q=self.Q)
+        return Problem(self.dynamics, Bernoulli(0.0), m0=np.zeros(nx), P0=np.zeros((nx, nx)), T=1.0, N=1,
+                       cost=cost, feedback=self.feedback, constraints=self.constraints)

@@ -4,13 +4,14 @@ import dataclasses
 import time
 from typing import Optional
 
+import casadi as ca
 import numpy as np
 
 from . import moments
 from .dynamics import check_hessian
-from .problem import Problem
+from .problem import Problem, StationaryProblem
 from .solution import Solution, resample
-from .transcription import transcribe, transcribe_ensemble
+from .transcription import transcribe, transcribe_ensemble, transcribe_stationary
 
 CONVERGED = ("Solve_Succeeded",)
 # L-BFGS memory (Ipopt's default is 6). Measured on the arm (N = 30, α = 0, from the engine's
@@ -235,3 +236,67 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
         t=problem.t, m=m, P=P, D=D, u=u, cost=cost, converged=converged, solver_status=status,
         iterations=iterations, solve_time_s=elapsed, backend=dyn.name, state_names=list(dyn.state_names),
         control_names=list(dyn.control_names), info=dict(info or {}, transcription="ensemble"), stats=timing)
+
+
+def stationary_covariance(problem: StationaryProblem, x, u, K=None):
+    """P (nx, nx) solving Ā P + P Āᵀ + Ḡ Ḡᵀ = 0 at (x, u) under gains K (nu, ns) (none: open loop),
+    by the Kronecker form (I ⊗ Ā + Ā ⊗ I) vec P = −vec(Ḡ Ḡᵀ); None when Ā is not stable (then no
+    covariance solves it)."""
+    dyn, fb = problem.dynamics, problem.feedback
+    lin = dyn.derivatives(np.array([problem.time]), np.asarray(x, float)[None], np.asarray(u, float)[None],
+                          np.zeros((1, dyn.nxi)))
+    A, G = lin.A[0], lin.G[0]
+    if fb is not None and K is not None:
+        S = np.vstack([np.eye(dyn.nx)[list(fb.states)], lin.Cy[0][list(fb.outputs)]])
+        Es = np.zeros((fb.ns, dyn.nxi))
+        A, _, G = (np.array(ca.DM(M)) for M in moments.closed_loop(A, lin.B[0], lin.C[0], G, S, Es, np.asarray(K),
+                                                                     moments.lower_factor(fb.Sigma_s)))
+    if np.max(np.linalg.eigvals(A).real) >= 0:
+        return None
+    n = dyn.nx
+    vec_P = np.linalg.solve(np.kron(np.eye(n), A) + np.kron(A, np.eye(n)), -(G @ G.T).ravel(order="F"))
+    P = vec_P.reshape(n, n, order="F")
+    return 0.5 * (P + P.T)
+
+
+def solve_stationary(problem: StationaryProblem, *, guess, K0=None, P0=None, max_iter: int = 3000,
+                     tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False,
+                     info=None, ipopt: Optional[dict] = None) -> Solution:
+    """Solve a StationaryProblem (`transcription.transcribe_stationary`).
+
+    guess: (x̄ (nx,), u_ff (nu,)) to start from (its `fixed` entries are replaced by their values);
+    K0 (nu, ns): the gains to start from (zero by default); P0 (nx, nx): the covariance to start
+    from (by default the Lyapunov equation's solution at the start, `stationary_covariance`, or
+    1e-4·I where the start's closed loop is not stable). Returns a Solution on the one-point grid t = [problem.time]: m (1, nx),
+    P (1, nx, nx), D (1, nx, 0), u (1, nu), K (1, nu, ns) or None, cost the expected effort per unit
+    time; converged=False with Ipopt's status when it fails (never an exception for that).
+    """
+    dyn, fb = problem.dynamics, problem.feedback
+    hessian = check_hessian(dyn, hessian)
+    x, u = (np.array(a, float) for a in guess)
+    if x.shape != (dyn.nx,) or u.shape != (dyn.nu,):
+        raise ValueError(f"the guess must be x̄ ({dyn.nx},) and u_ff ({dyn.nu},), got {x.shape} and {u.shape}")
+    for i, value in problem.fixed.items():
+        x[i] = value
+    m, U = np.tile(x, (2, 1)), np.tile(u, (2, 1))
+    K = None
+    if fb is not None:
+        K = np.zeros(fb.gain_shape(dyn.nu)) if K0 is None else np.asarray(K0, float)
+        if K.shape != fb.gain_shape(dyn.nu):
+            raise ValueError(f"K0 must be {fb.gain_shape(dyn.nu)} for {dyn.nu} controls and {fb.ns} sensed signals, "
+                             f"got {K.shape}")
+    if P0 is None:
+        P0 = stationary_covariance(problem, x, u, K)
+        P0 = 1e-4 * np.eye(dyn.nx) if P0 is None else P0
+    P = np.tile(np.asarray(P0, float), (2, 1, 1))
+    K = None if K is None else np.tile(K, (2, 1, 1))
+    tr = transcribe_stationary(problem, hessian, probe=(m, U))
+    w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
+        tr, tr.pack(m, P, np.zeros((2, dyn.nx, 0)), U, K), dyn, hessian, max_iter, tol, False, verbose, ipopt)
+    m, P, D, U = tr.unpack(w)
+    K = tr.gains(w)
+    return Solution(
+        t=np.array([problem.time]), m=m[:1], P=P[:1], D=np.zeros((1, dyn.nx, 0)), u=U[:1], cost=cost,
+        converged=converged, solver_status=status, iterations=iterations, solve_time_s=elapsed, backend=dyn.name,
+        state_names=list(dyn.state_names), control_names=list(dyn.control_names),
+        info=dict(info or {}, transcription="stationary"), stats=timing, K=None if K is None else K[:1])

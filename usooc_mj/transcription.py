@@ -30,7 +30,8 @@ import numpy as np
 from . import moments
 from .dynamics import check_hessian
 from .dynamics.callbacks import CollocationNLP
-from .problem import Problem
+from .feedback import ChanceConstraint, window_mask
+from .problem import Problem, StationaryProblem
 
 
 @dataclass
@@ -247,8 +248,6 @@ def path_constraints(problem, node_model, slices, covariance, p):
     """(SX function (z, p) ↦ r, lbr (K, nr), ubr (K, nr)): the problem's chance constraints and sd
     bounds at every node, ±inf outside each one's window (`feedback.ChanceConstraint`, `SdBound`);
     None when it has none."""
-    from .feedback import ChanceConstraint, window_mask
-
     if not problem.constraints:
         return None
     dyn, fb = problem.dynamics, problem.feedback
@@ -352,6 +351,48 @@ def _check_sensed_outputs(dyn, problem, probe):
     if bad:
         raise ValueError(f"feedback senses outputs {bad} that depend on the control directly (∂y/∂u ≠ 0, such as an "
                          "acceleration): the command would be defined in terms of itself; sense positions or velocities")
+
+
+def transcribe_stationary(problem: StationaryProblem, hessian=None, probe=None) -> Transcription:
+    """The NLP of a StationaryProblem in the collocation machinery: two nodes that the defects make
+    equal (z₁ = z₀), holding x̄ (slice m), the Cholesky factor of P (slice Pv: P = L Lᵀ is a
+    covariance at every iterate, so a solution's Ā is stable), u_ff and K; defects f(x̄, u_ff) = 0
+    and vech(Ā P + P Āᵀ + Ḡ Ḡᵀ) = 0 at node 0. The cost and constraints are those of
+    `StationaryProblem.as_problem` (weights ½, ½ on equal nodes: the effort per unit time).
+    probe: (m (2, nx), u (2, nu)) near which the backend's model is detected."""
+    dyn, fb = problem.dynamics, problem.feedback
+    hessian = check_hessian(dyn, hessian)
+    as_problem = problem.as_problem()
+    nx, nu = dyn.nx, dyn.nu
+    node_model = dyn.node_model(np.full(2, problem.time), np.zeros(dyn.nxi), hessian, probe)
+    s = node_slices(nx, 0, nu, fb)
+    z0, z1 = ca.SX.sym("z0", _node_size(s)), ca.SX.sym("z1", _node_size(s))
+    p0, p1 = ca.SX.sym("p0", node_model.size), ca.SX.sym("p1", node_model.size)
+    lin = closed_loop_node(node_model.expressions(z0[s["m"]], z0[s["u"]], p0), z0, s, fb)[0]
+    P = covariance_of(z0[s["Pv"]], nx, "cholesky")
+    lyapunov = lin.A @ P + P @ lin.A.T + lin.G @ lin.G.T
+    interval = ca.Function("stationary_defects", [z0, z1, p0, p1], [ca.vertcat(lin.f, moments.vech(lyapunov), z1 - z0)])
+
+    lo, hi = _bounds(as_problem, s, 2, [])
+    lo[:, s["m"]], hi[:, s["m"]] = dyn.state_lo, dyn.state_hi
+    for i, value in problem.fixed.items():
+        lo[:, i] = hi[:, i] = value
+    diagonal = s["Pv"].start + np.array(_vech_diagonal(nx))
+    lo[:, diagonal] = 0.0  # diag L ≥ 0: one of the factor's sign-flipped copies
+    if fb is not None and fb.gain_limit is not None:
+        lo[:, s["K"]], hi[:, s["K"]] = -fb.gain_limit, fb.gain_limit
+
+    def parameters(Z, second_order):
+        return node_model.parameters(Z[s["m"]].T, Z[s["u"]].T, second_order)
+
+    path = path_constraints(as_problem, node_model, s, "cholesky", 0)
+    nlp = CollocationNLP(interval, _node_cost(as_problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])],
+                                              "cholesky", 0),
+                         None, parameters, quadrature_weights(as_problem), path=None if path is None else path[0])
+    lbg, ubg = np.zeros(nlp.nd), np.zeros(nlp.nd)
+    if path is not None:
+        lbg, ubg = np.concatenate([lbg, path[1].ravel()]), np.concatenate([ubg, path[2].ravel()])
+    return Transcription(nlp, lo.ravel(), hi.ravel(), lbg, ubg, s, as_problem, p=0, covariance="cholesky")
 
 
 def _vech_diagonal(n):
