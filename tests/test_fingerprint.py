@@ -12,6 +12,7 @@ import pytest
 
 from usooc_mj import solver, sweep
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
+from usooc_mj.feedback import Feedback, SdBound
 from usooc_mj.fingerprint import describe_problem, file_sha256, plant_fingerprint, problem_fingerprint
 from usooc_mj.mjsystem import AffineGainReference, JointTorque, MjSystem, SiteOutput
 from usooc_mj.noise import MotorNoise
@@ -86,6 +87,11 @@ CHANGES = {  # name → (backend, function (problem, tmp_path, monkeypatch) → 
                                                                                     wrist.reference(t)[1]))),
     "outputs": ("mujoco", lambda p, *_: _dynamics(p, outputs=[SiteOutput("fingertip", "position")])),
     "model file": ("mujoco", lambda p, tmp_path, _: wrist.problem(0.5, "mujoco", _edited_model(tmp_path), nodes=10)),
+    "feedback": ("mujoco", lambda p, *_: replace(p, feedback=Feedback(states=(0,), noise=1e-5))),
+    "feedback's sensory noise": ("mujoco", lambda p, *_: replace(p, feedback=Feedback(states=(0,), noise=2e-5))),
+    "chance constraint": ("mujoco", lambda p, *_: replace(p, constraints=(SdBound("state", 0, 0.05, t_from=0.4),))),
+    "joint torque noise": ("mujoco", lambda p, *_: replace(p, dynamics=FiniteDifferenceDynamics(
+        p.dynamics.system, replace(p.dynamics.noise, joint_additive=0.01)))),
     "symbolic noise": ("symbolic", lambda p, *_: replace(p, dynamics=wrist.symbolic_dynamics(
         MotorNoise(act_additive=2e-4, ctrl_multiplicative=3e-2)))),
     "symbolic reference profile": ("symbolic", lambda p, _, monkeypatch: replace(
@@ -98,6 +104,18 @@ def test_each_change_to_the_problem_changes_its_fingerprint(change, tmp_path, mo
     backend, edit = CHANGES[change]
     base = wrist.problem(0.5, backend, nodes=10)
     assert problem_fingerprint(edit(base, tmp_path, monkeypatch)) != problem_fingerprint(base)
+
+
+def test_a_field_added_later_at_the_value_that_adds_nothing_is_left_out():
+    """Results saved before feedback, constraints and joint-torque noise existed keep their digests:
+    at None, () and 0 those fields are not in the description (fingerprint.ADDED_FIELDS); the
+    feedback's own fields are compared by CHANGES above."""
+    base = wrist.problem(0.5, "mujoco", nodes=10)
+    description = describe_problem(base)
+    assert "feedback" not in description and "constraints" not in description
+    assert "joint_additive" not in description["dynamics"]["noise"]
+    with_feedback = describe_problem(replace(base, feedback=Feedback(states=(0,), noise=1e-5)))
+    assert with_feedback["feedback"]["type"] == "Feedback"
 
 
 def test_the_same_problem_has_the_same_fingerprint_whatever_its_alpha_path_or_array_types(wrist_xml):

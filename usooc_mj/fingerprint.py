@@ -3,8 +3,10 @@
 A sweep reuses a finished α only when these digests match (usooc_mj.sweep), so they cover every
 number that changes the answer and nothing that differs between two identical runs:
 
-- the Problem: every field (m0, P0, T, N, the cost's matrices and targets, terminal_mean, and any
-  field added later) except ξ's α, which each record carries itself; ξ's type is in;
+- the Problem: every field (m0, P0, T, N, the cost's matrices and targets, terminal_mean, the
+  feedback and constraints, and any field added later) except ξ's α, which each record carries
+  itself; ξ's type is in. A field added after results were saved is left out at the value that
+  adds nothing (`ADDED_FIELDS`), so those results keep their digests;
 - MuJoCo dynamics: the compiled model (`mujoco.mj_saveModel` bytes, so every included file and
   asset counts and the file's path does not), the finite-difference steps, the noise, the outputs,
   and the disturbances and reference with their time profiles sampled at the times the solve and
@@ -38,6 +40,11 @@ from .plant import MujocoPlant, SymbolicPlant
 from .problem import Problem
 
 DIGITS = 12                # significant digits kept of every number
+# Fields added to a dataclass after results were saved, each with the value at which it adds
+# nothing: at that value a field is left out of the description, so that the results of problems
+# that do not use it keep their digests (and stay reusable); any other value is in.
+ADDED_FIELDS = {"Problem": {"feedback": None, "constraints": ()},
+                "MotorNoise": {"joint_additive": 0.0}}
 SAMPLE_SEED = 0            # seed of the points a symbolic model is evaluated at
 SYMBOLIC_STEPS = 20        # samples per grid interval of a symbolic model (replay_symbolic's default steps)
 
@@ -70,7 +77,7 @@ def canonical(value, times=None):
         return {str(k): canonical(v, times) for k, v in value.items()}
     if is_dataclass(value) and not isinstance(value, type):
         return {"type": type(value).__name__,
-                **{f.name: canonical(getattr(value, f.name), times) for f in fields(value)}}
+                **{name: canonical(field_value, times) for name, field_value in _described_fields(value)}}
     if callable(value):
         if times is None:
             raise TypeError(f"cannot fingerprint the function {value!r} without the times to sample it at")
@@ -81,6 +88,22 @@ def canonical(value, times=None):
             return {"shape": list(array.shape), "values": [_number(x) for x in array.ravel()]}
         return [canonical(v, times) for v in value]
     raise TypeError(f"cannot fingerprint {type(value).__name__} {value!r}")
+
+
+def _described_fields(value):
+    """(name, value) of the dataclass `value`'s fields, without an ADDED_FIELDS field at its nothing value."""
+    nothing = ADDED_FIELDS.get(type(value).__name__, {})
+    for f in fields(value):
+        field_value = getattr(value, f.name)
+        if f.name in nothing and _is_nothing(field_value, nothing[f.name]):
+            continue
+        yield f.name, field_value
+
+
+def _is_nothing(value, nothing):
+    if isinstance(nothing, tuple):  # an empty sequence
+        return isinstance(value, (tuple, list)) and len(value) == 0
+    return value is None if nothing is None else value == nothing
 
 
 def _compiled_model_sha256(model: mujoco.MjModel) -> str:
@@ -149,7 +172,7 @@ def describe_problem(problem: Problem) -> dict:
     """Everything that defines `problem` except ξ's α, as JSON data (module docstring)."""
     xi = {"type": type(problem.xi).__name__,
           **{f.name: canonical(getattr(problem.xi, f.name)) for f in fields(problem.xi) if f.name != "alpha"}}
-    rest = {f.name: canonical(getattr(problem, f.name)) for f in fields(problem) if f.name not in ("dynamics", "xi")}
+    rest = {name: canonical(value) for name, value in _described_fields(problem) if name not in ("dynamics", "xi")}
     return {"xi": xi, "dynamics": describe_dynamics(problem.dynamics, problem.t), **rest}
 
 

@@ -294,11 +294,12 @@ class MjSystem:
         """f(x, u, t; ξ) = (qvel, qacc, act_dot) for each row, by mj_forward: (rows, nx)."""
         return self.evaluate(t, x, u, xi)[0]
 
-    def evaluate(self, t, x, u, xi):
+    def evaluate(self, t, x, u, xi, qfrc=None):
         """(f, y) for each row by mj_forward: the drift (qvel, qacc, act_dot) (rows, nx) and the
         outputs (rows, ny).
 
-        t: (rows,) s; x: (rows, nx); u: (rows, nu); xi: (rows, nxi).
+        t: (rows,) s; x: (rows, nx); u: (rows, nu); xi: (rows, nxi); qfrc: None, or (rows, nv)
+        generalised forces (N·m on a hinge, N on a slide) added to qfrc_applied beside ξ's torques.
         Raises SimulationError if MuJoCo returns a non-finite value.
         """
         t, x, u, xi = (np.asarray(a, dtype=float) for a in (t, x, u, xi))
@@ -308,6 +309,8 @@ class MjSystem:
         b = self._batch
         nq, nv = self.nq, self.nv
         self.set_inputs(b, rows, t, x[:, :nq], x[:, nq:nq + nv], x[:, nq + nv:], u, xi)
+        if qfrc is not None:
+            b.bind("qfrc_applied")[:rows] += qfrc
         b.forward(ids=np.arange(rows))
         f = np.empty((rows, self.nx))
         f[:, :nq] = x[:, nq:nq + nv]

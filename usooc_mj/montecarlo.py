@@ -20,7 +20,11 @@ In MuJoCo the diffusion of `MotorNoise` is integrated by Euler–Maruyama with t
   (∂ȧ_j/∂u_j)·(σm·u_j + σc)·ΔW_j to a_j after each step, with ∂ȧ_j/∂u_j differenced per trial at
   its state at the start of the step (centred, with the step and the inward shift at a ctrlrange
   bound of the finite-difference backend) while the ctrl itself stays at the mean command u(t);
-- activation noise: σa·ΔW is added to each activation after the step.
+- activation noise: σa·ΔW is added to each activation after the step;
+- joint-torque noise: over each step στ·ΔW_d/dt (N·m on a hinge) is added to qfrc_applied at every
+  dof d, beside ξ's torques, so that the step adds M(q)⁻¹ στ ΔW to qvel, the G columns of
+  `MotorNoise.joint_additive`. Its ΔW are drawn after every other draw of the step, and only when
+  στ > 0, so that a replay without it draws the same numbers as before it existed.
 
 Why not the activation-state path for every actuator with an activation state: for the affine
 dynamics the control path is the same Euler–Maruyama step, costs no extra mj_forward (the muscle
@@ -260,6 +264,8 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
             muscle_noise = (_activation_slopes(system, probe, b, n, command, muscles, act_of[muscles])
                             * increment[:, muscles])
         system.set_controls(b, n, np.full(n, ti), ctrl, xi)
+        if noise.joint_additive:
+            b.bind("qfrc_applied")[:] += noise.joint_additive * rng.standard_normal((n, nv)) * np.sqrt(dt) / dt
         b.step()
         # MuJoCo resets a simulation whose qacc went NaN/Inf/huge (time back to 0) and only prints a
         # warning: a clock that did not advance is that reset

@@ -15,6 +15,12 @@ A control at or near its ctrlrange bound, and a state at or near the edge of the
 range (a joint limit, a muscle activation at 0 or 1: `MjSystem.smooth_state_range`), is differenced
 on a stencil shifted inward, so that no evaluation crosses the point where MuJoCo clamps or switches
 on a constraint (which would return a zero, halved or spurious slope).
+
+Joint-torque noise (`MotorNoise.joint_additive` > 0) adds nv input channels τ to z: generalised
+forces added to qfrc_applied at each dof, held at τ = 0 and differenced like ξ, so that J's columns
+∂f/∂τ = (0; M(q)⁻¹; 0) give G's joint-torque columns, and the (x or u, τ) second differences give
+their derivatives ∂M⁻¹/∂q, which the covariance defects' Jacobian holds. The problem's ξ does not
+see them: C = ∂f/∂ξ and Ey keep their nxi columns.
 """
 
 import numpy as np
@@ -70,7 +76,8 @@ def _second_stencil(z, lo, hi, eps, pairs):
 class FiniteDifferenceDynamics:
     """f, A, B, C, G of an `MjSystem` with `MotorNoise`, evaluated by batched finite differences.
 
-    Shapes for K nodes: f (K, nx), A (K, nx, nx), B (K, nx, nu), C (K, nx, nxi), G (K, nx, nw).
+    Shapes for K nodes: f (K, nx), A (K, nx, nx), B (K, nx, nu), C (K, nx, nxi), G (K, nx, nw),
+    nw = 2·nu + ntau, ntau = nv joint-torque channels under joint-torque noise, else 0.
     """
 
     name = "mujoco"
@@ -83,7 +90,8 @@ class FiniteDifferenceDynamics:
     def __init__(self, system: MjSystem, noise: MotorNoise = MotorNoise(), eps=1e-5, eps2=1e-4):
         self.system, self.noise, self.eps, self.eps2 = system, noise, eps, eps2
         self.nx, self.nu, self.nxi, self.ny = system.nx, system.nu, system.nxi, system.ny
-        self.nw = 2 * system.nu
+        self.ntau = noise.joint_dofs(system.nv)
+        self.nw = 2 * system.nu + self.ntau
         self.ctrl_lo, self.ctrl_hi = system.ctrl_lo, system.ctrl_hi
         self.state_lo, self.state_hi = system.state_lo, system.state_hi
         self.state_names = system.state_names
@@ -91,29 +99,33 @@ class FiniteDifferenceDynamics:
         self.rows_evaluated = 0  # mj_forward rows so far (benchmarks read it)
 
     def _bounds(self):
-        lo = np.concatenate([self.state_lo, self.ctrl_lo, np.full(self.nxi, -np.inf)])
-        hi = np.concatenate([self.state_hi, self.ctrl_hi, np.full(self.nxi, np.inf)])
+        """(lo, hi) of z = (x, u, ξ, τ), each (nz,): ξ and the torque channels τ are unbounded."""
+        free = np.full(self.nxi + self.ntau, np.inf)
+        lo = np.concatenate([self.state_lo, self.ctrl_lo, -free])
+        hi = np.concatenate([self.state_hi, self.ctrl_hi, free])
         return lo, hi
 
     def _evaluate(self, t, pts):
         """g = (f, y) at the stencil points pts (K, S, nz) of nodes at times t (K,): (K, S, ng)."""
         K, S, _ = pts.shape
-        nx, nu = self.nx, self.nu
+        nx, nxu = self.nx, self.nx + self.nu
         flat = pts.reshape(K * S, -1)
         self.rows_evaluated += K * S
-        f, y = self.system.evaluate(np.repeat(t, S), flat[:, :nx], flat[:, nx:nx + nu], flat[:, nx + nu:])
+        qfrc = flat[:, nxu + self.nxi:] if self.ntau else None
+        f, y = self.system.evaluate(np.repeat(t, S), flat[:, :nx], flat[:, nx:nxu], flat[:, nxu:nxu + self.nxi], qfrc)
         return np.concatenate([f, y], axis=1).reshape(K, S, nx + self.ny)
 
     def taylor(self, t, x, u, xi, pattern: CurvaturePattern = None, first=None):
         """g0 = g(z) (K, ng), J = ∂g/∂z (K, ng, nz) and, on `pattern`, H = ∂²g/∂z² (K, pattern.size), for
-        g = (f, y) and z = (x, u, ξ) at K nodes: t (K,), x (K, nx), u (K, nu), xi (K, nxi).
+        g = (f, y) and z = (x, u, ξ, τ) at K nodes: t (K,), x (K, nx), u (K, nu), xi (K, nxi), and
+        the ntau torque channels τ = 0 (N·m on a hinge; module docstring), nz = nx + nu + nxi + ntau.
 
         Without a pattern H is (K, 0). first: (g0, J) already computed at these nodes, so that only
         the second differences are evaluated. Every evaluation is one mj_forward row of one batch.
         """
         t, x, u, xi = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (t, x, u, xi))
         K = len(t)
-        z = np.concatenate([x, u, xi.reshape(K, self.nxi)], axis=1)
+        z = self._point(x, u, xi.reshape(K, self.nxi))
         lo, hi = self._bounds()
         second = pattern is not None and pattern.size > 0
         parts = []
@@ -151,25 +163,30 @@ class FiniteDifferenceDynamics:
                          - minus[:, ib[off]] + mm) / (2 * ha[:, off, None] * hb[:, off, None])
         return g0, J, Hpair[:, which, pattern.out]
 
+    def _point(self, x, u, xi):
+        """z = (x, u, ξ, τ = 0) of K nodes (K, nz)."""
+        return np.concatenate([x, u, xi, np.zeros((len(x), self.ntau))], axis=1)
+
     def derivatives(self, t, x, u, xi) -> Linearization:
         """The linearisation at K nodes: t (K,), x (K, nx), u (K, nu), xi (K, nxi)."""
         g0, J, _ = self.taylor(t, x, u, xi)
-        nx, nu = self.nx, self.nu
-        B = J[:, :nx, nx:nx + nu]
-        return Linearization(f=g0[:, :nx], A=J[:, :nx, :nx], B=B, C=J[:, :nx, nx + nu:],
-                             G=self.noise.diffusion(B, u, self.system.act_index), y=g0[:, nx:], Cy=J[:, nx:, :nx],
-                             Ey=J[:, nx:, nx + nu:], Dy=J[:, nx:, nx:nx + nu])
+        nx, nxu, nxi = self.nx, self.nx + self.nu, self.nxi
+        B = J[:, :nx, nx:nxu]
+        G = self.noise.diffusion(B, u, self.system.act_index, J[:, :nx, nxu + nxi:])
+        return Linearization(f=g0[:, :nx], A=J[:, :nx, :nx], B=B, C=J[:, :nx, nxu:nxu + nxi], G=G,
+                             y=g0[:, nx:], Cy=J[:, nx:, :nx], Ey=J[:, nx:, nxu:nxu + nxi], Dy=J[:, nx:, nx:nxu])
 
     def curvature_pattern(self, t, x, u, xi, noise_factor=100.0):
         """The second derivatives of (f, y) that are non-zero at any of the probe rows (t, x, u, xi).
 
-        Every pair of `taylor.full_pattern` is differenced; an entry counts as non-zero where it
-        exceeds `noise_factor` times the round-off of its stencil, ε·max|g_i|/(h_a h_b) (about 1e-8
-        of the output's scale), at some probe.
+        Every pair of `taylor.full_pattern` is differenced, the torque channels τ counted as components
+        of ξ (so the (x or u, τ) pairs are in); an entry counts as non-zero where it exceeds
+        `noise_factor` times the round-off of its stencil, ε·max|g_i|/(h_a h_b) (about 1e-8 of the
+        output's scale), at some probe.
         """
-        full = full_pattern(self.nx + self.ny, self.nx, self.nu, self.nxi)
+        full = full_pattern(self.nx + self.ny, self.nx, self.nu, self.nxi + self.ntau)
         g0, _, H = self.taylor(t, x, u, xi, full)
-        z = np.concatenate([x, u, np.reshape(xi, (len(t), self.nxi))], axis=1)
+        z = self._point(x, u, np.reshape(xi, (len(t), self.nxi)))
         h = self.eps2 * np.maximum(1.0, np.abs(z))
         floor = noise_factor * np.finfo(float).eps * np.abs(g0).max(axis=0)[full.out] / (h[:, full.a] * h[:, full.b])
         return full.select(np.any(np.abs(H) > np.maximum(floor, 1e-300), axis=0))
@@ -179,7 +196,9 @@ class FiniteDifferenceDynamics:
         curvature pattern detected at the probe path (X (K, nx), U (K, nu)) and at that path
         perturbed by 1 % (seeded), so that a pair that vanishes on the probe path alone is not missed.
         Every Hessian mode needs the second derivatives: the Jacobian of the covariance defects holds
-        ∂A/∂z; `hessian` only decides whether Ipopt is given the Lagrangian's Hessian."""
+        ∂A/∂z; `hessian` only decides whether Ipopt is given the Lagrangian's Hessian. The layout's ξ
+        is the problem's followed by the torque channels τ (`TaylorNodeModel`'s channels), whose
+        columns of ∂f/∂z give G's joint-torque columns with their derivatives in x."""
         t_grid, xi = np.asarray(t_grid, float), np.asarray(xi, float).reshape(self.nxi)
         K = len(t_grid)
         xis = np.tile(xi, (K, 1))
@@ -191,7 +210,7 @@ class FiniteDifferenceDynamics:
         zp = np.clip(z + dz, lo[:self.nx + self.nu] + 1e-3, hi[:self.nx + self.nu] - 1e-3)
         zs = np.concatenate([z, zp])
         pattern = self.curvature_pattern(np.tile(t_grid, 2), zs[:, :self.nx], zs[:, self.nx:], np.tile(xis, (2, 1)))
-        layout = TaylorLayout(self.nx, self.nu, self.nxi, self.ny, pattern)
+        layout = TaylorLayout(self.nx, self.nu, self.nxi + self.ntau, self.ny, pattern)
 
         def compute(x, u, second_order, first=None):
             g0, J, H = self.taylor(t_grid, x, u, xis, pattern if second_order else None, first)
@@ -199,4 +218,5 @@ class FiniteDifferenceDynamics:
 
         act_index = self.system.act_index
         return TaylorNodeModel(layout, t_grid, xi, compute,
-                               lambda x, u, B, t: self.noise.node_diffusion(B, u, act_index))
+                               lambda x, u, B, Btau, t: self.noise.node_diffusion(B, u, act_index, Btau),
+                               channels=self.ntau)

@@ -95,7 +95,7 @@ class SymbolicDynamics:
             return np.array(g).T, J, np.array(H).T
 
         layout = TaylorLayout(self.nx, self.nu, self.nxi, self.ny, pattern)
-        return TaylorNodeModel(layout, t_grid, xi, compute, lambda x, u, B, t: self._G(x, u, t))
+        return TaylorNodeModel(layout, t_grid, xi, compute, lambda x, u, B, Btau, t: self._G(x, u, t))
 
     def output_map(self, n: int) -> ca.Function:
         """(X, U, T) ↦ Y for n columns (trials) at once: the outputs a feedback senses."""

@@ -119,12 +119,15 @@ class TaylorNodeModel:
     compute(x, u, second_order, first) returns (g0 (K, ng), J (K, ng, nz), H (K, pattern.size)) at
     the nodes t_grid (H may be zeros when not second_order: the NLP's values do not depend on it);
     first, when not None, is (g0, J) already computed at these x, u, which compute may reuse. xi
-    (nxi,) is the ξ of every node; diffusion(x, u, B, t) gives G of one node in CasADi symbols.
-    Parameters: the layout's, then the node's time.
+    (nxi,) is the ξ of every node. The last `channels` components of the layout's ξ are inputs that
+    the problem's ξ does not see (the generalised forces of joint-torque noise, `mujoco_fd`), held
+    at 0: C and Ey leave them out, and diffusion(x, u, B, Btau, t) gives G of one node in CasADi
+    symbols from B and their columns Btau = ∂f/∂(channels) (nx, channels), whose derivatives in
+    (x, u) are the pattern's (x or u, channel) entries. Parameters: the layout's, then the node's time.
     """
 
-    def __init__(self, layout: TaylorLayout, t_grid, xi, compute, diffusion):
-        self.layout, self.compute, self.diffusion = layout, compute, diffusion
+    def __init__(self, layout: TaylorLayout, t_grid, xi, compute, diffusion, channels=0):
+        self.layout, self.compute, self.diffusion, self.channels = layout, compute, diffusion, channels
         self.t, self.xi = np.asarray(t_grid, float), np.asarray(xi, float)
         self.size = layout.size + 1
         self._first = (None, None)  # (key of x, u; (g0, J)) of the last first-order evaluation
@@ -137,13 +140,14 @@ class TaylorNodeModel:
         g0, J, H = self.compute(x, u, second_order, first)
         if not second_order:
             self._first = (key, (g0, J))
-        packed = self.layout.pack(x, u, np.tile(self.xi, (len(x), 1)), g0, J, H)
+        xi = np.concatenate([self.xi, np.zeros(self.channels)])
+        packed = self.layout.pack(x, u, np.tile(xi, (len(x), 1)), g0, J, H)
         return np.concatenate([packed, self.t[:, None]], axis=1)
 
     def expressions(self, x, u, p):
-        nx, nu = self.layout.nx, self.layout.nu
+        nx, nxu, nz = self.layout.nx, self.layout.nx + self.layout.nu, self.layout.nz
         g, dg = self.layout.expansion(x, u, p[:self.layout.size])
-        B = dg[:nx, nx:nx + nu]
-        return Linearization(f=g[:nx], A=dg[:nx, :nx], B=B, C=dg[:nx, nx + nu:],
-                             G=self.diffusion(x, u, B, p[self.layout.size]), y=g[nx:], Cy=dg[nx:, :nx], Ey=dg[nx:, nx + nu:],
-                             Dy=dg[nx:, nx:nx + nu])
+        B, xi = dg[:nx, nx:nxu], slice(nxu, nz - self.channels)
+        G = self.diffusion(x, u, B, dg[:nx, nz - self.channels:], p[self.layout.size])
+        return Linearization(f=g[:nx], A=dg[:nx, :nx], B=B, C=dg[:nx, xi], G=G, y=g[nx:], Cy=dg[nx:, :nx],
+                             Ey=dg[nx:, xi], Dy=dg[nx:, nx:nxu])
