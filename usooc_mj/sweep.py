@@ -101,6 +101,10 @@ class Study:
     # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
     # "direct" or "cholesky"; a warm-started solve always holds P directly
     cold_covariance: str = "direct"
+    # what to do when an α's solve fails: steps of solver.solve keyword overrides (tol, ipopt), each
+    # started from the step before it (the first from the failed solve's start); the α counts as
+    # converged when the last step converges (`solve_with_fallback`). Empty: a failed solve stays failed.
+    fallback: Sequence[Mapping[str, Any]] = ()
 
 
 def versions():
@@ -135,6 +139,37 @@ def _record(study, alpha, sol: Solution, mc: Optional[MonteCarlo], plant, seed, 
     if study.outcome.halfwidth is not None:
         rec["montecarlo"]["success_rate"] = float(np.mean(np.abs(final - study.outcome.target) <= study.outcome.halfwidth))
     return rec
+
+
+def solve_with_fallback(solve, problem, fallback, warm_start=None, **options):
+    """solve(problem, warm_start=…, **options), and, if it does not converge, the `fallback` steps
+    (Study.fallback): step i is solve(problem, warm_start=S_{i−1}, **options updated by step i),
+    S_0 the failed solve's own start (`warm_start`, or its cold start) and S_i step i's solution
+    when it converged (else S_{i−1} again). Returns (the last solution, the steps' record: status,
+    iterations, seconds of the first solve and of each step); the solution's iterations and
+    solve_time_s add up every solve's, so that nothing spent is hidden."""
+    sol = solve(problem, warm_start=warm_start, **options)
+    steps = [{"status": sol.solver_status, "iterations": sol.iterations, "solve_time_s": sol.solve_time_s}]
+    if sol.converged or not fallback:
+        return sol, None
+    start, spent_iterations, spent_time = warm_start, sol.iterations, sol.solve_time_s
+    for step in fallback:
+        merged = {**options, **step}
+        if "ipopt" in step:
+            merged["ipopt"] = {**(options.get("ipopt") or {}), **step["ipopt"]}
+        if start is not None:
+            merged.pop("guess", None)
+            merged.pop("covariance", None)  # a warm-started solve holds P directly
+        sol = solve(problem, warm_start=start, **merged)
+        steps.append({"options": dict(step), "status": sol.solver_status,
+                      "iterations": sol.iterations, "solve_time_s": sol.solve_time_s})
+        spent_iterations += sol.iterations
+        spent_time += sol.solve_time_s
+        if sol.converged:
+            start = sol
+    sol.iterations, sol.solve_time_s = spent_iterations, spent_time
+    sol.info = dict(sol.info, fallback=steps)
+    return sol, steps
 
 
 def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: Optional[int] = None,
@@ -187,7 +222,9 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
         record_path = out / f"{tag}.json"
         if record_path.exists():
             old = json.loads(record_path.read_text())
-            if old.get("converged") and old.get("inputs") == fingerprint:
+            # a record the fallback produced was defined by its steps too
+            same_fallback = old.get("fallback") is None or old.get("fallback_steps") == list(map(dict, study.fallback))
+            if old.get("converged") and old.get("inputs") == fingerprint and same_fallback:
                 progress(f"[{n}/{len(alphas)}] α = {alpha:.4f}: already done, reusing {record_path.name}")
                 # the solve and the replay are reused; the measures are taken anew from them, so a
                 # measure added to the study since needs no new solve
@@ -195,6 +232,8 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
                 mc = MonteCarlo.load(out / old["files"]["montecarlo"])
                 rec = _record(study, alpha, previous, mc, plant, old["seed"], old["files"])
                 rec["wall_time_s"], rec["inputs"] = old.get("wall_time_s"), fingerprint
+                if old.get("fallback") is not None:
+                    rec["fallback"], rec["fallback_steps"] = old["fallback"], old["fallback_steps"]
                 record_path.write_text(json.dumps(rec, indent=2))
                 records.append(rec)
                 continue
@@ -202,13 +241,15 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
         problem = study.problem(alpha, backend, model_path, nodes, noise_free)
         progress(f"[{n}/{len(alphas)}] α = {alpha:.4f}: solving ({transcription}, {backend} backend, N = {nodes})…")
         warm = previous if warm_start else None
-        sol = TRANSCRIPTIONS[transcription](problem, max_iter=max_iter, warm_start=warm,
-                                            guess=study.guess(problem) if study.guess and warm is None else None,
-                                            info={"study": study.name, "alpha": alpha},
-                                            hessian=hessian, ipopt=dict(study.solver_options),
-                                            coarse_nodes=study.coarse_nodes,
-                                            **({"covariance": study.cold_covariance}
-                                               if transcription == "usooc" and warm is None else {}))
+        sol, fallback = solve_with_fallback(
+            TRANSCRIPTIONS[transcription], problem, study.fallback if transcription == "usooc" else (),
+            warm_start=warm, max_iter=max_iter, guess=study.guess(problem) if study.guess and warm is None else None,
+            info={"study": study.name, "alpha": alpha}, hessian=hessian, ipopt=dict(study.solver_options),
+            coarse_nodes=study.coarse_nodes,
+            **({"covariance": study.cold_covariance} if transcription == "usooc" and warm is None else {}))
+        if fallback is not None:
+            progress(f"    the solve failed ({fallback[0]['status']}); fallback: "
+                     + ", ".join(f"{step['status']} in {step['iterations']}" for step in fallback[1:]))
         files = {"solution": f"{tag}.solution.npz"}
         sol.save(out / files["solution"])
         mc, alpha_seed = None, _alpha_seed(seed, alpha)
@@ -223,6 +264,8 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
             progress(f"    NOT CONVERGED: {sol.solver_status} after {sol.iterations} iterations; "
                      "saved with converged = false, no Monte Carlo")
         rec = _record(study, alpha, sol, mc, plant, alpha_seed, files)
+        if fallback is not None:
+            rec["fallback"], rec["fallback_steps"] = fallback, list(map(dict, study.fallback))
         rec["wall_time_s"] = time.perf_counter() - alpha_start  # solve, replay and measures
         rec["inputs"] = fingerprint
         record_path.write_text(json.dumps(rec, indent=2))

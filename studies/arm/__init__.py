@@ -339,6 +339,10 @@ STUDY = Study(
     # convergence at N = 25); at N = 25, α = 0.2061 monotone from 0.1 took 229 iterations, from 0.01
     # 274, with the power 1.2 146 (1.1: 145, 1.3: 158); README, "Start of the solver"
     solver_options={"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2},
+    # a failed α (α = 0.9755: the Gauss–Newton steps cycle near the optimum under the monotone
+    # barrier) is solved at tol 1e-6 from the same start, then from there at the study's 1e-8 with
+    # Ipopt's adaptive barrier: README, "Results"
+    fallback=({"tol": 1e-6}, {"ipopt": {"mu_strategy": "adaptive"}}),
     panels=(Panel("mean_stiffness", "stiffness index: mean a_f + a_e (3 pairs)"),
             Panel("mean_cocontraction", "mean co-contraction (3 pairs)"),
             Panel("mean_stiffness", "stiffness index: mean a_f + a_e (3 pairs)", x="variance")),

@@ -1,0 +1,65 @@
+"""Study.fallback: an α whose solve fails is solved again in steps, each from the step before it,
+and counts as converged only when the last step converges; what it spent and did is recorded."""
+
+from dataclasses import replace
+
+import pytest
+
+from usooc_mj import solver, sweep
+from usooc_mj.studies import toy
+
+TOY = replace(toy.STUDY, alphas=(0.3, 0.5), rollouts=10, nodes=10, warm_start=True)
+FALLBACK = ({"tol": 1e-6}, {"ipopt": {"mu_strategy": "monotone"}})
+
+
+def _failing_first(calls, fail_alpha=0.5, fail_last=False):
+    """A solve that stops after 2 iterations (Maximum_Iterations_Exceeded) at fail_alpha unless a
+    fallback step's options are given (and, with fail_last, at its last step too)."""
+
+    def solve(problem, **kwargs):
+        alpha = float(problem.xi.alpha)
+        step = 1 if "tol" in kwargs else 2 if (kwargs.get("ipopt") or {}).get("mu_strategy") == "monotone" else 0
+        calls.append((alpha, step, kwargs.get("warm_start")))
+        fail = alpha == fail_alpha and (step == 0 or (fail_last and step == 2))
+        return solver.solve(problem, **{**kwargs, "max_iter": 2 if fail else kwargs.get("max_iter", 3000)})
+
+    return solve
+
+
+def test_a_failed_alpha_is_solved_again_from_each_step_before(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", _failing_first(calls))
+    records = sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
+    assert [(a, s) for a, s, _ in calls] == [(0.3, 0), (0.5, 0), (0.5, 1), (0.5, 2)]
+    first, failed, step1, step2 = (c[2] for c in calls)
+    assert failed is not None and step1 is failed  # the first step starts where the failed solve did
+    assert step2 is not failed and step2.converged  # the next from the first step's solution
+    rec = records[1]
+    assert rec["converged"] and rec["fallback"][0]["status"] == "Maximum_Iterations_Exceeded"
+    assert [s["status"] for s in rec["fallback"][1:]] == ["Solve_Succeeded", "Solve_Succeeded"]
+    assert rec["iterations"] == sum(s["iterations"] for s in rec["fallback"])
+    assert "fallback" not in records[0]
+
+
+def test_the_alpha_fails_when_the_last_step_fails(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", _failing_first(calls, fail_last=True))
+    records = sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
+    assert not records[1]["converged"] and records[1]["fallback"][-1]["status"] == "Maximum_Iterations_Exceeded"
+
+
+def test_a_record_made_by_the_fallback_is_reused_only_under_the_same_steps(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", _failing_first(calls))
+    sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
+    calls.clear()
+    sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
+    assert calls == []  # both reused
+    sweep.run(replace(TOY, fallback=({"tol": 1e-7},) + FALLBACK[1:]), tmp_path, progress=lambda msg: None)
+    assert [(a, s) for a, s, _ in calls] == [(0.5, 0), (0.5, 1), (0.5, 2)]  # α = 0.3 needed no fallback
+
+
+@pytest.mark.parametrize("fallback", [(), FALLBACK])
+def test_without_a_failure_the_fallback_does_nothing(fallback, tmp_path):
+    records = sweep.run(replace(TOY, fallback=fallback), tmp_path, progress=lambda msg: None)
+    assert all(r["converged"] and "fallback" not in r for r in records)
