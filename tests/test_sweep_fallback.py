@@ -63,3 +63,20 @@ def test_a_record_made_by_the_fallback_is_reused_only_under_the_same_steps(tmp_p
 def test_without_a_failure_the_fallback_does_nothing(fallback, tmp_path):
     records = sweep.run(replace(TOY, fallback=fallback), tmp_path, progress=lambda msg: None)
     assert all(r["converged"] and "fallback" not in r for r in records)
+
+
+def test_a_converged_record_is_reused_under_any_limit_it_converged_within(tmp_path, monkeypatch):
+    calls = []
+
+    def recording(problem, **kwargs):
+        calls.append(kwargs["max_iter"])
+        return solver.solve(problem, **kwargs)
+
+    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", recording)
+    first = sweep.run(TOY, tmp_path, progress=lambda msg: None)
+    most = max(r["iterations"] for r in first)
+    calls.clear()
+    sweep.run(TOY, tmp_path, max_iter=most, progress=lambda msg: None)
+    assert calls == []
+    sweep.run(TOY, tmp_path, max_iter=most - 1, progress=lambda msg: None)
+    assert calls and set(calls) == {most - 1}

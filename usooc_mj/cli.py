@@ -115,7 +115,7 @@ def main(argv=None):
     p.add_argument("--noise-free", action="store_true",
                    help="switch motor noise off and start from x0 = m0 exactly (the ensemble's setting)")
     p.add_argument("--nodes", type=int, help="collocation intervals N (default: the study's)")
-    p.add_argument("--max-iter", type=int, default=3000, help="Ipopt iteration limit (default 3000)")
+    p.add_argument("--max-iter", type=int, help="Ipopt iteration limit (default: the study's, else 3000)")
     p.add_argument("--warm-start", action=argparse.BooleanOptionalAction,
                    help="start each α from the solution of the α solved before it (default: the study's choice)")
     p.add_argument("--hessian", choices=HESSIANS,

@@ -105,6 +105,8 @@ class Study:
     # started from the step before it (the first from the failed solve's start); the α counts as
     # converged when the last step converges (`solve_with_fallback`). Empty: a failed solve stays failed.
     fallback: Sequence[Mapping[str, Any]] = ()
+    # Ipopt's iteration limit for this study's solves (run's `max_iter` overrides it); None: 3000
+    max_iter: Optional[int] = None
 
 
 def versions():
@@ -174,13 +176,16 @@ def solve_with_fallback(solve, problem, fallback, warm_start=None, **options):
 
 def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: Optional[int] = None,
         seed: int = 0, model_path=None, backend: Optional[str] = None, nodes: Optional[int] = None,
-        max_iter: int = 3000, transcription: str = "usooc", noise_free: bool = False,
+        max_iter: Optional[int] = None, transcription: str = "usooc", noise_free: bool = False,
         warm_start: Optional[bool] = None, hessian: Optional[str] = None,
         progress: Callable[[str], None] = print):
     """Run the sweep and write its outputs to `out`; returns the list of per-α records.
 
     transcription: "usooc" (Problem 1, moments) or "ensemble" (exact, one copy of the system per
-    value of ξ; needs noise_free, which it implies). warm_start: start each α from the solution of
+    value of ξ; needs noise_free, which it implies). max_iter: Ipopt's iteration limit (default: the
+    study's, else 3000); a converged record is reused under any limit it converged within, as Ipopt's
+    iterates do not depend on it, unless the fallback made it (its first solve stopped at the
+    limit). warm_start: start each α from the solution of
     the α solved before it (default: the study's `warm_start`). hessian: one of
     `dynamics.HESSIANS` (default: the backend's first). Raises ValueError for an α outside
     [0, 1], an unknown backend or transcription, and ModelError for a grid the plant cannot replay
@@ -197,6 +202,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
     noise_free = noise_free or transcription == "ensemble"
     warm_start = study.warm_start if warm_start is None else bool(warm_start)
     rollouts = study.rollouts if rollouts is None else int(rollouts)
+    max_iter = int(max_iter if max_iter is not None else study.max_iter if study.max_iter is not None else 3000)
     nodes = study.nodes if nodes is None else int(nodes)
     plant = study.plant(model_path)
     first = study.problem(alphas[0], backend, model_path, nodes, noise_free)
@@ -215,6 +221,17 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
               "cold_covariance": study.cold_covariance,
               "problem_sha256": problem_fingerprint(first), "plant_sha256": plant_fingerprint(plant, first.t)}
     fingerprint = {k: v for k, v in inputs.items() if k != "alphas"}
+
+    def reusable(old):
+        """A converged record of the same inputs (max_iter aside: `max_iter` above) and fallback."""
+        old_inputs = dict(old.get("inputs") or {})
+        old_limit = old_inputs.pop("max_iter", None)
+        if not (old.get("converged") and old_inputs == {k: v for k, v in fingerprint.items() if k != "max_iter"}):
+            return False
+        if old.get("fallback") is not None:  # defined by its steps, and by the limit its first solve hit
+            return old.get("fallback_steps") == list(map(dict, study.fallback)) and old_limit == max_iter
+        return old["iterations"] <= max_iter
+
     records, previous = [], None
     start = time.perf_counter()
     for n, alpha in enumerate(alphas, 1):
@@ -222,9 +239,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
         record_path = out / f"{tag}.json"
         if record_path.exists():
             old = json.loads(record_path.read_text())
-            # a record the fallback produced was defined by its steps too
-            same_fallback = old.get("fallback") is None or old.get("fallback_steps") == list(map(dict, study.fallback))
-            if old.get("converged") and old.get("inputs") == fingerprint and same_fallback:
+            if reusable(old):
                 progress(f"[{n}/{len(alphas)}] α = {alpha:.4f}: already done, reusing {record_path.name}")
                 # the solve and the replay are reused; the measures are taken anew from them, so a
                 # measure added to the study since needs no new solve

@@ -343,6 +343,9 @@ STUDY = Study(
     # barrier) is solved at tol 1e-6 from the same start, then from there at the study's 1e-8 with
     # Ipopt's adaptive barrier: README, "Results"
     fallback=({"tol": 1e-6}, {"ipopt": {"mu_strategy": "adaptive"}}),
+    # every α converges within 500 iterations but α = 0.9755, whose first solve then fails in 600
+    # rather than 3000 (README, "Results")
+    max_iter=600,
     panels=(Panel("mean_stiffness", "stiffness index: mean a_f + a_e (3 pairs)"),
             Panel("mean_cocontraction", "mean co-contraction (3 pairs)"),
             Panel("mean_stiffness", "stiffness index: mean a_f + a_e (3 pairs)", x="variance")),
