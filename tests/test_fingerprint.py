@@ -13,7 +13,7 @@ import pytest
 from usooc_mj import solver, sweep
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.feedback import Feedback, SdBound
-from usooc_mj.fingerprint import describe_problem, file_sha256, plant_fingerprint, problem_fingerprint
+from usooc_mj.fingerprint import describe_problem, described_fields, file_sha256, plant_fingerprint, problem_fingerprint
 from usooc_mj.mjsystem import AffineGainReference, JointTorque, MjSystem, SiteOutput
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import SymbolicPlant
@@ -114,6 +114,8 @@ def test_a_field_added_later_at_the_value_that_adds_nothing_is_left_out():
     description = describe_problem(base)
     assert "feedback" not in description and "constraints" not in description
     assert "joint_additive" not in description["dynamics"]["noise"]
+    assert described_fields(MotorNoise(act_additive=2e-4)) == {"act_additive": 2e-4, "ctrl_multiplicative": 0.0,
+                                                               "ctrl_additive": 0.0}  # a sweep's recorded inputs
     with_feedback = describe_problem(replace(base, feedback=Feedback(states=(0,), noise=1e-5)))
     assert with_feedback["feedback"]["type"] == "Feedback"
 

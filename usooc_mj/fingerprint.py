@@ -90,6 +90,12 @@ def canonical(value, times=None):
     raise TypeError(f"cannot fingerprint {type(value).__name__} {value!r}")
 
 
+def described_fields(value) -> dict:
+    """The dataclass `value`'s fields by name, without an ADDED_FIELDS field at its nothing value:
+    what a result's inputs record of it (e.g. the motor noise in a sweep's inputs)."""
+    return dict(_described_fields(value))
+
+
 def _described_fields(value):
     """(name, value) of the dataclass `value`'s fields, without an ADDED_FIELDS field at its nothing value."""
     nothing = ADDED_FIELDS.get(type(value).__name__, {})

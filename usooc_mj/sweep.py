@@ -28,7 +28,7 @@ import numpy as np
 
 from . import __version__
 from .dynamics import check_hessian
-from .fingerprint import file_sha256, plant_fingerprint, problem_fingerprint
+from .fingerprint import described_fields, file_sha256, plant_fingerprint, problem_fingerprint
 from .montecarlo import MonteCarlo
 from .problem import Bernoulli
 from .solution import Solution
@@ -216,7 +216,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
               "model_sha256": None if model is None else file_sha256(model), "backend": backend,
               "transcription": transcription, "noise_free": noise_free, "nodes": nodes, "rollouts": rollouts,
               "seed": seed, "max_iter": max_iter, "warm_start": warm_start, "alphas": alphas,
-              "outcome": vars(study.outcome), "noise": vars(noise), "disturbance_onset_s": study.disturbance_onset,
+              "outcome": vars(study.outcome), "noise": described_fields(noise), "disturbance_onset_s": study.disturbance_onset,
               "solver_options": dict(study.solver_options), "hessian": hessian, "coarse_nodes": study.coarse_nodes,
               "cold_covariance": study.cold_covariance,
               "problem_sha256": problem_fingerprint(first), "plant_sha256": plant_fingerprint(plant, first.t)}
