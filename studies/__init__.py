@@ -10,6 +10,7 @@ STUDIES = {
     "pendulum": ("pendulum", "STUDY"),
     "arm": ("arm", "STUDY"),
     "tendon_arm": ("tendon_arm", "STUDY"),
+    "wrist_feedback": ("wrist_feedback", "STUDY"),
 }
 NAMES = tuple(STUDIES)
 

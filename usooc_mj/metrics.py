@@ -69,3 +69,21 @@ def activation_sum(system: MjSystem, solution: Solution, antagonists):
     torque normalised by the maximal torque it can give at the current posture (see the studies'
     READMEs for how far the two differ). Levels as in `cocontraction`."""
     return np.mean([a + b for a, b in _pair_levels(system, solution, antagonists)], axis=0)
+
+
+def feedback_efforts(solution: Solution, feedback, S, R):
+    """(J_ff, J_fb): the feedforward and feedback parts of the expected effort, ∫ u_ffᵀ R u_ff dt and
+    ∫ tr(R K (S P Sᵀ + Σ_s) Kᵀ) dt by the trapezoidal rule (S1 text Eq. 27), for a plan with gains
+    solution.K (K, nu, ns) (J_fb = 0 for an open-loop plan, K None); S (K, ns, nx) the sensed
+    signals' Jacobian along the mean path (rows of I for sensed states), R (nu, nu). Units: those
+    of u² · s."""
+    R = np.asarray(R, float)
+    K, P, t = solution.K, solution.P, solution.t
+    ff = np.einsum("ki,ij,kj->k", solution.u, R, solution.u)
+    if K is None:
+        fb = np.zeros(len(t))
+    else:
+        Vs = np.einsum("kai,kij,kbj->kab", S, P, S) + np.asarray(feedback.Sigma_s)[None]
+        fb = np.einsum("ij,kjs,kst,kit->k", R, K, Vs, K)
+    T = t[-1] - t[0]
+    return float(T * time_mean(t, ff)), float(T * time_mean(t, fb))

@@ -132,13 +132,27 @@ def _coarse_start(solver, problem, coarse_nodes, warm_start, guess, **options):
     return coarse, coarse.resampled(problem.t) if coarse.converged else None
 
 
-def _count_coarse(coarse, timing, iterations, elapsed):
-    """Iterations and seconds with the coarse solve's added; its summary in timing["coarse"]."""
-    if coarse is None:
+def _open_loop_start(problem, warm_start, **options):
+    """(open-loop solution or None, warm start): for a problem with feedback and no warm start, the
+    open-loop problem (no feedback, no chance constraints) solved first, and its solution (K = 0
+    there) as the start, if it converged. From the open-loop optimum the closed loop's moments and
+    the gains' gradient are those of a plan that works; from a constant-command guess they are not
+    (measured on the wrist at α = 0: 2819 iterations without convergence, against 142 from the
+    open-loop optimum)."""
+    if problem.feedback is None or warm_start is not None:
+        return None, warm_start
+    open_loop = solve(dataclasses.replace(problem, feedback=None, constraints=()), **options)
+    return open_loop, open_loop if open_loop.converged else None
+
+
+def _count_start(name, start, timing, iterations, elapsed):
+    """Iterations and seconds with those of `start` (a solve whose solution started this one, or
+    None) added; its summary in timing[name]."""
+    if start is None:
         return iterations, elapsed
-    timing["coarse"] = {"nodes": coarse.t.size - 1, "iterations": coarse.iterations,
-                        "solve_time_s": coarse.solve_time_s, "status": coarse.solver_status}
-    return iterations + coarse.iterations, elapsed + coarse.solve_time_s
+    timing[name] = {"nodes": start.t.size - 1, "iterations": start.iterations,
+                    "solve_time_s": start.solve_time_s, "status": start.solver_status}
+    return iterations + start.iterations, elapsed + start.solve_time_s
 
 
 def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
@@ -158,14 +172,19 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     options that override the defaults (WARM_START_OPTIONS override them in turn for a warm start).
     coarse_nodes: without a warm start, first solve the problem on this coarser grid (from `guess`
     resampled onto it) and start from that solution resampled onto the problem's grid; if the
-    coarse solve fails, the problem is solved from `guess` as without it. The returned iterations
-    and solve time include the coarse solve's, and stats["coarse"] describes it. covariance: the
+    coarse solve fails, the problem is solved from `guess` as without it. With feedback and without
+    a warm start, the open-loop problem is solved first (`_open_loop_start`) and the feedback
+    problem from its optimum. The returned iterations and solve time include those of these
+    starting solves, and stats["coarse"], stats["open_loop"] describe them. covariance: the
     variable that holds P, "direct" (vech P; a covariance wherever the defects hold) or "cholesky"
     (its lower-triangular factor; a covariance at every iterate), `transcription.Transcription`.
     on_iterate(m, P, D, u): called with every iterate Ipopt accepts on the problem's grid.
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
+    open_loop, warm_start = _open_loop_start(problem, warm_start, guess=guess, max_iter=max_iter, tol=tol,
+                                             hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
+                                             coarse_nodes=coarse_nodes, covariance=covariance)
     coarse, warm_start = _coarse_start(solve, problem, coarse_nodes, warm_start, guess, max_iter=max_iter, tol=tol,
                                        hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
                                        covariance=covariance)
@@ -175,7 +194,8 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     tr = transcribe(problem, hessian, probe=(m, u), covariance=covariance)
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
         tr, tr.pack(m, P, D, u, K), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt, on_iterate)
-    iterations, elapsed = _count_coarse(coarse, timing, iterations, elapsed)
+    iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
+    iterations, elapsed = _count_start("open_loop", open_loop, timing, iterations, elapsed)
     m, P, D, u = tr.unpack(w)
     return Solution(
         t=problem.t, m=m, P=P, D=D, u=u, cost=cost, converged=converged, solver_status=status,
@@ -226,7 +246,7 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
     tr = transcribe_ensemble(problem, hessian, probe=(X, u))
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
         tr, tr.pack(X, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt)
-    iterations, elapsed = _count_coarse(coarse, timing, iterations, elapsed)
+    iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
     X, u = tr.unpack(w)
     m = np.einsum("j,jki->ki", tr.w, X)
     dev = X - m

@@ -342,7 +342,8 @@ STUDY = Study(
     # a failed α (α = 0.9755: the Gauss–Newton steps cycle near the optimum under the monotone
     # barrier) is solved at tol 1e-6 from the same start, then from there at the study's 1e-8 with
     # Ipopt's adaptive barrier: README, "Results"
-    fallback=({"tol": 1e-6}, {"ipopt": {"mu_strategy": "adaptive"}}),
+    # (the last step with 3000 iterations: the adaptive barrier creeps there)
+    fallback=({"tol": 1e-6}, {"ipopt": {"mu_strategy": "adaptive"}, "max_iter": 3000}),
     # every α converges within 500 iterations but α = 0.9755, whose first solve then fails in 600
     # rather than 3000 (README, "Results")
     max_iter=600,
