@@ -119,7 +119,8 @@ def test_reduced_sweep_writes_the_study_outputs(reduced):
 
     out, _ = reduced
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["inputs"]["seed"] == 5 and summary["inputs"]["noise"] == vars(arm.NOISE)
+    assert summary["inputs"]["seed"] == 5  # and the noise of Eq. 29, σa = 0.02 %, σm = 2 %
+    assert summary["inputs"]["noise"] == {"act_additive": 2e-4, "ctrl_multiplicative": 2e-2, "ctrl_additive": 0.0}
     results = StudyResults(out)
     study_figure(results, out / "figure.png", arm.STUDY.panels, arm.STUDY.outcome.state, arm.STUDY.outcome.label)
     for name, draw in arm.STUDY.figures.items():

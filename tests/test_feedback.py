@@ -193,8 +193,11 @@ def test_wrist_feedback_in_mujoco_matches_its_prediction():
     1 ms, the nonlinear model) find that sd within 10 %."""
     from usooc_mj.studies import wrist
 
+    from usooc_mj.studies.wrist_feedback import FALLBACK
+    from usooc_mj.sweep import solve_with_fallback
+
     problem = dataclasses.replace(wrist.problem(0.5, "mujoco"), feedback=Feedback(states=(0, 1), noise=[1e-5, 1e-3]))
-    sol = solve(problem)
+    sol, _ = solve_with_fallback(solve, problem, FALLBACK, max_iter=600)  # as the wrist feedback study solves
     open_loop = solve(dataclasses.replace(problem, feedback=None))
     assert sol.converged and open_loop.converged
     assert sol.sd(0)[-1] < 0.6 * open_loop.sd(0)[-1]

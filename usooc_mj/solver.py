@@ -138,8 +138,8 @@ def _open_loop_start(problem, warm_start, **options):
     there) as the start, if it converged. From the open-loop optimum the closed loop's moments and
     the gains' gradient are those of a plan that works; from a constant-command guess they are not
     (measured on the wrist at α = 0: 2819 iterations without convergence, against 142 from the
-    open-loop optimum)."""
-    if problem.feedback is None or warm_start is not None:
+    open-loop optimum). Gains held at 0 (gain_limit 0) make the problem the open-loop one: solved as such."""
+    if problem.feedback is None or warm_start is not None or problem.feedback.gain_limit == 0:
         return None, warm_start
     open_loop = solve(dataclasses.replace(problem, feedback=None, constraints=()), **options)
     return open_loop, open_loop if open_loop.converged else None
