@@ -2,7 +2,8 @@
 
 from importlib import import_module
 
-# study name → (module beside this file, the usooc_mj.sweep.Study in it)
+# study name → (module beside this file, the usooc_mj.sweep.Study in it). Not a sweep over α, so not
+# here: standing_balance (a stationary problem), `python -m usooc_mj.studies.standing_balance`.
 STUDIES = {
     "wrist": ("wrist", "STUDY"),
     "toy": ("toy", "STUDY"),
