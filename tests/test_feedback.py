@@ -241,3 +241,26 @@ def test_stationary_gain_is_the_analytic_optimum_and_holds_its_variance():
     mc = replay_symbolic(dyn, plan, Bernoulli(0.0), np.zeros(1), sol.P[0], 20000, seed=4, steps_per_interval=20,
                          feedback=fb)
     assert mc.final[:, 0].var(ddof=1) == pytest.approx(sol.P[0, 0, 0], rel=0.04)  # SE of a variance: 1 %
+
+
+def test_feedback_of_a_sensed_site_replays_in_mujoco_as_predicted():
+    """The wrist at α = 0 sensing its fingertip's position and velocity (MuJoCo sensors, outputs of
+    the dynamics; the replay reads them after a forward pass at each trial's state): 1000 trials
+    find the predicted sd of θ(T) within 10 %."""
+    from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
+    from usooc_mj.mjsystem import AffineGainReference, JointTorque, MjSystem, SiteOutput
+    from usooc_mj.plant import MujocoPlant
+    from usooc_mj.studies import wrist
+
+    system = MjSystem(wrist.system().model_path, disturbances=[JointTorque("wrist", wrist.disturbance_torque)],
+                      reference=AffineGainReference("wrist", ("flexor", "extensor"), wrist.reference),
+                      outputs=[SiteOutput("fingertip", "position"), SiteOutput("fingertip", "velocity")])
+    base = wrist.problem(0.0)
+    problem = dataclasses.replace(base, dynamics=FiniteDifferenceDynamics(system, base.dynamics.noise),
+                                  cost=dataclasses.replace(base.cost, Wy=np.zeros((6, 6))),
+                                  feedback=Feedback(outputs=(0, 1, 2, 3, 4, 5), noise=[1e-7] * 3 + [1e-5] * 3))
+    sol = solve(problem)
+    assert sol.converged
+    assert sol.sd(0)[-1] < 0.5 * solve(base).sd(0)[-1]
+    mc = MujocoPlant(system, (("flexor", "extensor"),)).replay(sol, problem, 1000, seed=0)
+    assert mc.final[:, 0].std(ddof=1) == pytest.approx(sol.sd(0)[-1], rel=0.10)
