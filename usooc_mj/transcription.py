@@ -1,8 +1,11 @@
-"""Trapezoidal collocation of Problem 1, and of the exact ensemble, as a `CollocationNLP`.
+"""Trapezoidal collocation of Problem 1, and of the exact ensemble, as a `CollocationNLP`; and the
+stationary problem in the same machinery.
 
-Node k (t_k = k·h, h = T/N) holds z_k = (m_k (nx), vech P_k (nx(nx+1)/2), vec D_k (nx·p), u_k (nu)).
-On every interval: the trapezoidal defect of m (Eq. 3, first line) and the Gillis–Diehl defects of
-(P, D) (`moments.covariance_defect`). Bounds: m_0 = m0, P_0 = P0, D_0 = 0, the terminal means, the
+Node k (t_k = k·h, h = T/N) holds z_k = (m_k (nx), vech P_k (nx(nx+1)/2), vec D_k (nx·p), u_k (nu))
+and, when the problem has feedback, vec K_k (nu·ns). On every interval: the trapezoidal defect of m
+(Eq. 3, first line) and the Gillis–Diehl defects of (P, D) (`moments.covariance_defect`), of the
+closed loop's A, C, G with feedback (`closed_loop_node`); chance constraints are path constraints
+at the nodes (`path_constraints`). Bounds: m_0 = m0, P_0 = P0, D_0 = 0, the terminal means, the
 ctrlrange bounds on u, the dynamics' state range on m (`state_lo`, `state_hi`: joint limits, muscle
 activations in [0, 1]), and diag P_k ≥ 0 when P0 is positive definite. Cost: Eq. 7, its integral
 by the same trapezoidal rule.
