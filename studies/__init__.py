@@ -1,24 +1,25 @@
-"""The studies: one per paper figure or experiment. `usooc study NAME` runs get(NAME)."""
+"""The shipped studies: one per paper figure or experiment, each registering itself with
+`usooc_mj.study.register` in the module beside this file. `usooc study NAME` runs get(NAME).
 
+Not a sweep over α, so not registered: standing_balance (a stationary problem),
+`python -m usooc_mj.studies.standing_balance`.
+"""
+
+import pkgutil
 from importlib import import_module
 
-# study name → (module beside this file, the usooc_mj.sweep.Study in it). Not a sweep over α, so not
-# here: standing_balance (a stationary problem), `python -m usooc_mj.studies.standing_balance`.
-STUDIES = {
-    "wrist": ("wrist", "STUDY"),
-    "toy": ("toy", "STUDY"),
-    "toy_noisy": ("toy", "NOISY"),
-    "pendulum": ("pendulum", "STUDY"),
-    "arm": ("arm", "STUDY"),
-    "tendon_arm": ("tendon_arm", "STUDY"),
-    "wrist_feedback": ("wrist_feedback", "STUDY"),
-}
-NAMES = tuple(STUDIES)
+from usooc_mj.study import Study, registered
+
+for _module in pkgutil.iter_modules(__path__):
+    if _module.ispkg:
+        import_module(f"{__name__}.{_module.name}")
+
+NAMES = tuple(registered())
 
 
-def get(name: str):
-    """The usooc_mj.sweep.Study named `name`."""
-    if name not in STUDIES:
-        raise KeyError(f"no study named {name!r}; the studies are {list(NAMES)}")
-    module, attribute = STUDIES[name]
-    return getattr(import_module(f"{__name__}.{module}"), attribute)
+def get(name: str) -> Study:
+    """The registered usooc_mj.study.Study named `name`; KeyError naming the known ones otherwise."""
+    studies = registered()
+    if name not in studies:
+        raise KeyError(f"no study named {name!r}; the studies are {list(studies)}")
+    return studies[name]

@@ -1,9 +1,10 @@
 """The `usooc` command line.
 
-    usooc study NAME [--alpha 0,0.5,1] [--rollouts N] [--seed S] [--model FILE.xml] [--out DIR]
+    usooc study NAME|FILE.toml|MODULE.py:NAME [--alpha 0,0.5,1] [--rollouts N] [--seed S] [--model FILE.xml] [--out DIR]
                      [--backend mujoco|symbolic] [--transcription usooc|ensemble] [--noise-free]
                      [--nodes N] [--max-iter N]
     usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
+    usooc check MODEL.xml [--duration T --nodes N]
     usooc compare RESULTS_A RESULTS_B [--names usooc,ensemble] [--measure mean_stiffness]
 """
 
@@ -50,13 +51,16 @@ def cmd_study(args):
     from .results import StudyResults
     from .sweep import run
 
-    study = studies.get(args.name)
+    from .study import resolve
+
+    study = resolve(args.name)
     out = Path(args.out or f"results/{study.name}")
     model = Path(args.model) if args.model else None
     alphas = list(study.alphas if args.alpha is None else args.alpha)
     if args.reverse:
         alphas.reverse()
-    records = run(study, out, alphas=alphas, rollouts=args.rollouts, seed=args.seed, model_path=model,
+    seed = study.seed if args.seed is None else args.seed
+    records = run(study, out, alphas=alphas, rollouts=args.rollouts, seed=seed, model_path=model,
                   backend=args.backend, nodes=args.nodes, max_iter=args.max_iter, transcription=args.transcription,
                   noise_free=args.noise_free, warm_start=args.warm_start, hessian=args.hessian,
                   progress=lambda msg: print(msg, flush=True))
@@ -74,6 +78,17 @@ def cmd_study(args):
         print(f"error: the solve did not converge for α = {failed}", file=sys.stderr)
         return 1
     return 0
+
+
+def cmd_check(args):
+    """Print what a study would see of a model; 0 when usable (warnings or not), 2 when not."""
+    from .check import inspect
+
+    if (args.duration is None) != (args.nodes is None):
+        raise ValueError("give --duration and --nodes together (the grid h = duration/nodes to check)")
+    report = inspect(args.model, args.duration, args.nodes)
+    print(report.text())
+    return 0 if report.usable else 2
 
 
 def cmd_compare(args):
@@ -101,10 +116,11 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="usooc", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("study", help="solve, replay and plot a study over disturbance probabilities α")
-    p.add_argument("name", choices=studies.NAMES)
+    p.add_argument("name", help=f"a shipped study ({', '.join(studies.NAMES)}), a study file (path.toml) "
+                                "or path/to/module.py:NAME")
     p.add_argument("--alpha", type=_alphas, help="comma-separated α values (default: the study's)")
     p.add_argument("--rollouts", type=int, help="Monte Carlo trials per α (default: the study's)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo replay (default 0)")
+    p.add_argument("--seed", type=int, help="seed of the Monte Carlo replay (default: the study's, else 0)")
     p.add_argument("--model", help="an MJCF file to use instead of the shipped model")
     p.add_argument("--out", help="output folder (default results/NAME)")
     p.add_argument("--backend", choices=("mujoco", "symbolic"),
@@ -143,6 +159,12 @@ def main(argv=None):
                    help="multisamples per pixel (default: the MJCF's <visual><quality offsamples>, 4 if unset; "
                         "0 renders about twice as fast without a GPU)")
     r.set_defaults(func=lambda args: __import__("usooc_mj.render", fromlist=["cmd_render"]).cmd_render(args))
+
+    k = sub.add_parser("check", help="what a study would see of an MJCF model: states, controls, warnings")
+    k.add_argument("model", help="the MJCF file")
+    k.add_argument("--duration", type=float, help="movement duration T (s), to check the grid with --nodes")
+    k.add_argument("--nodes", type=int, help="collocation intervals N, to check that the timestep divides T/N")
+    k.set_defaults(func=cmd_check)
 
     c = sub.add_parser("compare", help="two sweeps of one study side by side (cost and a measure per α)")
     c.add_argument("a", help="the first sweep's output folder")

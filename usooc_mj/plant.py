@@ -31,6 +31,8 @@ class MujocoPlant:
                  extra: Optional[Callable[[MjSystem, Solution], Dict[str, float]]] = None):
         if stiffness not in STIFFNESS_INDICES:
             raise ValueError(f"stiffness must be one of {STIFFNESS_INDICES}, got {stiffness!r}")
+        if stiffness == "activation_sum" and not antagonists:
+            raise ValueError("the stiffness index a_f + a_e needs antagonist pairs; without them use stiffness='joint'")
         self.system, self.antagonists, self.stiffness, self.extra = system, tuple(antagonists), stiffness, extra
         self.model_path = system.model_path
         self.state_names = system.state_names
@@ -46,13 +48,14 @@ class MujocoPlant:
     def metrics(self, solution: Solution) -> Dict[str, float]:
         """Time means over [0, T] at the mean state: mean_joint_stiffness (−∂τ/∂q, N·m/rad) and its
         mean_intrinsic_stiffness part, mean_activation_sum (a_f + a_e) and mean_cocontraction
-        (min(a_f, a_e)) over the antagonist pairs, mean_stiffness (the one `stiffness` names), and
+        (min(a_f, a_e)) over the antagonist pairs (absent without pairs), mean_stiffness (the one `stiffness` names), and
         the `extra` measures."""
         mean = lambda y: float(metrics.time_mean(solution.t, y))  # noqa: E731
         out = {"mean_joint_stiffness": mean(metrics.joint_stiffness(self.system, solution)),
-               "mean_intrinsic_stiffness": mean(metrics.intrinsic_stiffness(self.system, solution)),
-               "mean_activation_sum": mean(metrics.activation_sum(self.system, solution, self.antagonists)),
-               "mean_cocontraction": mean(metrics.cocontraction(self.system, solution, self.antagonists))}
+               "mean_intrinsic_stiffness": mean(metrics.intrinsic_stiffness(self.system, solution))}
+        if self.antagonists:  # a model without antagonist pairs has no co-contraction to report
+            out["mean_activation_sum"] = mean(metrics.activation_sum(self.system, solution, self.antagonists))
+            out["mean_cocontraction"] = mean(metrics.cocontraction(self.system, solution, self.antagonists))
         out["mean_stiffness"] = out["mean_joint_stiffness" if self.stiffness == "joint" else "mean_activation_sum"]
         if self.extra is not None:
             out.update(self.extra(self.system, solution))

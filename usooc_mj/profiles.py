@@ -69,3 +69,71 @@ def triggered_sigmoid_torque(t, onset, tau_max=0.75, gamma=9.9903, sigma=0.0652)
     after = sigmoid_torque(t, onset, tau_max, gamma, sigma)
     t = t if _is_symbolic(t) else np.asarray(t, dtype=float)
     return _where(t < onset - _AT_ONSET, 0.0 * after, _where(t > onset + _AT_ONSET, after, 0.5 * after))
+
+
+def _triggered(t, onset, after):
+    """`after` (the profile's values at t) from the onset on and 0 before it, taking the mean of the
+    one-sided limits at the onset itself when that is a grid node (`triggered_sigmoid_torque`); an
+    onset ≤ 0 acts from the start."""
+    if onset <= 0:
+        return after
+    return np.where(t < onset - _AT_ONSET, 0.0, np.where(t > onset + _AT_ONSET, after, 0.5 * after))
+
+
+class Step:
+    """amplitude for t > onset, 0 before (s; the action's units per unit ξ). NumPy t only."""
+
+    def __init__(self, amplitude: float, onset: float = 0.0):
+        self.amplitude, self.onset = float(amplitude), float(onset)
+
+    def __call__(self, t):
+        t = np.asarray(t, float)
+        return _triggered(t, self.onset, np.full(t.shape, self.amplitude))
+
+
+class Ramp:
+    """0 before onset, rising linearly to amplitude over `rise` s, then held. NumPy t only."""
+
+    def __init__(self, amplitude: float, onset: float = 0.0, rise: float = 0.1):
+        self.amplitude, self.onset, self.rise = float(amplitude), float(onset), float(rise)
+
+    def __call__(self, t):
+        t = np.asarray(t, float)
+        return self.amplitude * np.clip((t - self.onset) / self.rise, 0.0, 1.0)
+
+
+class MinimumJerkRise:
+    """0 before onset, rising from 0 to amplitude over `rise` s on a minimum-jerk curve, then held."""
+
+    def __init__(self, amplitude: float, onset: float = 0.0, rise: float = 0.1):
+        self.amplitude, self.onset, self.rise = float(amplitude), float(onset), float(rise)
+
+    def __call__(self, t):
+        return minimum_jerk(np.asarray(t, float) - self.onset, self.rise, 0.0, self.amplitude)[0]
+
+
+class Sigmoid:
+    """The paper's triggered disturbance (Eq. 24) scaled to `amplitude` as its plateau τ_max:
+    `triggered_sigmoid_torque` with the paper's γ and σ unless given."""
+
+    def __init__(self, amplitude: float, onset: float = 0.0, gamma: float = 9.9903, sigma: float = 0.0652):
+        self.amplitude, self.onset, self.gamma, self.sigma = float(amplitude), float(onset), float(gamma), float(sigma)
+
+    def __call__(self, t):
+        return triggered_sigmoid_torque(np.asarray(t, float), self.onset, self.amplitude, self.gamma, self.sigma)
+
+
+class Samples:
+    """A profile given by samples (times `t` s, increasing, and `values`), linear between them and
+    held beyond the ends; scaled by `amplitude`."""
+
+    def __init__(self, t, values, amplitude: float = 1.0):
+        self.t, self.values, self.amplitude = np.asarray(t, float), np.asarray(values, float), float(amplitude)
+        if self.t.ndim != 1 or self.t.shape != self.values.shape or len(self.t) < 2:
+            raise ValueError(f"samples need matching 1-D times and values, at least two; got shapes "
+                             f"{self.t.shape} and {self.values.shape}")
+        if np.any(np.diff(self.t) <= 0):
+            raise ValueError("the samples' times must increase")
+
+    def __call__(self, t):
+        return self.amplitude * np.interp(np.asarray(t, float), self.t, self.values)

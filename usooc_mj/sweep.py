@@ -18,9 +18,8 @@ changed cost weight, target, initial state, profile, noise or model is solved ag
 import json
 import platform
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 import casadi
 import mujoco
@@ -33,80 +32,9 @@ from .montecarlo import MonteCarlo
 from .problem import Bernoulli
 from .solution import Solution
 from .solver import solve, solve_ensemble
+from .study import Study
 
 TRANSCRIPTIONS = {"usooc": solve, "ensemble": solve_ensemble}
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """The task variable: state `state` at T; success when within `halfwidth` of `target` (no
-    success rate when halfwidth is None). `key` names it in the summary (e.g. "theta" gives
-    theta_T_mean, theta_T_sd) and `label` on the figure's axes."""
-
-    state: str
-    target: float
-    halfwidth: Optional[float]
-    key: str
-    label: str
-
-
-@dataclass(frozen=True)
-class Panel:
-    """A panel of the study figure: record[`key`] against α (x="alpha") or α(1 − α) (x="variance")."""
-
-    key: str
-    label: str
-    x: str = "alpha"
-
-
-IMPEDANCE_PANELS = (Panel("mean_stiffness", "mean stiffness (N·m/rad)"),
-                    Panel("mean_cocontraction", "mean co-contraction"))
-
-
-@dataclass(frozen=True)
-class Study:
-    """Everything a sweep needs.
-
-    problem(alpha, backend, model_path, nodes, noise_free) builds each Problem (noise_free: no motor
-    noise and a deterministic x0, as the exact ensemble needs); plant(model_path) gives the
-    usooc_mj.plant object that replays commands and measures impedance; backends lists the
-    dynamics backends the study offers, the first being the default.
-    """
-
-    name: str
-    alphas: Sequence[float]
-    rollouts: int
-    problem: Callable
-    plant: Callable
-    outcome: Outcome
-    nodes: int
-    disturbance_onset: float  # s, when ξ starts to act (for captions and figures)
-    backends: Sequence[str] = ("mujoco", "symbolic")
-    warm_start: bool = False
-    panels: Sequence[Panel] = IMPEDANCE_PANELS
-    # more figures of the study's own: name (written as <name>.png in the output folder) → function
-    # (StudyResults, path) that draws it from the converged α
-    figures: Mapping[str, Callable] = field(default_factory=dict)
-    # the start of every solve that is not warm-started: function (Problem) → (m (K, nx), u (K, nu)),
-    # see solver.initial_guess; by default the engine's constant-command guess
-    guess: Optional[Callable] = None
-    # more checks of the replay against the prediction: function (plant, Solution, MonteCarlo) → dict,
-    # merged into each record's "montecarlo" entry
-    replay_check: Optional[Callable] = None
-    # Ipopt options this study's problems need (solver.solve's `ipopt`), part of every α's inputs
-    solver_options: Mapping[str, Any] = field(default_factory=dict)
-    # a solve that is not warm-started first solves on this many intervals and starts from that
-    # (solver.solve's `coarse_nodes`); None: straight from `guess`
-    coarse_nodes: Optional[int] = None
-    # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
-    # "direct" or "cholesky"; a warm-started solve always holds P directly
-    cold_covariance: str = "direct"
-    # what to do when an α's solve fails: steps of solver.solve keyword overrides (tol, ipopt), each
-    # started from the step before it (the first from the failed solve's start); the α counts as
-    # converged when the last step converges (`solve_with_fallback`). Empty: a failed solve stays failed.
-    fallback: Sequence[Mapping[str, Any]] = ()
-    # Ipopt's iteration limit for this study's solves (run's `max_iter` overrides it); None: 3000
-    max_iter: Optional[int] = None
 
 
 def versions():

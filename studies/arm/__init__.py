@@ -20,7 +20,7 @@ from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
 from usooc_mj.studies.toy import chebyshev_extrema
-from usooc_mj.sweep import Outcome, Panel, Study
+from usooc_mj.study import Outcome, Panel, Study, register
 
 T = 0.75                 # s, "reach forward to a target (at a distance of 25 cm in 750 ms)" (Fig 3-4 text)
 N = 75                   # trapezoidal intervals: h = 10 ms, 20 MuJoCo steps of 0.5 ms (README, "Grid")
@@ -320,7 +320,7 @@ def draw_impedance(results, path):
     plt.close(fig)
 
 
-STUDY = Study(
+STUDY = register(Study(
     name="arm",
     alphas=ALPHAS,
     rollouts=1000,
@@ -353,4 +353,4 @@ STUDY = Study(
     figures={"timecourses": draw_timecourses, "impedance": draw_impedance, "paths": draw_paths},
     guess=guess,
     replay_check=replay_check,
-)
+))

@@ -21,7 +21,7 @@ from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
 from usooc_mj.studies.toy import chebyshev_extrema
-from usooc_mj.sweep import Outcome, Panel, Study
+from usooc_mj.study import Outcome, Panel, Study, register
 
 T = 5.0                  # s, hold the forearm upright for 5 s (Fig 2 text)
 N = 125                  # trapezoidal intervals: h = 40 ms = ρ, 80 MuJoCo steps of 0.5 ms (grid study: README)
@@ -179,7 +179,7 @@ def draw(results, path):
     plt.close(fig)
 
 
-STUDY = Study(
+STUDY = register(Study(
     name="pendulum",
     alphas=ALPHAS,
     rollouts=1000,
@@ -195,4 +195,4 @@ STUDY = Study(
             Panel("mean_cocontraction", "mean co-contraction min(a₁, a₂)"),
             Panel("mean_net_torque", "mean net muscle torque (N·m)")),
     figures={"timecourses": draw},
-)
+))

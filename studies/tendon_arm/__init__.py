@@ -20,7 +20,7 @@ from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Problem
 from usooc_mj.studies.arm import HAND, NOISE, guess, keyframe, reach_problem, replay_check
-from usooc_mj.sweep import Outcome, Study
+from usooc_mj.study import Outcome, Study, register
 
 T = 0.6                  # s: 20 cm at the arm study's mean speed (25 cm in 0.75 s, Fig 3-4 text)
 N = 60                   # trapezoidal intervals: h = 10 ms, 20 MuJoCo steps of 0.5 ms (README, "Grid")
@@ -66,7 +66,7 @@ def plant(model_path: Optional[Path] = None) -> MujocoPlant:
     return MujocoPlant(system(model_path), antagonists=PAIRS)
 
 
-STUDY = Study(
+STUDY = register(Study(
     name="tendon_arm",
     alphas=ALPHAS,
     rollouts=1000,
@@ -88,4 +88,4 @@ STUDY = Study(
     solver_options={"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2, "tol": 1e-6},
     guess=guess,
     replay_check=replay_check,
-)
+))

@@ -17,7 +17,7 @@ from usooc_mj.dynamics.symbolic import SymbolicDynamics
 from usooc_mj.metrics import time_mean
 from usooc_mj.plant import SymbolicPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
-from usooc_mj.sweep import Outcome, Panel, Study
+from usooc_mj.study import Outcome, Panel, Study, register
 
 T = 5.0               # s (Fig 1 caption)
 Q_F = Q = 1e4         # terminal and running weights on x² (Fig 1 caption)
@@ -88,5 +88,5 @@ def _study(name, sigma):
     )
 
 
-STUDY = _study("toy", 0.0)
-NOISY = _study("toy_noisy", SIGMA)
+STUDY = register(_study("toy", 0.0))
+NOISY = register(_study("toy_noisy", SIGMA))

@@ -17,7 +17,7 @@ from usooc_mj.mjsystem import AffineGainReference, JointTorque, MjSystem
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
-from usooc_mj.sweep import Outcome, Study
+from usooc_mj.study import Outcome, Study, register
 
 T = 0.5                                  # s, movement duration (Methods: ~500 ms)
 N = 50                                   # trapezoidal intervals (h = 10 ms, ≤ ρ/4)
@@ -118,7 +118,7 @@ def plant(model_path: Optional[Path] = None) -> MujocoPlant:
     return MujocoPlant(system(model_path), antagonists=(("flexor", "extensor"),), extra=emg_window_measures)
 
 
-STUDY = Study(
+STUDY = register(Study(
     name="wrist",
     alphas=(0.0, 0.25, 0.5, 0.75, 1.0),   # the experiment's blocks (Fig 6)
     rollouts=2000,
@@ -127,4 +127,4 @@ STUDY = Study(
     outcome=Outcome(state="wrist", target=THETA_T, halfwidth=TARGET_HALFWIDTH, key="theta", label="θ (rad)"),
     nodes=N,
     disturbance_onset=ONSET,
-)
+))

@@ -20,7 +20,7 @@ from usooc_mj.mjsystem import MjSystem
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Problem
 from usooc_mj.studies import wrist
-from usooc_mj.sweep import Panel
+from usooc_mj.study import Panel, register
 
 DEG = np.pi / 180
 # Proprioceptive noise of the joint angle and velocity: paper 001, Table 2 (σ²_p,q = 0.1² (°)²/Hz,
@@ -64,7 +64,7 @@ def plant(model_path: Optional[Path] = None) -> MujocoPlant:
                        extra=lambda s, sol: {**wrist.emg_window_measures(s, sol), **feedback_measures(s, sol)})
 
 
-STUDY = dataclasses.replace(
+STUDY = register(dataclasses.replace(
     wrist.STUDY,
     name="wrist_feedback",
     problem=problem,
@@ -75,4 +75,4 @@ STUDY = dataclasses.replace(
     max_iter=600,
     panels=(Panel("mean_stiffness", "mean stiffness (N·m/rad)"), Panel("mean_cocontraction", "mean co-contraction"),
             Panel("J_fb", "feedback effort J_fb")),
-)
+))

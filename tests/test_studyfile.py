@@ -1,0 +1,221 @@
+"""Study files (issue 13): the README's slider example as written, reuse only of unchanged
+problems, bad files refused before solving, `module.py:NAME`, and `usooc check` on every model."""
+
+import json
+import textwrap
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from usooc_mj import mjmodels
+from usooc_mj.cli import main
+from usooc_mj.study import resolve
+from usooc_mj.studyfile import StudyFileError, read
+from usooc_mj.sweep import run
+
+# The example of issue 13, word for word (its model file beside it).
+SLIDER_TOML = textwrap.dedent('''\
+    # slider.toml
+    model = "slider.xml"        # relative to this file
+    duration = 0.5              # s
+    nodes = 50
+    alphas = [0.2, 0.5]
+    rollouts = 4000
+    seed = 0
+
+    [initial]                   # mean initial state; unnamed entries are 0 (activations: their minimum)
+    qpos = { slide = 0.0 }
+    act = { push = 0.1, pull = 0.1 }
+    sd = 1e-3                   # initial standard deviation of every state (P0 = sd² I)
+
+    [target]                    # terminal constraints on the mean
+    qpos = { slide = 0.05 }
+    qvel = { slide = 0.0 }
+
+    [disturbance]               # ξ ~ Bernoulli(α) scales this action
+    joint_force = { joint = "slide", amplitude = 1.0, onset = 0.2 }   # a step at t = 0.2 s
+
+    [noise]
+    act_additive = 0.2          # σa on every activation
+
+    [cost]                      # expected cost: effort + weighted terminal variances (and means)
+    effort = 1.0
+    terminal = { qpos = { slide = 100.0 } }
+    ''')
+
+
+@pytest.fixture
+def slider(tmp_path):
+    """The example's two files in a fresh folder; returns the study file's path."""
+    (tmp_path / "slider.xml").write_text(mjmodels.path("slider").read_text())
+    path = tmp_path / "slider.toml"
+    path.write_text(SLIDER_TOML)
+    return path
+
+
+def test_the_shipped_example_is_the_issue_example():
+    shipped = (Path(__file__).parents[1] / "studies" / "slider.toml").read_text().splitlines()
+    example = SLIDER_TOML.splitlines()
+    assert len(shipped) == len(example)
+    differ = [(a, b) for a, b in zip(shipped, example) if a != b]
+    assert [b for _, b in differ] == ["# slider.toml", 'model = "slider.xml"        # relative to this file']
+
+
+def test_slider_example_as_written_matches_monte_carlo(slider, capsys):
+    """The slider is linear with state-independent noise: Problem 1's moments are exact, so the
+    predicted sd of the slide at T must match 4000 trials to sampling error (the sd of a sample sd
+    is about sd/√(2n) = 1.1 % here; the issue's bar is 5 %)."""
+    out = slider.parent / "out"
+    assert main(["study", str(slider), "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert [r["alpha"] for r in summary["records"]] == [0.2, 0.5]
+    assert summary["inputs"]["seed"] == 0 and summary["inputs"]["rollouts"] == 4000
+    for r in summary["records"]:
+        assert r["converged"] and r["montecarlo"]["n"] == 4000
+        assert r["predicted"]["slide_T_mean"] == pytest.approx(0.05, abs=1e-8)  # the target, a constraint
+        assert r["montecarlo"]["slide_T_sd"] == pytest.approx(r["predicted"]["slide_T_sd"], rel=0.05)
+        assert "mean_cocontraction" not in r  # no antagonist pairs named: no co-contraction, no crash
+    assert (out / "figure.png").is_file()
+
+
+def _quiet_run(study, out, **options):
+    messages = []
+    records = run(study, out, rollouts=50, progress=messages.append, **options)
+    return records, sum("solving" in m for m in messages)
+
+
+CHANGES = {  # one value of the example changed at a time, each defining another problem or replay
+    "duration": ("duration = 0.5", "duration = 0.6"),
+    "nodes": ("nodes = 50", "nodes = 25"),
+    "initial qpos": ("qpos = { slide = 0.0 }", "qpos = { slide = 0.01 }"),
+    "initial act": ("act = { push = 0.1, pull = 0.1 }", "act = { push = 0.1, pull = 0.2 }"),
+    "initial sd": ("sd = 1e-3", "sd = 2e-3"),
+    "target": ("qpos = { slide = 0.05 }", "qpos = { slide = 0.04 }"),
+    "amplitude": ("amplitude = 1.0", "amplitude = 1.5"),
+    "onset": ("onset = 0.2", "onset = 0.3"),
+    "profile": ("onset = 0.2 }", "onset = 0.2, profile = \"ramp\", rise = 0.1 }"),
+    "noise": ("act_additive = 0.2", "act_additive = 0.3"),
+    "effort": ("effort = 1.0", "effort = 2.0"),
+    "terminal weight": ("slide = 100.0", "slide = 50.0"),
+    "seed": ("seed = 0", "seed = 1"),
+}
+
+
+def test_changed_values_resolve_and_an_unchanged_rerun_reuses(slider):
+    out = slider.parent / "out"
+    text = SLIDER_TOML.replace("alphas = [0.2, 0.5]", "alphas = [0.5]")
+    slider.write_text(text)
+    first, solved = _quiet_run(read(slider).study(), out, seed=read(slider).seed)
+    assert solved == 1
+    again, solved = _quiet_run(read(slider).study(), out, seed=read(slider).seed)
+    assert solved == 0 and again[0]["cost"] == first[0]["cost"]
+    for name, (old, new) in CHANGES.items():
+        assert old in text, name
+        slider.write_text(text.replace(old, new, 1))
+        spec = read(slider)
+        _, solved = _quiet_run(spec.study(), out, seed=spec.seed)
+        assert solved == 1, f"changing the {name} reused the old answer"
+        slider.write_text(text)
+        spec = read(slider)
+        _, solved = _quiet_run(spec.study(), out, seed=spec.seed)  # back to the first problem: solved anew
+        assert solved == 1, name
+
+
+BAD = {  # a change of the example → a word the message must contain (the key it names)
+    "unknown key": (("seed = 0", "seed = 0\nsead = 1"), "sead"),
+    "unknown key in a table": (("effort = 1.0", "effort = 1.0\nefort = 2.0"), "cost.efort"),
+    "joint missing from the model": (("qpos = { slide = 0.05 }", "qpos = { slider = 0.05 }"), "target.qpos.slider"),
+    "actuator missing from the model": (("act = { push = 0.1, pull = 0.1 }", "act = { push = 0.1, pul = 0.1 }"),
+                                        "initial.act.pul"),
+    "disturbance joint missing": (('joint = "slide"', 'joint = "hinge"'), "hinge"),
+    "wrong type": (("nodes = 50", 'nodes = "50"'), "nodes"),
+    "α out of range": (("alphas = [0.2, 0.5]", "alphas = [0.2, 1.5]"), "alphas"),
+    "duplicate α": (("alphas = [0.2, 0.5]", "alphas = [0.5, 0.5]"), "alphas"),
+    "negative noise": (("act_additive = 0.2", "act_additive = -0.2"), "noise.act_additive"),
+    "missing required key": (("duration = 0.5              # s\n", ""), "duration"),
+    "unknown profile": (("onset = 0.2 }", 'onset = 0.2, profile = "square" }'), "disturbance.joint_force.profile"),
+    "onset after the end": (("onset = 0.2", "onset = 0.9"), "disturbance.joint_force.onset"),
+    "wrong shape": (("seed = 0", 'seed = 0\nantagonists = [["push"]]'), "antagonists"),
+    "model file missing": (('model = "slider.xml"', 'model = "nothere.xml"'), "nothere.xml"),
+    "not TOML": (("nodes = 50", "nodes = = 50"), "TOML"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_study_files_exit_2_naming_the_key_before_solving(slider, capsys, case):
+    (old, new), word = BAD[case]
+    assert old in SLIDER_TOML
+    slider.write_text(SLIDER_TOML.replace(old, new, 1))
+    out = slider.parent / "out"
+    assert main(["study", str(slider), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert word in err and str(slider) in err, err
+    assert not out.exists()  # nothing solved, nothing written
+
+
+def test_read_refuses_a_file_that_is_not_there(tmp_path):
+    with pytest.raises(StudyFileError, match="not found"):
+        read(tmp_path / "missing.toml")
+
+
+def test_a_study_from_a_users_module(slider, tmp_path):
+    module = tmp_path / "my_study.py"
+    module.write_text("from pathlib import Path\nfrom usooc_mj.studyfile import load\n"
+                      "SLIDER = load(Path(__file__).parent / 'slider.toml')\n")
+    study = resolve(f"{module}:SLIDER")
+    assert study.name == "slider" and study.alphas == (0.2, 0.5)
+    with pytest.raises(ValueError, match="no Study named 'OTHER'.*SLIDER"):
+        resolve(f"{module}:OTHER")
+    with pytest.raises(ValueError, match="no study named 'nosuch'"):
+        resolve("nosuch")
+
+
+def _names_in_model(path):
+    """Joint and actuator names read with MuJoCo alone (the check's own code is not the reference)."""
+    m = mujoco.MjModel.from_xml_path(str(path))
+    joints = [m.joint(j).name for j in range(m.njnt)]
+    return joints, [m.actuator(i).name for i in range(m.nu)], [m.actuator(i).name for i in range(m.nu)
+                                                                if m.actuator_actnum[i] > 0]
+
+
+@pytest.mark.parametrize("name", ["wrist", "pendulum", "arm", "tendon_arm", "standing", "slider"])
+def test_check_lists_every_state_and_control_of_every_shipped_model(name, capsys):
+    path = mjmodels.path(name)
+    assert main(["check", str(path)]) == 0
+    text = capsys.readouterr().out
+    joints, actuators, with_act = _names_in_model(path)
+    states = joints + [f"{j}_dot" for j in joints] + [f"act_{a}" for a in with_act]
+    for i, state in enumerate(states):
+        assert f"x[{i}] {state}\n" in text
+    for i, actuator in enumerate(actuators):
+        assert f"u[{i}] {actuator}:" in text
+    assert "usable by usooc_mj: yes" in text
+
+
+def test_check_warns_of_the_muscle_clamp_and_a_grid_the_timestep_does_not_divide(capsys):
+    assert main(["check", str(mjmodels.path("tendon_arm")), "--duration", "0.5", "--nodes", "33"]) == 0
+    text = capsys.readouterr().out
+    assert "clamps a muscle's ctrl" in text and "whole number" in text
+    assert main(["check", str(mjmodels.path("tendon_arm")), "--duration", "0.5", "--nodes", "50"]) == 0
+    assert "whole number" not in capsys.readouterr().out
+
+
+def test_check_exits_2_on_an_unusable_model(tmp_path, capsys):
+    path = tmp_path / "free.xml"
+    path.write_text('<mujoco><worldbody><body><freejoint name="f"/><geom size="0.1"/></body></worldbody>'
+                    '<actuator><motor name="m" joint="f" gear="1 0 0 0 0 0"/></actuator></mujoco>')
+    assert main(["check", str(path)]) == 2
+    assert "hinge and slide joints only" in capsys.readouterr().out
+    assert main(["check", str(tmp_path / "none.xml")]) == 2
+
+
+def test_the_problem_carries_the_files_numbers_at_their_state_indices(slider):
+    """The Problem carries the file's numbers at their state indices (qpos, qvel, act order)."""
+    problem = read(slider).problem(0.2)
+    assert np.allclose(problem.m0, [0.0, 0.0, 0.1, 0.1])
+    assert np.allclose(problem.P0, 1e-6 * np.eye(4))
+    assert problem.terminal_mean == {0: 0.05, 1: 0.0}
+    assert np.allclose(np.diag(problem.cost.Qf), [100, 0, 0, 0]) and np.allclose(problem.cost.r, [0.05, 0, 0, 0])
+    assert problem.xi.alpha == 0.2 and problem.T == 0.5 and problem.N == 50

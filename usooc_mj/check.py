@@ -1,0 +1,164 @@
+"""`usooc check MODEL.xml`: what a study would see of an MJCF model, and what it needs to know.
+
+`inspect(path, duration, nodes)` returns a `ModelReport`: the state vector x = (qpos, qvel, act) in
+order with names, the controls with their dynamics and ranges, tendons, sites, keyframes, the
+timestep and joint ranges; `errors` (what makes the model unusable for the engine) and `warnings`
+(what a user should know before a study: MuJoCo's muscle clamp, fast activations, a grid the
+timestep does not divide, contacts).
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import List, Optional
+
+import mujoco
+import numpy as np
+
+from .errors import ModelError
+from .mjsystem import MjSystem
+
+TYPICAL_INTERVAL = 0.010  # s: the collocation interval of the shipped studies (h = 10 ms)
+LENGTHRANGE_FIX = ("MuJoCo's lengthrange computation did not converge. The usual fix: give the actuator its "
+                   "lengthrange explicitly (lengthrange=\"Lmin Lmax\", the tendon's lengths over the joint ranges), "
+                   "or <compiler><lengthrange useexisting=\"true\" inttotal=\"50\" tolrange=\"0.1\"/></compiler>")
+
+
+@dataclass
+class ModelReport:
+    """What `usooc check` prints; `lines` the description, `warnings` and `errors` the findings."""
+
+    path: Path
+    lines: List[str] = field(default_factory=list)
+    warnings: List[str] = field(default_factory=list)
+    errors: List[str] = field(default_factory=list)
+
+    @property
+    def usable(self) -> bool:
+        return not self.errors
+
+    def text(self) -> str:
+        out = [f"model: {self.path}", *self.lines]
+        out += [f"warning: {w}" for w in self.warnings]
+        out += [f"error: {e}" for e in self.errors]
+        out.append("usable by usooc_mj: " + ("yes" if self.usable else "no"))
+        return "\n".join(out)
+
+
+def _name(m, kind, i):
+    return mujoco.mj_id2name(m, kind, i) or f"#{i}"
+
+
+def _range(lo, hi, unit=""):
+    return f"[{lo:g}, {hi:g}]{unit}"
+
+
+def inspect(path, duration: Optional[float] = None, nodes: Optional[int] = None) -> ModelReport:
+    """The report on the MJCF at `path`; with `duration` (s) and `nodes`, also whether the model's
+    timestep divides the grid step h = duration/nodes."""
+    report = ModelReport(Path(path).resolve())
+    try:
+        spec = mujoco.MjSpec.from_file(str(report.path))
+        m = spec.compile()
+    except (ValueError, FileNotFoundError) as err:
+        message = str(err)
+        report.errors.append(f"MuJoCo could not load the model: {message}")
+        if "lengthrange" in message.lower():
+            report.errors.append(LENGTHRANGE_FIX)
+        return report
+    _describe(report, m)
+    try:
+        system = MjSystem(report.path)
+    except ModelError as err:
+        report.errors.append(str(err))
+        return report
+    _warn(report, m, system, duration, nodes)
+    return report
+
+
+def _describe(report: ModelReport, m: mujoco.MjModel):
+    O = mujoco.mjtObj
+    add = report.lines.append
+    add(f"timestep: {m.opt.timestep:g} s, integrator {mujoco.mjtIntegrator(m.opt.integrator).name.removeprefix('mjINT_')}")
+    joints = [_name(m, O.mjOBJ_JOINT, j) for j in range(m.njnt)]
+    acts = [_name(m, O.mjOBJ_ACTUATOR, i) for i in range(m.nu) if m.actuator_actnum[i] > 0]
+    names = joints + [f"{j}_dot" for j in joints] + [f"act_{a}" for a in acts]
+    add(f"state x ({len(names)}; qpos, qvel, act):")
+    for i, n in enumerate(names):
+        add(f"  x[{i}] {n}")
+    add(f"joints ({m.njnt}):")
+    for j in range(m.njnt):
+        kind = mujoco.mjtJoint(m.jnt_type[j]).name.removeprefix("mjJNT_").lower()
+        limits = _range(*m.jnt_range[j]) if m.jnt_limited[j] else "unlimited"
+        add(f"  {joints[j]}: {kind}, range {limits}, stiffness {m.jnt_stiffness[j]:g}, "
+            f"damping {m.dof_damping[m.jnt_dofadr[j]]:g}")
+    add(f"controls u ({m.nu}):")
+    for i in range(m.nu):
+        dyn = mujoco.mjtDyn(m.actuator_dyntype[i]).name.removeprefix("mjDYN_").lower()
+        gain = mujoco.mjtGain(m.actuator_gaintype[i]).name.removeprefix("mjGAIN_").lower()
+        trn = mujoco.mjtTrn(m.actuator_trntype[i]).name.removeprefix("mjTRN_").lower()
+        target = m.actuator_trnid[i, 0]
+        target_name = _name(m, {"joint": O.mjOBJ_JOINT, "tendon": O.mjOBJ_TENDON, "site": O.mjOBJ_SITE,
+                                "body": O.mjOBJ_BODY}.get(trn, O.mjOBJ_JOINT), target) if target >= 0 else "-"
+        ctrl = _range(*m.actuator_ctrlrange[i]) if m.actuator_ctrllimited[i] else "unlimited"
+        add(f"  u[{i}] {_name(m, O.mjOBJ_ACTUATOR, i)}: dyntype {dyn}, gain {gain}, on {trn} {target_name}, "
+            f"ctrlrange {ctrl}")
+    add(f"tendons ({m.ntendon}): " + (", ".join(_name(m, O.mjOBJ_TENDON, i) for i in range(m.ntendon)) or "none"))
+    add(f"sites ({m.nsite}): " + (", ".join(_name(m, O.mjOBJ_SITE, i) for i in range(m.nsite)) or "none"))
+    add(f"keyframes ({m.nkey}): " + (", ".join(_name(m, O.mjOBJ_KEY, i) for i in range(m.nkey)) or "none"))
+
+
+def _activation_times(m, i):
+    """The shortest and longest time constant (s) of actuator i's activation, or None without one."""
+    dyn = m.actuator_dyntype[i]
+    if dyn in (int(mujoco.mjtDyn.mjDYN_FILTER), int(mujoco.mjtDyn.mjDYN_FILTEREXACT)):
+        return m.actuator_dynprm[i, 0], m.actuator_dynprm[i, 0]
+    if dyn == int(mujoco.mjtDyn.mjDYN_MUSCLE):
+        # MuJoCo's muscle: τ_act (0.5 + 1.5 a) while activating, τ_deact / (0.5 + 1.5 a) while relaxing
+        act, deact = m.actuator_dynprm[i, :2]
+        return min(0.5 * act, deact / 2.0), max(2.0 * act, 2.0 * deact)
+    return None
+
+
+def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
+    O = mujoco.mjtObj
+    warn = report.warnings.append
+    muscles = [i for i in range(m.nu) if m.actuator_dyntype[i] == int(mujoco.mjtDyn.mjDYN_MUSCLE)]
+    if muscles:
+        warn(f"MuJoCo clamps a muscle's ctrl to [0, 1] inside its activation dynamics "
+             f"({', '.join(system.control_names[i] for i in muscles)}): the replay adds control noise to the "
+             "activation (G dW, Euler–Maruyama on the solver's SDE), never to the clamped ctrl")
+    fast = {}
+    for i in range(m.nu):
+        times = _activation_times(m, i)
+        if times is not None and times[0] < TYPICAL_INTERVAL:
+            fast.setdefault(round(1e3 * times[0], 3), []).append(system.control_names[i])
+    for ms, names in fast.items():
+        warn(f"activation time constants down to {ms:g} ms ({', '.join(names)}), shorter than a typical "
+             f"collocation interval ({1e3 * TYPICAL_INTERVAL:g} ms): the trapezoid smooths dynamics faster than its "
+             "step; check the answer on a finer grid (--nodes)")
+    if duration is not None and nodes is not None:
+        steps = duration / nodes / m.opt.timestep
+        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+            warn(f"the grid step h = {duration:g}/{nodes} s is {steps:.4g} timesteps of {m.opt.timestep:g} s: the "
+                 "replay needs a whole number; change nodes or the timestep")
+    else:
+        warn(f"the replay needs a grid step h = T/N that is a whole number of timesteps ({m.opt.timestep:g} s); "
+             "give --duration and --nodes to check a grid")
+    if m.opt.timestep > 0.002:
+        warn(f"timestep {m.opt.timestep:g} s: the Monte Carlo replay integrates at this step, while the solver's "
+             "moments are exact in time up to the grid; above ~2 ms the replay's own error can dominate the "
+             "comparison of predicted and sampled moments")
+    data = mujoco.MjData(m)
+    for key in [None, *range(m.nkey)]:
+        if key is not None:
+            mujoco.mj_resetDataKeyframe(m, data, key)
+        mujoco.mj_forward(m, data)
+        if data.ncon:
+            where = "qpos0" if key is None else f"keyframe {_name(m, O.mjOBJ_KEY, key)!r}"
+            warn(f"{data.ncon} contact(s) at {where}: a contact switching on or off between finite-difference "
+                 "points makes the derivatives wrong there; the engine assumes smooth, contact-free dynamics")
+            break
+    colliding = int(np.sum((m.geom_contype != 0) | (m.geom_conaffinity != 0)))
+    if colliding and not (m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT):
+        report.lines.append(f"contacts: {colliding} geoms can collide (contype/conaffinity); the engine does "
+                            "not model contact: check that none touch during the movement")

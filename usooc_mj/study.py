@@ -1,0 +1,141 @@
+"""A study as data: what a sweep over α solves, replays, measures and plots (`Study`), its task
+variable (`Outcome`) and its figure's panels (`Panel`), and the registry of named studies that
+`usooc study NAME` finds.
+
+A study registers itself where it is defined, as dm_control's suite tasks do:
+
+    STUDY = register(Study(name="wrist", ...))
+
+`usooc_mj.studies` imports every study module beside it, so each shipped study is found by name.
+"""
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Dict, Mapping, Optional, Sequence
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """The task variable: state `state` at T; success when within `halfwidth` of `target` (no
+    success rate when halfwidth is None). `key` names it in the summary (e.g. "theta" gives
+    theta_T_mean, theta_T_sd) and `label` on the figure's axes."""
+
+    state: str
+    target: float
+    halfwidth: Optional[float]
+    key: str
+    label: str
+
+
+@dataclass(frozen=True)
+class Panel:
+    """A panel of the study figure: record[`key`] against α (x="alpha") or α(1 − α) (x="variance")."""
+
+    key: str
+    label: str
+    x: str = "alpha"
+
+
+IMPEDANCE_PANELS = (Panel("mean_stiffness", "mean stiffness (N·m/rad)"),
+                    Panel("mean_cocontraction", "mean co-contraction"))
+
+
+@dataclass(frozen=True)
+class Study:
+    """Everything a sweep needs.
+
+    problem(alpha, backend, model_path, nodes, noise_free) builds each Problem (noise_free: no motor
+    noise and a deterministic x0, as the exact ensemble needs); plant(model_path) gives the
+    usooc_mj.plant object that replays commands and measures impedance; backends lists the
+    dynamics backends the study offers, the first being the default.
+    """
+
+    name: str
+    alphas: Sequence[float]
+    rollouts: int
+    problem: Callable
+    plant: Callable
+    outcome: Outcome
+    nodes: int
+    disturbance_onset: float  # s, when ξ starts to act (for captions and figures)
+    backends: Sequence[str] = ("mujoco", "symbolic")
+    warm_start: bool = False
+    panels: Sequence[Panel] = IMPEDANCE_PANELS
+    # more figures of the study's own: name (written as <name>.png in the output folder) → function
+    # (StudyResults, path) that draws it from the converged α
+    figures: Mapping[str, Callable] = field(default_factory=dict)
+    # the start of every solve that is not warm-started: function (Problem) → (m (K, nx), u (K, nu)),
+    # see solver.initial_guess; by default the engine's constant-command guess
+    guess: Optional[Callable] = None
+    # more checks of the replay against the prediction: function (plant, Solution, MonteCarlo) → dict,
+    # merged into each record's "montecarlo" entry
+    replay_check: Optional[Callable] = None
+    # Ipopt options this study's problems need (solver.solve's `ipopt`), part of every α's inputs
+    solver_options: Mapping[str, Any] = field(default_factory=dict)
+    # a solve that is not warm-started first solves on this many intervals and starts from that
+    # (solver.solve's `coarse_nodes`); None: straight from `guess`
+    coarse_nodes: Optional[int] = None
+    # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
+    # "direct" or "cholesky"; a warm-started solve always holds P directly
+    cold_covariance: str = "direct"
+    # what to do when an α's solve fails: steps of solver.solve keyword overrides (tol, ipopt), each
+    # started from the step before it (the first from the failed solve's start); the α counts as
+    # converged when the last step converges (`solve_with_fallback`). Empty: a failed solve stays failed.
+    fallback: Sequence[Mapping[str, Any]] = ()
+    # Ipopt's iteration limit for this study's solves (run's `max_iter` overrides it); None: 3000
+    max_iter: Optional[int] = None
+    # the Monte Carlo replay's seed when the command line gives none (`usooc study --seed`)
+    seed: int = 0
+
+
+_REGISTRY: Dict[str, Study] = {}
+
+
+def register(study: Study) -> Study:
+    """Add `study` to the studies `usooc study NAME` knows, under study.name; returns it. Raises
+    ValueError for a second, different study of the same name."""
+    known = _REGISTRY.get(study.name)
+    if known is not None and known is not study:
+        raise ValueError(f"two studies are named {study.name!r}")
+    _REGISTRY[study.name] = study
+    return study
+
+
+def registered() -> Dict[str, Study]:
+    """name → Study, of every study registered so far (usooc_mj.studies registers the shipped ones)."""
+    return dict(_REGISTRY)
+
+
+def resolve(spec: str) -> Study:
+    """The study `spec` names, as `usooc study SPEC` takes it: a path ending in .toml (a study file,
+    usooc_mj.studyfile), `path/to/module.py:NAME` (the Study named NAME in a user's module), or the
+    name of a registered study. Raises ValueError naming what is missing (no such study, a bad file, a module
+    without NAME)."""
+    if spec.endswith(".toml"):
+        from .studyfile import load
+        return load(spec)
+    if ":" in spec and spec.split(":", 1)[0].endswith(".py"):
+        return _from_module(*spec.rsplit(":", 1))
+    from .studies import NAMES, get
+
+    if spec not in NAMES:
+        raise ValueError(f"no study named {spec!r}: give a shipped study ({', '.join(NAMES)}), a study file "
+                         "(path.toml) or path/to/module.py:NAME")
+    return get(spec)
+
+
+def _from_module(path: str, name: str) -> Study:
+    """The Study `name` defined in the Python file `path`, which is run as a module of its own."""
+    import importlib.util
+    from pathlib import Path
+
+    file = Path(path).resolve()
+    if not file.is_file():
+        raise ValueError(f"study module not found: {file}")
+    module_spec = importlib.util.spec_from_file_location(f"usooc_user_study_{file.stem}", file)
+    module = importlib.util.module_from_spec(module_spec)
+    module_spec.loader.exec_module(module)
+    study = getattr(module, name, None)
+    if not isinstance(study, Study):
+        found = [k for k, v in vars(module).items() if isinstance(v, Study)]
+        raise ValueError(f"{file} has no Study named {name!r}; its Study objects are {found}")
+    return study

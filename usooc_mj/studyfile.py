@@ -1,0 +1,382 @@
+"""A study declared in a TOML file, every element named as in its MJCF (README, "Your own study").
+
+`load(path)` reads and checks the whole file against its model before anything is solved, and
+returns the usooc_mj.study.Study that `usooc study path.toml` sweeps. Unknown keys, names the model
+does not have, wrong types or shapes and values out of range raise StudyFileError naming the file
+and the key.
+
+The file is read into a `StudySpec` (plain, checked data); `StudySpec.problem` builds each α's
+Problem from it on the MuJoCo backend. States are named by group: `qpos` and `qvel` by joint,
+`act` by actuator (the state names are then joint, joint_dot and act_actuator).
+"""
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, Mapping, Optional, Tuple
+
+import numpy as np
+
+from . import profiles
+from .dynamics.mujoco_fd import FiniteDifferenceDynamics
+from .errors import ModelError
+from .mjsystem import JointTorque, MjSystem, SiteOutput, SiteVelocityField
+from .noise import MotorNoise
+from .plant import MujocoPlant
+from .problem import Bernoulli, Problem, QuadraticCost
+from .study import IMPEDANCE_PANELS, Outcome, Panel, Study
+
+GROUPS = ("qpos", "qvel", "act")  # how a study file names the parts of x = (qpos, qvel, act)
+AXES = {"x": 0, "y": 1, "z": 2}
+PROFILES = ("step", "ramp", "sigmoid", "minimum_jerk", "samples")
+COVARIANCES = ("direct", "cholesky")
+_REQUIRED = object()
+
+
+class StudyFileError(ValueError):
+    """A study file that cannot be run: the message names the file and the key."""
+
+
+class _Table:
+    """One TOML table of a study file, read key by key: `take` checks each value's type and range,
+    `done` refuses the keys nothing took."""
+
+    def __init__(self, data: Mapping, file: Path, where: str = ""):
+        self.data, self.file, self.where, self.taken = data, file, where, set()
+
+    def key(self, key: str) -> str:
+        return f"{self.where}.{key}" if self.where else key
+
+    def error(self, key: str, message: str) -> StudyFileError:
+        return StudyFileError(f"{self.file}: {self.key(key)}: {message}")
+
+    def __contains__(self, key):
+        return key in self.data
+
+    def take(self, key: str, kinds, default=_REQUIRED, check=None, what: str = ""):
+        """The value of `key` (or `default`), which must be an instance of `kinds` and pass `check`
+        (a predicate; `what` says what it asks, for the message)."""
+        self.taken.add(key)
+        if key not in self.data:
+            if default is _REQUIRED:
+                raise self.error(key, "missing (required)")
+            return default
+        value = self.data[key]
+        kinds = kinds if isinstance(kinds, tuple) else (kinds,)
+        if isinstance(value, bool) and bool not in kinds:
+            raise self.error(key, f"must be {' or '.join(k.__name__ for k in kinds)}, got {value!r}")
+        if float in kinds and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, kinds):
+            raise self.error(key, f"must be {' or '.join(k.__name__ for k in kinds)}, got {value!r}")
+        if check is not None and not check(value):
+            raise self.error(key, f"must be {what}, got {value!r}")
+        return value
+
+    def number(self, key: str, default=_REQUIRED, low: float = -np.inf, high: float = np.inf,
+               strict_low: bool = False):
+        """A finite number in [low, high] ((low, high] when strict_low)."""
+        ok = (lambda v: np.isfinite(v) and (v > low if strict_low else v >= low) and v <= high)
+        bounds = f"{'(' if strict_low else '['}{low:g}, {high:g}]"
+        return self.take(key, float, default, ok, f"a finite number in {bounds}")
+
+    def table(self, key: str) -> "_Table":
+        """The sub-table `key` (empty when absent)."""
+        value = self.take(key, dict, {})
+        return _Table(value, self.file, self.key(key))
+
+    def done(self):
+        unknown = sorted(set(self.data) - self.taken)
+        if unknown:
+            raise self.error(unknown[0], f"unknown key (the keys here are {sorted(self.taken)})")
+
+
+@dataclass(frozen=True)
+class Action:
+    """What ξ does: kind "joint_force" (a force or torque on a joint, with a time profile) or
+    "velocity_field" (usooc_mj.mjsystem.SiteVelocityField), with its parameters."""
+
+    kind: str
+    params: Mapping[str, Any]
+
+    def disturbance(self):
+        """The MjSystem disturbance this action is."""
+        p = self.params
+        if self.kind == "joint_force":
+            return JointTorque(p["joint"], p["profile"])
+        return SiteVelocityField(p["site"], p["gain"], p["force_axis"], p["velocity_axis"])
+
+    @property
+    def onset(self) -> float:
+        return self.params.get("onset", 0.0)
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A study file's contents, checked. State weights and values are by state index."""
+
+    file: Path
+    name: str
+    model: Path
+    duration: float
+    nodes: int
+    alphas: Tuple[float, ...]
+    rollouts: int
+    seed: int
+    action: Action
+    noise: MotorNoise
+    m0: np.ndarray
+    initial_sd: float
+    target: Mapping[int, float]
+    effort: np.ndarray            # diagonal of R, per actuator
+    terminal: np.ndarray          # diagonal of Qf, per state
+    running: np.ndarray           # diagonal of Q, per state
+    outputs: Tuple[SiteOutput, ...] = ()
+    output_weights: Tuple[float, ...] = ()   # per output axis
+    antagonists: Tuple[Tuple[str, str], ...] = ()
+    outcome: Optional[Outcome] = None
+    solver: Mapping[str, Any] = field(default_factory=dict)
+
+    def system(self, model_path=None) -> MjSystem:
+        """The MJCF model (`model_path` instead of the file's, e.g. `usooc study --model`) with ξ's action
+        and the cost's outputs."""
+        return MjSystem(model_path or self.model, disturbances=[self.action.disturbance()], outputs=self.outputs)
+
+    def problem(self, alpha: float, backend: str = "mujoco", model_path=None, nodes: Optional[int] = None,
+                noise_free: bool = False) -> Problem:
+        """Problem 1 at disturbance probability α: ξ ~ Bernoulli(α) acting as the file's action,
+        J = E[(x_T − r)ᵀ Qf (x_T − r) + ∫ uᵀ R u + xᵀ Q x + yᵀ Wy y dt] with the file's diagonal
+        weights (r: the target where the file gives one, else 0), E[x_T] = target. noise_free: no
+        motor noise and x0 = m0 exactly, as the exact ensemble needs."""
+        if backend != "mujoco":
+            raise ValueError(f"a study file runs on the MuJoCo backend only, not {backend!r}")
+        nx = len(self.m0)
+        r = np.zeros(nx)
+        for i, value in self.target.items():
+            r[i] = value
+        dyn = FiniteDifferenceDynamics(self.system(model_path), MotorNoise() if noise_free else self.noise)
+        cost = QuadraticCost(R=np.diag(self.effort), Qf=np.diag(self.terminal), r=r,
+                             Q=np.diag(self.running) if self.running.any() else None,
+                             Wy=np.diag(self.output_weights) if self.outputs else None)
+        P0 = np.zeros((nx, nx)) if noise_free else self.initial_sd ** 2 * np.eye(nx)
+        return Problem(dynamics=dyn, xi=Bernoulli(alpha), m0=self.m0, P0=P0, T=self.duration,
+                       N=self.nodes if nodes is None else nodes, cost=cost, terminal_mean=dict(self.target))
+
+    def plant(self, model_path=None) -> MujocoPlant:
+        """The model the commands are replayed on; the paper's index a_f + a_e as mean_stiffness when
+        antagonist pairs are named, else the model's −∂τ/∂q."""
+        return MujocoPlant(self.system(model_path), antagonists=self.antagonists,
+                           stiffness="activation_sum" if self.antagonists else "joint")
+
+    def study(self) -> Study:
+        """The usooc_mj.study.Study of this file."""
+        solver = dict(self.solver)
+        panels = IMPEDANCE_PANELS if self.antagonists else (Panel("mean_joint_stiffness", "mean −∂τ/∂q"),
+                                                             Panel("cost", "expected cost"))
+        return Study(name=self.name, alphas=self.alphas, rollouts=self.rollouts, problem=self.problem,
+                     plant=self.plant, outcome=self.outcome, nodes=self.nodes,
+                     disturbance_onset=self.action.onset, backends=("mujoco",),
+                     warm_start=solver.pop("warm_start", False), panels=panels,
+                     solver_options=solver.pop("ipopt", {}) | ({"tol": solver.pop("tol")} if "tol" in solver else {}),
+                     coarse_nodes=solver.pop("coarse_nodes", None),
+                     cold_covariance=solver.pop("covariance", "direct"), max_iter=solver.pop("max_iter", None), seed=self.seed)
+
+
+def _names(system: MjSystem, group: str):
+    """The element names a group is keyed by, and the state index of each."""
+    nq = system.nq
+    joints = system.state_names[:nq]
+    if group == "qpos":
+        return {n: i for i, n in enumerate(joints)}
+    if group == "qvel":
+        return {n: nq + i for i, n in enumerate(joints)}
+    return {n: int(a) for n, a in zip(system.control_names, system.act_index) if a >= 0}
+
+
+def _state_values(table: _Table, system: MjSystem, low: float = -np.inf, what: str = "value") -> Dict[int, float]:
+    """{state index: number} from a table of groups (qpos, qvel, act), each a table of element names."""
+    out = {}
+    for group in GROUPS:
+        sub = table.table(group)
+        names = _names(system, group)
+        for name in list(sub.data):
+            if name not in names:
+                kind = "actuator with an activation" if group == "act" else "joint"
+                raise sub.error(name, f"the model has no {kind} named {name!r}; {group} names are {sorted(names)}")
+            out[names[name]] = sub.number(name, low=low)
+        sub.done()
+    return out
+
+
+def _axis(table: _Table, key: str, default=_REQUIRED) -> int:
+    value = table.take(key, (str, int), default, lambda v: v in AXES or v in (0, 1, 2), "x, y, z or 0, 1, 2")
+    return AXES.get(value, value)
+
+
+def _profile(table: _Table, duration: float):
+    kind = table.take("profile", str, "step", lambda v: v in PROFILES, f"one of {list(PROFILES)}")
+    amplitude = table.number("amplitude")
+    onset = table.number("onset", 0.0, low=0.0, high=duration)
+    if kind == "step":
+        return profiles.Step(amplitude, onset), onset
+    if kind == "sigmoid":
+        return profiles.Sigmoid(amplitude, onset, table.number("gamma", 9.9903, low=0, strict_low=True),
+                                table.number("sigma", 0.0652)), onset
+    if kind == "samples":
+        path = table.take("file", str)
+        path = (table.file.parent / path).resolve()
+        try:
+            data = np.loadtxt(path, delimiter=",", ndmin=2)
+        except (OSError, ValueError) as err:
+            raise table.error("file", f"cannot read samples from {path}: {err}") from err
+        if data.shape[1] != 2:
+            raise table.error("file", f"{path} must have two columns (t in s, value), has {data.shape[1]}")
+        try:
+            return profiles.Samples(data[:, 0], data[:, 1], amplitude), onset
+        except ValueError as err:
+            raise table.error("file", str(err)) from err
+    rise = table.number("rise", low=0.0, strict_low=True)
+    cls = profiles.Ramp if kind == "ramp" else profiles.MinimumJerkRise
+    return cls(amplitude, onset, rise), onset
+
+
+def _action(table: _Table, duration: float) -> Action:
+    kinds = [k for k in ("joint_force", "velocity_field") if k in table]
+    table.take("distribution", str, "bernoulli", lambda v: v == "bernoulli", "'bernoulli' (ξ ~ Bernoulli(α))")
+    if len(kinds) != 1:
+        raise table.error("joint_force" if not kinds else kinds[1],
+                          "give exactly one action of ξ: joint_force or velocity_field")
+    sub = table.table(kinds[0])
+    if kinds[0] == "joint_force":
+        joint = sub.take("joint", str)
+        profile, onset = _profile(sub, duration)
+        action = Action("joint_force", {"joint": joint, "profile": profile, "onset": onset})
+    else:
+        action = Action("velocity_field", {"site": sub.take("site", str), "gain": sub.number("gain"),
+                                           "force_axis": _axis(sub, "force"), "velocity_axis": _axis(sub, "velocity")})
+    sub.done()
+    return action
+
+
+def _outputs(cost: _Table) -> Tuple[Tuple[SiteOutput, ...], Tuple[float, ...]]:
+    items = cost.take("output", list, [], lambda v: all(isinstance(e, dict) for e in v), "a list of tables")
+    outputs, weights = [], []
+    for n, item in enumerate(items):
+        sub = _Table(item, cost.file, cost.key(f"output[{n}]"))
+        axes = sub.take("axes", list, ["x", "y", "z"], lambda v: len(v) > 0 and all(a in AXES for a in v),
+                        "a non-empty list of x, y, z")
+        quantity = sub.take("quantity", str, "acceleration", lambda v: v in ("position", "velocity", "acceleration"),
+                            "position, velocity or acceleration")
+        outputs.append(SiteOutput(sub.take("site", str), quantity, tuple(AXES[a] for a in axes)))
+        weights += [sub.number("weight", low=0.0)] * len(axes)
+        sub.done()
+    return tuple(outputs), tuple(weights)
+
+
+def load(path) -> Study:
+    """The Study declared in the TOML file at `path`; StudyFileError (naming file and key) or
+    ModelError for a file or model that cannot be run. The model is compiled and every name checked."""
+    return read(path).study()
+
+
+def read(path) -> StudySpec:
+    """The checked contents of the study file at `path` (`load`)."""
+    file = Path(path).resolve()
+    try:
+        data = tomllib.loads(file.read_text())
+    except FileNotFoundError:
+        raise StudyFileError(f"study file not found: {file}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise StudyFileError(f"{file}: not valid TOML: {err}") from err
+    top = _Table(data, file)
+    model = (file.parent / top.take("model", str)).resolve()
+    duration = top.number("duration", low=0.0, strict_low=True)
+    nodes = top.take("nodes", int, check=lambda v: v >= 1, what="an integer ≥ 1")
+    alphas = top.take("alphas", list, check=lambda v: len(v) > 0 and all(
+        isinstance(a, (int, float)) and not isinstance(a, bool) and 0 <= a <= 1 for a in v) and len(set(v)) == len(v),
+        what="a non-empty list of distinct numbers in [0, 1]")
+    rollouts = top.take("rollouts", int, 1000, lambda v: v >= 2, "an integer ≥ 2")
+    seed = top.take("seed", int, 0, lambda v: v >= 0, "an integer ≥ 0")
+    name = top.take("name", str, file.stem, lambda v: v.strip() != "", "a non-empty name")
+    action = _action(top.table("disturbance"), duration)
+    noise_table = top.table("noise")
+    noise = MotorNoise(**{k: noise_table.number(k, 0.0, low=0.0) for k in
+                          ("act_additive", "ctrl_multiplicative", "ctrl_additive", "joint_additive")})
+    noise_table.done()
+    cost_table = top.table("cost")
+    outputs, output_weights = _outputs(cost_table)
+    try:
+        system = MjSystem(model, disturbances=[action.disturbance()], outputs=outputs)
+    except ModelError as err:
+        raise StudyFileError(f"{file}: {err}") from err
+
+    initial = top.table("initial")
+    act_lo = np.where(np.isfinite(system.state_lo), system.state_lo, 0.0)
+    m0 = np.zeros(system.nx)
+    m0[system.nq + system.nv:] = act_lo[system.nq + system.nv:]  # unnamed activations: their minimum
+    sd = initial.number("sd", 0.0, low=0.0)
+    for i, value in _state_values(initial, system).items():
+        m0[i] = value
+    initial.done()
+    target_table = top.table("target")
+    target = _state_values(target_table, system)
+    target_table.done()
+
+    effort_value = cost_table.take("effort", (float, dict), 1.0)
+    if isinstance(effort_value, dict):
+        sub = cost_table.table("effort")
+        for name in sub.data:
+            if name not in system.control_names:
+                raise sub.error(name, f"the model has no actuator named {name!r}; actuators are {system.control_names}")
+        effort = np.array([sub.number(n, 0.0, low=0.0) for n in system.control_names])
+        sub.done()
+    else:
+        effort = np.full(system.nu, cost_table.number("effort", low=0.0))
+    if not effort.any():
+        raise cost_table.error("effort", "some actuator needs an effort weight > 0 (R ≠ 0)")
+    terminal, running = np.zeros(system.nx), np.zeros(system.nx)
+    for key, weights in (("terminal", terminal), ("running", running)):
+        sub = cost_table.table(key)
+        for i, w in _state_values(sub, system, low=0.0).items():
+            weights[i] = w
+        sub.done()
+    cost_table.done()
+
+    outcome_table = top.table("outcome")
+    joint_targets = [i for i in target if i < system.nq]
+    default_state = system.state_names[joint_targets[0] if joint_targets else 0]
+    state = outcome_table.take("state", str, default_state, lambda v: v in system.state_names,
+                               f"a state name, one of {system.state_names}")
+    index = system.state_names.index(state)
+    outcome = Outcome(state=state, target=float(target.get(index, m0[index])),
+                      halfwidth=outcome_table.number("halfwidth", None, low=0.0, strict_low=True),
+                      key=state, label=outcome_table.take("label", str, state))
+    outcome_table.done()
+
+    pairs = top.take("antagonists", list, [], lambda v: all(
+        isinstance(p, list) and len(p) == 2 and all(isinstance(n, str) for n in p) for p in v),
+        "a list of [actuator, actuator] pairs")
+    for pair in pairs:
+        for n in pair:
+            if n not in system.control_names:
+                raise top.error("antagonists", f"the model has no actuator named {n!r}; actuators are {system.control_names}")
+
+    solver_table = top.table("solver")
+    solver = {}
+    for key, kinds, check, what in (
+            ("tol", float, lambda v: 0 < v < 1, "a number in (0, 1)"),
+            ("max_iter", int, lambda v: v >= 1, "an integer ≥ 1"),
+            ("warm_start", bool, None, ""),
+            ("coarse_nodes", int, lambda v: 1 <= v < nodes, f"an integer in [1, nodes = {nodes})"),
+            ("covariance", str, lambda v: v in COVARIANCES, f"one of {list(COVARIANCES)}"),
+            ("ipopt", dict, None, "")):
+        if key in solver_table:
+            solver[key] = solver_table.take(key, kinds, check=check, what=what)
+    solver_table.done()
+    top.done()
+
+    return StudySpec(file=file, name=name, model=model, duration=duration, nodes=nodes,
+                     alphas=tuple(float(a) for a in alphas), rollouts=rollouts, seed=seed, action=action, noise=noise,
+                     m0=m0, initial_sd=sd, target=target, effort=effort, terminal=terminal, running=running,
+                     outputs=outputs, output_weights=output_weights,
+                     antagonists=tuple(tuple(p) for p in pairs), outcome=outcome, solver=solver)
