@@ -247,8 +247,9 @@ def test_feedback_of_a_sensed_site_replays_in_mujoco_as_predicted():
     """The wrist at α = 0 sensing its fingertip's position and velocity (MuJoCo sensors, outputs of
     the dynamics; the replay reads them after a forward pass at each trial's state): 1000 trials
     find the predicted sd of θ(T) within 10 %."""
+    from usooc_mj.disturbances import JointTorque
     from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
-    from usooc_mj.mjsystem import AffineGainReference, JointTorque, MjSystem, SiteOutput
+    from usooc_mj.mjsystem import AffineGainReference, MjSystem, SiteOutput
     from usooc_mj.plant import MujocoPlant
     from usooc_mj.studies import wrist
 

@@ -14,7 +14,8 @@ from usooc_mj import solver, sweep
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.feedback import Feedback, SdBound
 from usooc_mj.fingerprint import describe_problem, described_fields, file_sha256, plant_fingerprint, problem_fingerprint
-from usooc_mj.mjsystem import AffineGainReference, JointTorque, MjSystem, SiteOutput
+from usooc_mj.disturbances import JointTorque
+from usooc_mj.mjsystem import AffineGainReference, MjSystem, SiteOutput
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import SymbolicPlant
 from usooc_mj.render import resolve_model

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
-from usooc_mj.mjsystem import JointTorque, MjSystem
+from usooc_mj.disturbances import JointTorque
+from usooc_mj.mjsystem import MjSystem
 from usooc_mj.montecarlo import replay_mujoco
 from usooc_mj.noise import MotorNoise
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost

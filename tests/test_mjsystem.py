@@ -8,7 +8,8 @@ import pytest
 from usooc_mj import mjmodels
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.errors import ModelError
-from usooc_mj.mjsystem import MjSystem, SiteOutput, SiteVelocityField
+from usooc_mj.disturbances import SiteVelocityField
+from usooc_mj.mjsystem import MjSystem, SiteOutput
 
 GAIN = 1.5  # N·s/m, the field F_x = 1.5·ξ·ẏ of Fig 3A
 

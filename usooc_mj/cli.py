@@ -68,7 +68,8 @@ def cmd_study(args):
     _print_table(records, study.outcome.key, list(dict.fromkeys(p.key for p in study.panels)))
     if any(r["converged"] for r in records):
         results = StudyResults(out)
-        study_figure(results, out / "figure.png", study.panels, study.outcome.state, study.outcome.label)
+        study_figure(results, out / "figure.png", study.panels, study.outcome.state, study.outcome.label,
+                     variable=study.variable)
         for name, draw in study.figures.items():
             draw(results, out / f"{name}.png")
     extra = "".join(f", {out}/{name}.png" for name in study.figures)

@@ -8,25 +8,28 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .results import StudyResults  # noqa: E402
+from .study import VARIABLES  # noqa: E402
 
 
-def study_figure(results: StudyResults, path, panels, outcome_state: str, label: str, max_columns: int = 6):
-    """Write the figure to `path` (PNG): top row the `panels` (usooc_mj.sweep.Panel: a record key
-    against α or α(1 − α)) over the converged α; below, for up to `max_columns` α spread over the
+def study_figure(results: StudyResults, path, panels, outcome_state: str, label: str, max_columns: int = 6,
+                 variable: str = "alpha"):
+    """Write the figure to `path` (PNG): top row the `panels` (usooc_mj.study.Panel: a record key
+    against the swept value or ξ's variance, `variable` a key of study.VARIABLES) over the converged α; below, for up to `max_columns` α spread over the
     sweep, predicted m ± sd (line, band) against Monte Carlo mean ± sd (dashed, dotted) of
     `outcome_state` over time, and the two standard deviations themselves."""
+    var = VARIABLES[variable]
     done = [r for r in results.records if r["converged"]]
     alphas = np.array([r["alpha"] for r in done])
     shown = [done[i] for i in sorted(set(np.linspace(0, len(done) - 1, min(max_columns, len(done))).round().astype(int)))]
     fig = plt.figure(figsize=(3.2 * max(len(panels), len(shown), 3), 9.0), layout="constrained")
     top, bottom = fig.subfigures(2, 1, height_ratios=[1, 2])
     for ax, panel in zip(np.atleast_1d(top.subplots(1, len(panels))), panels):
-        x = alphas if panel.x == "alpha" else alphas * (1 - alphas)
+        x = alphas if panel.x == "alpha" else var.variance(alphas)
         ax.plot(x, [r[panel.key] for r in done], "o-" if len(done) < 15 else ".-", color="k")
-        ax.set_xlabel("disturbance probability α" if panel.x == "alpha" else "uncertainty α(1 − α)")
+        ax.set_xlabel(var.label if panel.x == "alpha" else var.variance_label)
         ax.set_ylabel(panel.label)
         ax.grid(alpha=0.3)
-    top.suptitle(f"{results.study}: optimal feedforward strategy against α")
+    top.suptitle(f"{results.study}: optimal feedforward strategy against {var.symbol}")
     grid = bottom.subplots(2, max(1, len(shown)), sharey="row", sharex=True, squeeze=False)
     axes, sd_axes = grid[0], grid[1]
     for ax, ax_sd, r in zip(axes, sd_axes, shown):
@@ -39,7 +42,7 @@ def study_figure(results: StudyResults, path, panels, outcome_state: str, label:
         ax.plot(mc.t, mc.mean[:, i], "--", color="C3", label=f"Monte Carlo ({mc.n}) ± sd")
         ax.plot(mc.t, mc.mean[:, i] + mc_sd, ":", color="C3")
         ax.plot(mc.t, mc.mean[:, i] - mc_sd, ":", color="C3")
-        ax.set_title(f"α = {r['alpha']:g}")
+        ax.set_title(f"{var.symbol} = {r['alpha']:g}")
         ax.grid(alpha=0.3)
         ax_sd.plot(sol.t, sd, color="C0", label="predicted √P")
         ax_sd.plot(mc.t, mc_sd, "--", color="C3", label="Monte Carlo sd")

@@ -4,9 +4,10 @@ A sweep reuses a finished α only when these digests match (usooc_mj.sweep), so 
 number that changes the answer and nothing that differs between two identical runs:
 
 - the Problem: every field (m0, P0, T, N, the cost's matrices and targets, terminal_mean, the
-  feedback and constraints, and any field added later) except ξ's α, which each record carries
-  itself; ξ's type is in. A field added after results were saved is left out at the value that
-  adds nothing (`ADDED_FIELDS`), so those results keep their digests;
+  feedback and constraints, and any field added later) except the field of ξ a sweep varies (α of
+  a Bernoulli ξ, the sd of a Gaussian one), which each record carries itself; ξ's type is in. A
+  field added after results were saved is left out at the value that adds nothing
+  (`ADDED_FIELDS`), so those results keep their digests;
 - MuJoCo dynamics: the compiled model (`mujoco.mj_saveModel` bytes, so every included file and
   asset counts and the file's path does not), the finite-difference steps, the noise, the outputs,
   and the disturbances and reference with their time profiles sampled at the times the solve and
@@ -175,9 +176,10 @@ def describe_dynamics(dynamics, t) -> dict:
 
 
 def describe_problem(problem: Problem) -> dict:
-    """Everything that defines `problem` except ξ's α, as JSON data (module docstring)."""
+    """Everything that defines `problem` except the field of ξ a sweep varies (α of a Bernoulli ξ,
+    `swept`), as JSON data (module docstring)."""
     xi = {"type": type(problem.xi).__name__,
-          **{f.name: canonical(getattr(problem.xi, f.name)) for f in fields(problem.xi) if f.name != "alpha"}}
+          **{f.name: canonical(getattr(problem.xi, f.name)) for f in fields(problem.xi) if f.name != problem.xi.swept}}
     rest = {name: canonical(value) for name, value in _described_fields(problem) if name not in ("dynamics", "xi")}
     return {"xi": xi, "dynamics": describe_dynamics(problem.dynamics, problem.t), **rest}
 

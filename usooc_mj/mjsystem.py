@@ -2,8 +2,8 @@
 
 MuJoCo plumbing only: loading and checking the model, resolving named elements, and evaluating
 the drift f(x, u, t; ξ) = (qvel, qacc, act_dot) for many rows at once with `mujoco.batch`.
-What ξ does to the model and how the muscles' rest point moves in time are declared by the study
-(`JointTorque`, `AffineGainReference`) and referred to by MJCF name.
+What ξ does to the model (usooc_mj.disturbances) and how the muscles' rest point moves in time
+(`AffineGainReference`) are declared by the study and referred to by MJCF name.
 """
 
 import copy
@@ -15,40 +15,8 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
+from .disturbances import element_id
 from .errors import ModelError, SimulationError
-
-TimeProfile = Callable[[np.ndarray], np.ndarray]
-
-
-def _element_id(model: mujoco.MjModel, kind: mujoco.mjtObj, kind_name: str, name: str) -> int:
-    idx = mujoco.mj_name2id(model, kind, name)
-    if idx < 0:
-        count = {"joint": model.njnt, "actuator": model.nu, "site": model.nsite, "body": model.nbody,
-                 "tendon": model.ntendon}[kind_name]
-        names = [mujoco.mj_id2name(model, kind, i) for i in range(count)]
-        raise ModelError(f"the model has no {kind_name} named {name!r}; its {kind_name}s are {names}")
-    return idx
-
-
-@dataclass(frozen=True)
-class JointTorque:
-    """ξ_i acts as the torque profile(t)·ξ_i (N·m, or N on a slide joint) on one joint's dof."""
-
-    joint: str
-    profile: TimeProfile
-
-
-@dataclass(frozen=True)
-class SiteVelocityField:
-    """ξ_i acts as the force F = gain·ξ_i·v_b along world axis a at a site, v_b the site's world
-    linear velocity along axis b (axes 0, 1, 2 = x, y, z; gain in N·s/m). A state-dependent
-    disturbance: ∂f/∂ξ and ∂f/∂x are taken through it. Example: the lateral field F_x = 1.5·ξ·ẏ of
-    Fig 3 is SiteVelocityField("hand", 1.5, force_axis=0, velocity_axis=1)."""
-
-    site: str
-    gain: float
-    force_axis: int
-    velocity_axis: int
 
 
 @dataclass(frozen=True)
@@ -86,7 +54,7 @@ class MjSystem:
 
     def __init__(self, model_path, disturbances: Sequence = (), reference: Optional[AffineGainReference] = None,
                  outputs: Sequence[SiteOutput] = ()):
-        """disturbances: one JointTorque or SiteVelocityField per component of ξ; outputs: the
+        """disturbances: one usooc_mj.disturbances kind per component of ξ; outputs: the
         SiteOutputs y(x, u) that costs may use (evaluated with the drift)."""
         self.model_path = Path(model_path)
         if not self.model_path.is_file():
@@ -103,6 +71,10 @@ class MjSystem:
         self.reference = reference
         if reference is not None:
             self._setup_reference(reference)
+            both = sorted(set(self._ref_actuators) & {j for a in self._actions for j in a.actuators})
+            if both:
+                raise ModelError(f"actuators {[self.model.actuator(j).name for j in both]} have a moving rest point "
+                                 "and an uncertain gain: the two would set the same gain parameters")
         joint_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
         self.control_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
         act_names = [self.control_names[i] for i in range(m.nu) if m.actuator_actnum[i] > 0]
@@ -126,8 +98,7 @@ class MjSystem:
         kinds = {"position": mujoco.mjtSensor.mjSENS_FRAMEPOS, "velocity": mujoco.mjtSensor.mjSENS_FRAMELINVEL,
                  "acceleration": mujoco.mjtSensor.mjSENS_FRAMELINACC}
         sites = {s.name for s in spec.sites}
-        wanted = [(f"usooc_field{i}", mujoco.mjtSensor.mjSENS_FRAMELINVEL, d.site)
-                  for i, d in enumerate(self.disturbances) if isinstance(d, SiteVelocityField)]
+        wanted = [sensor for i, d in enumerate(self.disturbances) for sensor in d.sensors(i)]
         for i, o in enumerate(self.outputs):
             if o.quantity not in kinds:
                 raise ValueError(f"SiteOutput.quantity must be one of {list(kinds)}, got {o.quantity!r}")
@@ -144,16 +115,9 @@ class MjSystem:
 
     def _resolve_disturbances(self):
         m = self.model
-        self._torques, self._fields = [], []  # (ξ index, dof) and (ξ index, field, sensor adr, site, body)
-        for i, d in enumerate(self.disturbances):
-            if isinstance(d, JointTorque):
-                self._torques.append((i, m.jnt_dofadr[_element_id(m, mujoco.mjtObj.mjOBJ_JOINT, "joint", d.joint)], d))
-            elif isinstance(d, SiteVelocityField):
-                site = _element_id(m, mujoco.mjtObj.mjOBJ_SITE, "site", d.site)
-                adr = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"usooc_field{i}")]
-                self._fields.append((i, d, adr, site, m.site_bodyid[site]))
-            else:
-                raise TypeError(f"unknown disturbance {d!r}: use JointTorque or SiteVelocityField")
+        self._actions = [d.bind(m, i) for i, d in enumerate(self.disturbances)]
+        self._kinematics = any(a.needs_kinematics for a in self._actions)
+        self._xfrc = any(a.xfrc for a in self._actions)
         self._output_adr = [(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"usooc_output{i}")], o.axes)
                             for i, o in enumerate(self.outputs)]
 
@@ -205,11 +169,11 @@ class MjSystem:
 
     def _setup_reference(self, ref: AffineGainReference):
         m = self.model
-        jid = _element_id(m, mujoco.mjtObj.mjOBJ_JOINT, "joint", ref.joint)
+        jid = element_id(m, mujoco.mjtObj.mjOBJ_JOINT, "joint", ref.joint)
         self._ref_dof = m.jnt_dofadr[jid]
         ids, coefs = [], []
         for name in ref.actuators:
-            a = _element_id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "actuator", name)
+            a = element_id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "actuator", name)
             if m.actuator_gaintype[a] != int(mujoco.mjtGain.mjGAIN_AFFINE):
                 raise ModelError(f"actuator {name!r} needs gaintype='affine' for a moving rest point")
             if m.actuator_trntype[a] != int(mujoco.mjtTrn.mjTRN_TENDON):
@@ -237,37 +201,14 @@ class MjSystem:
         g = self._ref_gain0
         return g[:, 0] - g[:, 1] * Lr - g[:, 2] * Lr_dot
 
-    def joint_torques(self, t, xi):
-        """Generalised force of the JointTorque components of ξ on each row: (rows, nv)."""
-        qfrc = np.zeros((len(t), self.nv))
-        for i, dof, dist in self._torques:
-            qfrc[:, dof] += dist.profile(t) * xi[:, i]
-        return qfrc
-
-    def _apply_fields(self, b: mjbatch.Batch, rows, xi):
-        """xfrc_applied of the SiteVelocityField components at the sims' current (qpos, qvel).
-
-        This costs a velocity-stage pass per row before the forward pass. MuJoCo's hook for it
-        (mjcb_passive, applying the force inside the one pass) is refused by `mujoco.batch` when it
-        is a Python function ("a batch accepts only C callbacks", MuJoCo 4.0.1), and no actuator
-        gives a force along one axis from the velocity along another, so the pass stays."""
-        ids = np.arange(rows)
-        b.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_VEL)  # site velocities (sensors) and positions
-        xfrc = b.bind("xfrc_applied")[:rows]
-        xfrc[:] = 0.0
-        sensors, site_pos, com = b.bind("sensordata")[:rows], b.bind("site_xpos")[:rows], b.bind("xipos")[:rows]
-        for i, field_, adr, site, body in self._fields:
-            force = np.zeros((rows, 3))
-            force[:, field_.force_axis] = field_.gain * xi[:, i] * sensors[:, adr + field_.velocity_axis]
-            xfrc[:, body, :3] += force
-            xfrc[:, body, 3:] += np.cross(site_pos[:, site] - com[:, body], force)
-
     # -- batched evaluation -------------------------------------------------------------------
     def batch(self, nsim: int, model: Optional[mujoco.MjModel] = None) -> mjbatch.Batch:
         """A new `mujoco.batch.Batch` of nsim simulations of `model` (default: this model)."""
         b = mjbatch.Batch(self.model if model is None else model, nsim, nthread=0)
         for output in ("qacc", "act_dot", "qfrc_actuator", "sensordata", "site_xpos", "xipos"):
             b.bind(output)  # outputs are copied out only for fields bound before a call
+        for name in {name for a in self._actions for name in a.expanded}:
+            b.expand(name)
         if self.reference is not None:
             b.expand("actuator_gainprm")
         return b
@@ -284,9 +225,15 @@ class MjSystem:
     def set_controls(self, b: mjbatch.Batch, rows, t, ctrl, xi):
         """Write controls, ξ forces (at the sims' current state) and time-varying parameters."""
         b.bind("ctrl")[:rows] = ctrl
-        b.bind("qfrc_applied")[:rows] = self.joint_torques(t, xi)
-        if self._fields:
-            self._apply_fields(b, rows, xi)
+        b.bind("qfrc_applied")[:rows] = 0.0
+        kinematics = None
+        if self._kinematics:  # site positions and velocities at the sims' current (qpos, qvel)
+            b.forward(ids=np.arange(rows), stage=mujoco.mjtStage.mjSTAGE_VEL)
+            kinematics = (b.bind("sensordata")[:rows], b.bind("site_xpos")[:rows], b.bind("xipos")[:rows])
+        if self._xfrc:
+            b.bind("xfrc_applied")[:rows] = 0.0
+        for i, action in enumerate(self._actions):
+            action.apply(b, rows, t, xi[:, i], kinematics)
         if self.reference is not None:
             b.expand("actuator_gainprm")[:rows, self._ref_actuators, 0] = self.gain_offsets(t)
 

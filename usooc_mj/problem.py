@@ -2,7 +2,7 @@
 boundary conditions and the time grid."""
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Optional, Sequence
+from typing import Any, ClassVar, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -14,6 +14,7 @@ class Bernoulli:
     """ξ ~ Bernoulli(α): ξ = 1 with probability α, else 0. μ = α, Σ = α(1 − α) (Eq. 9 text)."""
 
     alpha: float
+    swept: ClassVar[str] = "alpha"  # the field a sweep varies (left out of a problem's fingerprint)
 
     def __post_init__(self):
         a = self.alpha
@@ -44,6 +45,106 @@ class Bernoulli:
         return (rng.random((n, 1)) < self.alpha).astype(float)
 
 
+def _finite_array(name, value, ndim):
+    a = np.asarray(value, float)
+    if a.ndim != ndim or a.size == 0 or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be a non-empty finite {ndim}-D array, got {value!r}")
+    return a
+
+
+@dataclass(frozen=True)
+class Gaussian:
+    """ξ ~ N(μ, Σ) with Σ = sd²·shape: μ = `mu` (n,), `shape` (n, n) symmetric positive
+    semidefinite (the identity by default), `sd` ≥ 0 the scale a sweep varies. On a model linear in
+    (x, ξ) with state-independent noise, Problem 1's moments are exact for it as for a Bernoulli ξ.
+    It has no finite support, so the exact ensemble does not take it."""
+
+    sd: float
+    mu: Any = (0.0,)
+    shape: Any = None
+    swept: ClassVar[str] = "sd"
+
+    def __post_init__(self):
+        if not (isinstance(self.sd, (int, float, np.floating)) and np.isfinite(self.sd) and self.sd >= 0):
+            raise ValueError(f"the sd of a Gaussian ξ must be a finite number ≥ 0, got {self.sd!r}")
+        n = len(_finite_array("Gaussian.mu", self.mu, 1))
+        if self.shape is not None:
+            S = _finite_array("Gaussian.shape", self.shape, 2)
+            if S.shape != (n, n) or not np.allclose(S, S.T) or np.linalg.eigvalsh(S).min() < -1e-12 * max(1.0, abs(S).max()):
+                raise ValueError(f"Gaussian.shape must be a symmetric positive semidefinite {n}×{n} matrix, got {self.shape!r}")
+
+    @property
+    def mean(self):
+        """μ, shape (n,)."""
+        return np.asarray(self.mu, float)
+
+    @property
+    def cov(self):
+        """Σ = sd²·shape, (n, n)."""
+        n = len(self.mean)
+        return self.sd ** 2 * (np.eye(n) if self.shape is None else np.asarray(self.shape, float))
+
+    @property
+    def support(self):
+        raise ValueError("a Gaussian ξ has no finite support: the exact ensemble needs a discrete ξ "
+                         "(Bernoulli or Discrete)")
+
+    weights = support
+
+    def sample(self, rng: np.random.Generator, n: int):
+        """n draws of ξ, shape (n, len(μ)): μ + sd·L z with L Lᵀ = shape, z standard normal."""
+        k = len(self.mean)
+        w, V = np.linalg.eigh(np.eye(k) if self.shape is None else np.asarray(self.shape, float))
+        return self.mean + self.sd * rng.standard_normal((n, k)) @ (V * np.sqrt(np.clip(w, 0, None))).T
+
+
+@dataclass(frozen=True)
+class Discrete:
+    """ξ = scale·values[j] with probability probabilities[j]: `values` (k, n), `probabilities` (k,)
+    ≥ 0 summing to 1, `scale` ≥ 0 the factor a sweep varies. The exact ensemble takes it (one copy of
+    the system per value)."""
+
+    scale: float
+    values: Any
+    probabilities: Any
+    swept: ClassVar[str] = "scale"
+
+    def __post_init__(self):
+        if not (isinstance(self.scale, (int, float, np.floating)) and np.isfinite(self.scale) and self.scale >= 0):
+            raise ValueError(f"the scale of a discrete ξ must be a finite number ≥ 0, got {self.scale!r}")
+        v = _finite_array("Discrete.values", self.values, 2)
+        p = _finite_array("Discrete.probabilities", self.probabilities, 1)
+        if len(p) != len(v) or np.any(p < 0) or abs(p.sum() - 1) > 1e-9:
+            raise ValueError(f"Discrete.probabilities must be {len(v)} numbers ≥ 0 summing to 1, got {self.probabilities!r}")
+
+    @property
+    def support(self):
+        """The values ξ takes, (k, n)."""
+        return self.scale * np.asarray(self.values, float)
+
+    @property
+    def weights(self):
+        """Their probabilities, (k,)."""
+        return np.asarray(self.probabilities, float)
+
+    @property
+    def mean(self):
+        return self.weights @ self.support
+
+    @property
+    def cov(self):
+        d = self.support - self.mean
+        return np.einsum("j,ja,jb->ab", self.weights, d, d)
+
+    def sample(self, rng: np.random.Generator, n: int):
+        """n draws of ξ, shape (n, n_ξ)."""
+        return self.support[rng.choice(len(self.weights), size=n, p=self.weights)]
+
+
+# the distributions of ξ, by the name a study file gives them
+DISTRIBUTIONS = {"bernoulli": Bernoulli, "gaussian": Gaussian, "discrete": Discrete}
+
+
 @dataclass(frozen=True)
 class QuadraticCost:
     """J = E[(x_T − r)ᵀ Qf (x_T − r) + ∫ uᵀ R u + xᵀ Q x + (y − ry)ᵀ Wy (y − ry) dt] (Eq. 6 with a
@@ -71,7 +172,7 @@ class Problem:
     """
 
     dynamics: Any
-    xi: Bernoulli
+    xi: Any  # Bernoulli, Gaussian or Discrete, with ξ's size the dynamics' nxi
     m0: Any
     P0: Any
     T: float
@@ -90,6 +191,8 @@ class Problem:
         if not (self.T > 0 and int(self.N) == self.N and self.N >= 1):
             raise ValueError(f"need T > 0 and an integer N ≥ 1, got T={self.T!r}, N={self.N!r}")
         dyn = self.dynamics
+        if len(self.xi.mean) != dyn.nxi:
+            raise ValueError(f"ξ has {len(self.xi.mean)} components but the dynamics take {dyn.nxi}")
         if self.feedback is not None:
             if not isinstance(self.feedback, Feedback):
                 raise ValueError(f"Problem.feedback must be a usooc_mj.feedback.Feedback, got {type(self.feedback).__name__}")

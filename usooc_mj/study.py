@@ -27,8 +27,47 @@ class Outcome:
 
 
 @dataclass(frozen=True)
+class Variable:
+    """What a sweep varies: the field of ξ's distribution that each swept value sets (`swept` of
+    usooc_mj.problem.Bernoulli, Gaussian, Discrete), with its labels, the values it may take and
+    ξ's variance as a function of it (for Panel(x="variance"))."""
+
+    symbol: str
+    label: str
+    variance_label: str
+    allowed: str
+    ok: Callable[[float], bool]
+    variance: Callable
+
+
+VARIABLES = {
+    "alpha": Variable("α", "disturbance probability α", "uncertainty α(1 − α)", "in [0, 1]",
+                      lambda v: 0.0 <= v <= 1.0, lambda a: a * (1 - a)),
+    "sd": Variable("σ", "sd σ of ξ", "variance σ² of ξ", "≥ 0", lambda v: v >= 0.0, lambda s: s ** 2),
+    "scale": Variable("s", "scale s of ξ's values", "s² (ξ's variance in units of its values')", "≥ 0",
+                      lambda v: v >= 0.0, lambda s: s ** 2),
+}
+
+
+def check_values(variable: str, values) -> None:
+    """Raise ValueError unless the swept values are a non-empty list of distinct finite numbers that
+    `variable` may take."""
+    var = VARIABLES[variable]
+    values = list(values)
+    if not values:
+        raise ValueError(f"no {var.symbol} to sweep: give at least one value")
+    repeated = sorted({v for v in values if values.count(v) > 1})
+    if repeated:
+        raise ValueError(f"the swept {var.symbol} repeat {repeated}: each value is solved once")
+    for v in values:
+        if not (isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < float("inf") and var.ok(v)):
+            raise ValueError(f"the swept {var.symbol} must be finite numbers {var.allowed}, got {v!r}")
+
+
+@dataclass(frozen=True)
 class Panel:
-    """A panel of the study figure: record[`key`] against α (x="alpha") or α(1 − α) (x="variance")."""
+    """A panel of the study figure: record[`key`] against the swept value (x="alpha": α, or the sd
+    or scale the study sweeps) or ξ's variance (x="variance": α(1 − α), σ², s²)."""
 
     key: str
     label: str
@@ -85,6 +124,13 @@ class Study:
     max_iter: Optional[int] = None
     # the Monte Carlo replay's seed when the command line gives none (`usooc study --seed`)
     seed: int = 0
+    # what the sweep's values (`alphas`, records' "alpha") are: a key of VARIABLES, the field of ξ's
+    # distribution that `problem` sets from them
+    variable: str = "alpha"
+
+    def __post_init__(self):
+        if self.variable not in VARIABLES:
+            raise ValueError(f"Study.variable must be one of {list(VARIABLES)}, got {self.variable!r}")
 
 
 _REGISTRY: Dict[str, Study] = {}

@@ -20,15 +20,19 @@ import numpy as np
 from . import profiles
 from .dynamics.mujoco_fd import FiniteDifferenceDynamics
 from .errors import ModelError
-from .mjsystem import JointTorque, MjSystem, SiteOutput, SiteVelocityField
+from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, SiteVelocityField
+from .mjsystem import MjSystem, SiteOutput
 from .noise import MotorNoise
 from .plant import MujocoPlant
-from .problem import Bernoulli, Problem, QuadraticCost
-from .study import IMPEDANCE_PANELS, Outcome, Panel, Study
+from .problem import DISTRIBUTIONS, Problem, QuadraticCost
+from .study import IMPEDANCE_PANELS, Outcome, Panel, Study, check_values
 
 GROUPS = ("qpos", "qvel", "act")  # how a study file names the parts of x = (qpos, qvel, act)
 AXES = {"x": 0, "y": 1, "z": 2}
 PROFILES = ("step", "ramp", "sigmoid", "minimum_jerk", "samples")
+ACTIONS = ("joint_force", "site_force", "velocity_field", "parameter")
+# the key of the swept values for each distribution of ξ, and the Study.variable it is
+SWEEPS = {"bernoulli": ("alphas", "alpha"), "gaussian": ("sds", "sd"), "discrete": ("scales", "scale")}
 COVARIANCES = ("direct", "cholesky")
 _REQUIRED = object()
 
@@ -92,26 +96,6 @@ class _Table:
 
 
 @dataclass(frozen=True)
-class Action:
-    """What ξ does: kind "joint_force" (a force or torque on a joint, with a time profile) or
-    "velocity_field" (usooc_mj.mjsystem.SiteVelocityField), with its parameters."""
-
-    kind: str
-    params: Mapping[str, Any]
-
-    def disturbance(self):
-        """The MjSystem disturbance this action is."""
-        p = self.params
-        if self.kind == "joint_force":
-            return JointTorque(p["joint"], p["profile"])
-        return SiteVelocityField(p["site"], p["gain"], p["force_axis"], p["velocity_axis"])
-
-    @property
-    def onset(self) -> float:
-        return self.params.get("onset", 0.0)
-
-
-@dataclass(frozen=True)
 class StudySpec:
     """A study file's contents, checked. State weights and values are by state index."""
 
@@ -120,10 +104,13 @@ class StudySpec:
     model: Path
     duration: float
     nodes: int
-    alphas: Tuple[float, ...]
+    alphas: Tuple[float, ...]     # the swept values: α, the sd or the scale of ξ (`distribution`)
     rollouts: int
     seed: int
-    action: Action
+    disturbances: Tuple[Any, ...]  # one usooc_mj.disturbances kind per component of ξ
+    distribution: str              # a key of problem.DISTRIBUTIONS
+    distribution_params: Mapping[str, Any]  # its fields other than the swept one
+    onset: float                   # s, the earliest onset of ξ's actions
     noise: MotorNoise
     m0: np.ndarray
     initial_sd: float
@@ -140,11 +127,12 @@ class StudySpec:
     def system(self, model_path=None) -> MjSystem:
         """The MJCF model (`model_path` instead of the file's, e.g. `usooc study --model`) with ξ's action
         and the cost's outputs."""
-        return MjSystem(model_path or self.model, disturbances=[self.action.disturbance()], outputs=self.outputs)
+        return MjSystem(model_path or self.model, disturbances=self.disturbances, outputs=self.outputs)
 
     def problem(self, alpha: float, backend: str = "mujoco", model_path=None, nodes: Optional[int] = None,
                 noise_free: bool = False) -> Problem:
-        """Problem 1 at disturbance probability α: ξ ~ Bernoulli(α) acting as the file's action,
+        """Problem 1 at the swept value α (ξ ~ Bernoulli(α), or the sd of a Gaussian ξ, or the scale of
+        a discrete one), ξ acting as the file's actions,
         J = E[(x_T − r)ᵀ Qf (x_T − r) + ∫ uᵀ R u + xᵀ Q x + yᵀ Wy y dt] with the file's diagonal
         weights (r: the target where the file gives one, else 0), E[x_T] = target. noise_free: no
         motor noise and x0 = m0 exactly, as the exact ensemble needs."""
@@ -159,8 +147,13 @@ class StudySpec:
                              Q=np.diag(self.running) if self.running.any() else None,
                              Wy=np.diag(self.output_weights) if self.outputs else None)
         P0 = np.zeros((nx, nx)) if noise_free else self.initial_sd ** 2 * np.eye(nx)
-        return Problem(dynamics=dyn, xi=Bernoulli(alpha), m0=self.m0, P0=P0, T=self.duration,
+        return Problem(dynamics=dyn, xi=self.xi(alpha), m0=self.m0, P0=P0, T=self.duration,
                        N=self.nodes if nodes is None else nodes, cost=cost, terminal_mean=dict(self.target))
+
+    def xi(self, value: float):
+        """ξ's distribution at the swept value."""
+        cls = DISTRIBUTIONS[self.distribution]
+        return cls(value, **self.distribution_params)
 
     def plant(self, model_path=None) -> MujocoPlant:
         """The model the commands are replayed on; the paper's index a_f + a_e as mean_stiffness when
@@ -175,7 +168,7 @@ class StudySpec:
                                                              Panel("cost", "expected cost"))
         return Study(name=self.name, alphas=self.alphas, rollouts=self.rollouts, problem=self.problem,
                      plant=self.plant, outcome=self.outcome, nodes=self.nodes,
-                     disturbance_onset=self.action.onset, backends=("mujoco",),
+                     disturbance_onset=self.onset, backends=("mujoco",), variable=SWEEPS[self.distribution][1],
                      warm_start=solver.pop("warm_start", False), panels=panels,
                      solver_options=solver.pop("ipopt", {}) | ({"tol": solver.pop("tol")} if "tol" in solver else {}),
                      coarse_nodes=solver.pop("coarse_nodes", None),
@@ -240,22 +233,83 @@ def _profile(table: _Table, duration: float):
     return cls(amplitude, onset, rise), onset
 
 
-def _action(table: _Table, duration: float) -> Action:
-    kinds = [k for k in ("joint_force", "velocity_field") if k in table]
-    table.take("distribution", str, "bernoulli", lambda v: v == "bernoulli", "'bernoulli' (ξ ~ Bernoulli(α))")
+def _one_action(table: _Table, duration: float):
+    """The usooc_mj.disturbances kind a table with one action key declares, and its onset (s)."""
+    kinds = [k for k in ACTIONS if k in table]
     if len(kinds) != 1:
-        raise table.error("joint_force" if not kinds else kinds[1],
-                          "give exactly one action of ξ: joint_force or velocity_field")
+        raise table.error(kinds[1] if kinds else ACTIONS[0], f"give exactly one action of ξ here, one of {list(ACTIONS)}")
     sub = table.table(kinds[0])
+    onset = 0.0
     if kinds[0] == "joint_force":
         joint = sub.take("joint", str)
         profile, onset = _profile(sub, duration)
-        action = Action("joint_force", {"joint": joint, "profile": profile, "onset": onset})
+        action = JointTorque(joint, profile)
+    elif kinds[0] == "site_force":
+        site = sub.take("site", str)
+        direction = sub.take("direction", list, check=lambda v: len(v) == 3 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) for c in v) and any(v), what="a non-zero [x, y, z]")
+        profile, onset = _profile(sub, duration)
+        action = SiteForce(site, tuple(float(c) for c in direction), profile)
+    elif kinds[0] == "velocity_field":
+        action = SiteVelocityField(sub.take("site", str), sub.number("gain"), _axis(sub, "force"), _axis(sub, "velocity"))
     else:
-        action = Action("velocity_field", {"site": sub.take("site", str), "gain": sub.number("gain"),
-                                           "force_axis": _axis(sub, "force"), "velocity_axis": _axis(sub, "velocity")})
+        attribute = sub.take("attribute", str, check=lambda v: v in PARAMETERS, what=f"one of {list(PARAMETERS)}")
+        kind = PARAMETERS[attribute][0]
+        element = sub.take(kind, str)
+        action = ModelParameter(element, attribute, sub.number("delta"))
     sub.done()
-    return action
+    return action, onset
+
+
+def _disturbance(table: _Table, duration: float):
+    """(the disturbances, one per component of ξ; the distribution's name and fixed fields; the
+    earliest onset)."""
+    name = table.take("distribution", str, "bernoulli", lambda v: v in DISTRIBUTIONS, f"one of {list(DISTRIBUTIONS)}")
+    if "component" in table:
+        items = table.take("component", list, check=lambda v: len(v) > 0 and all(isinstance(e, dict) for e in v),
+                           what="a non-empty list of tables, one per component of ξ")
+        found = [_one_action(_Table(item, table.file, table.key(f"component[{n}]")), duration)
+                 for n, item in enumerate(items)]
+        extra = [k for k in ACTIONS if k in table]
+        if extra:
+            raise table.error(extra[0], "give the actions either here (one component) or in [[disturbance.component]]")
+    else:
+        found = [_one_action(table, duration)]
+    n = len(found)
+    params = {}
+    if name == "bernoulli":
+        if n != 1:
+            raise table.error("distribution", f"a Bernoulli ξ has one component, not {n}: use 'discrete' for several")
+    elif name == "gaussian":
+        mean = table.take("mean", list, [0.0] * n, lambda v: len(v) == n and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) for c in v), f"{n} numbers")
+        params["mu"] = tuple(float(c) for c in mean)
+        if "shape" in table:
+            params["shape"] = _matrix(table, "shape", n, n)
+    else:
+        values = table.take("values", list)
+        values = [[v] if isinstance(v, (int, float)) and not isinstance(v, bool) else v for v in values]
+        params["values"] = _matrix(_Table({"values": values}, table.file, table.where), "values", None, n)
+        k = len(params["values"])
+        probabilities = table.take("probabilities", list, check=lambda v: len(v) == k and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and c >= 0 for c in v) and abs(sum(v) - 1) < 1e-9,
+            what=f"{k} numbers ≥ 0 that sum to 1")
+        params["probabilities"] = tuple(float(c) for c in probabilities)
+    try:
+        DISTRIBUTIONS[name](1.0 if name != "bernoulli" else 0.5, **params)
+    except ValueError as err:
+        raise table.error("distribution", str(err)) from err
+    table.done()
+    return tuple(a for a, _ in found), name, params, min(o for _, o in found)
+
+
+def _matrix(table: _Table, key: str, rows, columns):
+    """A list of `rows` (any number when None) lists of `columns` numbers, as a tuple of tuples."""
+    value = table.take(key, list, check=lambda v: len(v) > 0 and (rows is None or len(v) == rows) and all(
+        isinstance(r, list) and len(r) == columns and all(isinstance(c, (int, float)) and not isinstance(c, bool)
+                                                          for c in r) for r in v),
+        what=f"{'a list' if rows is None else rows} of rows of {columns} numbers")
+    return tuple(tuple(float(c) for c in r) for r in value)
 
 
 def _outputs(cost: _Table) -> Tuple[Tuple[SiteOutput, ...], Tuple[float, ...]]:
@@ -292,13 +346,19 @@ def read(path) -> StudySpec:
     model = (file.parent / top.take("model", str)).resolve()
     duration = top.number("duration", low=0.0, strict_low=True)
     nodes = top.take("nodes", int, check=lambda v: v >= 1, what="an integer ≥ 1")
-    alphas = top.take("alphas", list, check=lambda v: len(v) > 0 and all(
-        isinstance(a, (int, float)) and not isinstance(a, bool) and 0 <= a <= 1 for a in v) and len(set(v)) == len(v),
-        what="a non-empty list of distinct numbers in [0, 1]")
+    disturbances, distribution, distribution_params, onset = _disturbance(top.table("disturbance"), duration)
+    sweep_key, variable = SWEEPS[distribution]
+    for other, _ in SWEEPS.values():
+        if other != sweep_key and other in top:
+            raise top.error(other, f"a {distribution} ξ sweeps {sweep_key}, not {other}")
+    alphas = top.take(sweep_key, list)
+    try:
+        check_values(variable, alphas)
+    except ValueError as err:
+        raise top.error(sweep_key, str(err)) from err
     rollouts = top.take("rollouts", int, 1000, lambda v: v >= 2, "an integer ≥ 2")
     seed = top.take("seed", int, 0, lambda v: v >= 0, "an integer ≥ 0")
     name = top.take("name", str, file.stem, lambda v: v.strip() != "", "a non-empty name")
-    action = _action(top.table("disturbance"), duration)
     noise_table = top.table("noise")
     noise = MotorNoise(**{k: noise_table.number(k, 0.0, low=0.0) for k in
                           ("act_additive", "ctrl_multiplicative", "ctrl_additive", "joint_additive")})
@@ -306,7 +366,7 @@ def read(path) -> StudySpec:
     cost_table = top.table("cost")
     outputs, output_weights = _outputs(cost_table)
     try:
-        system = MjSystem(model, disturbances=[action.disturbance()], outputs=outputs)
+        system = MjSystem(model, disturbances=disturbances, outputs=outputs)
     except ModelError as err:
         raise StudyFileError(f"{file}: {err}") from err
 
@@ -376,7 +436,8 @@ def read(path) -> StudySpec:
     top.done()
 
     return StudySpec(file=file, name=name, model=model, duration=duration, nodes=nodes,
-                     alphas=tuple(float(a) for a in alphas), rollouts=rollouts, seed=seed, action=action, noise=noise,
+                     alphas=tuple(float(a) for a in alphas), rollouts=rollouts, seed=seed, disturbances=disturbances,
+                     distribution=distribution, distribution_params=distribution_params, onset=onset, noise=noise,
                      m0=m0, initial_sd=sd, target=target, effort=effort, terminal=terminal, running=running,
                      outputs=outputs, output_weights=output_weights,
                      antagonists=tuple(tuple(p) for p in pairs), outcome=outcome, solver=solver)

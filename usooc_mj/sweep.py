@@ -29,10 +29,9 @@ from . import __version__
 from .dynamics import check_hessian
 from .fingerprint import described_fields, file_sha256, plant_fingerprint, problem_fingerprint
 from .montecarlo import MonteCarlo
-from .problem import Bernoulli
 from .solution import Solution
 from .solver import solve, solve_ensemble
-from .study import Study
+from .study import Study, check_values
 
 TRANSCRIPTIONS = {"usooc": solve, "ensemble": solve_ensemble}
 
@@ -115,13 +114,15 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
     iterates do not depend on it, unless the fallback made it (its first solve stopped at the
     limit). warm_start: start each α from the solution of
     the α solved before it (default: the study's `warm_start`). hessian: one of
-    `dynamics.HESSIANS` (default: the backend's first). Raises ValueError for an α outside
-    [0, 1], an unknown backend or transcription, and ModelError for a grid the plant cannot replay
+    `dynamics.HESSIANS` (default: the backend's first). The α are the values of the study's
+    `variable` (a disturbance probability, or the sd or scale of ξ). Raises ValueError for an empty
+    or repeated list or a value the variable cannot take (an α outside [0, 1]), an unknown backend
+    or transcription, and ModelError for a grid the plant cannot replay
     (`check_replay`), before anything is solved or written.
     """
-    alphas = [float(a) for a in (study.alphas if alphas is None else alphas)]
-    for a in alphas:
-        Bernoulli(a)  # validates α ∈ [0, 1] up front
+    alphas = list(study.alphas if alphas is None else alphas)
+    check_values(study.variable, alphas)
+    alphas = [float(a) for a in alphas]
     backend = backend or study.backends[0]
     if backend not in study.backends:
         raise ValueError(f"the {study.name} study offers the backends {list(study.backends)}, not {backend!r}")

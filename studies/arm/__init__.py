@@ -15,7 +15,8 @@ import numpy as np
 
 from usooc_mj import metrics, mjmodels, profiles
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
-from usooc_mj.mjsystem import MjSystem, SiteOutput, SiteVelocityField
+from usooc_mj.disturbances import SiteVelocityField
+from usooc_mj.mjsystem import MjSystem, SiteOutput
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost

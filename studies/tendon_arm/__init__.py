@@ -15,7 +15,8 @@ from typing import Optional
 import numpy as np
 
 from usooc_mj import mjmodels
-from usooc_mj.mjsystem import JointTorque, MjSystem, SiteOutput
+from usooc_mj.disturbances import JointTorque
+from usooc_mj.mjsystem import MjSystem, SiteOutput
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Problem

@@ -13,7 +13,8 @@ import numpy as np
 from usooc_mj import metrics, mjmodels, profiles
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.dynamics.symbolic import SymbolicDynamics
-from usooc_mj.mjsystem import AffineGainReference, JointTorque, MjSystem
+from usooc_mj.disturbances import JointTorque
+from usooc_mj.mjsystem import AffineGainReference, MjSystem
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
