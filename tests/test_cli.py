@@ -105,7 +105,7 @@ def test_a_grid_the_timestep_does_not_divide_fails_before_the_solve(tmp_path, ca
 @pytest.mark.parametrize("alpha", ["1.5", "-0.2", "nan"])
 def test_alpha_outside_unit_interval(tmp_path, capsys, alpha):
     code, _, err = run(capsys, "--alpha", alpha, "--out", str(tmp_path / "x"), *FAST)
-    assert code == 2 and "α must lie in [0, 1]" in err
+    assert code == 2 and "α must be finite numbers in [0, 1]" in err
     assert not (tmp_path / "x").exists()
 
 
@@ -142,7 +142,7 @@ def test_edited_model_is_used(wrist_xml, tmp_path, capsys):
 
 def test_symbolic_backend_refuses_an_edited_model(wrist_xml, tmp_path, capsys):
     code, _, err = run(capsys, "--backend", "symbolic", "--model", str(wrist_xml), "--out", str(tmp_path / "x"), *FAST)
-    assert code == 2 and "backend='mujoco'" in err
+    assert code == 2 and "--backend mujoco" in err  # the CLI option, not Python syntax (issue 14 §4)
 
 
 def test_compare_prints_the_exact_agreement_of_the_toy_sweeps(tmp_path, capsys):

@@ -17,8 +17,7 @@ from typing import Any, Dict, Mapping, Optional, Tuple
 
 import numpy as np
 
-from . import profiles
-from .dynamics.mujoco_fd import FiniteDifferenceDynamics
+from . import build, profiles
 from .errors import ModelError
 from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, SiteVelocityField
 from .mjsystem import MjSystem, SiteOutput
@@ -136,19 +135,16 @@ class StudySpec:
         J = E[(x_T − r)ᵀ Qf (x_T − r) + ∫ uᵀ R u + xᵀ Q x + yᵀ Wy y dt] with the file's diagonal
         weights (r: the target where the file gives one, else 0), E[x_T] = target. noise_free: no
         motor noise and x0 = m0 exactly, as the exact ensemble needs."""
-        if backend != "mujoco":
-            raise ValueError(f"a study file runs on the MuJoCo backend only, not {backend!r}")
         nx = len(self.m0)
         r = np.zeros(nx)
         for i, value in self.target.items():
             r[i] = value
-        dyn = FiniteDifferenceDynamics(self.system(model_path), MotorNoise() if noise_free else self.noise)
+        dyn = build.dynamics(backend, self.noise, noise_free, system=self.system, model_path=model_path)
         cost = QuadraticCost(R=np.diag(self.effort), Qf=np.diag(self.terminal), r=r,
                              Q=np.diag(self.running) if self.running.any() else None,
                              Wy=np.diag(self.output_weights) if self.outputs else None)
-        P0 = np.zeros((nx, nx)) if noise_free else self.initial_sd ** 2 * np.eye(nx)
-        return Problem(dynamics=dyn, xi=self.xi(alpha), m0=self.m0, P0=P0, T=self.duration,
-                       N=self.nodes if nodes is None else nodes, cost=cost, terminal_mean=dict(self.target))
+        return build.problem(dyn, self.xi(alpha), self.m0, self.initial_sd ** 2 * np.eye(nx), self.duration,
+                             self.nodes if nodes is None else nodes, cost, self.target, noise_free=noise_free)
 
     def xi(self, value: float):
         """ξ's distribution at the swept value."""

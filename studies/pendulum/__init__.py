@@ -13,8 +13,7 @@ from typing import Optional
 import casadi as ca
 import numpy as np
 
-from usooc_mj import metrics, mjmodels
-from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
+from usooc_mj import build, metrics, mjmodels
 from usooc_mj.dynamics.symbolic import SymbolicDynamics
 from usooc_mj.disturbances import JointTorque
 from usooc_mj.mjsystem import MjSystem
@@ -99,20 +98,10 @@ def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = 
     J = E[q θ(T)² + ∫ u1² + u2² + q θ² dt], q = 1e4/kn², with E[θ(T)] = 0 (Eq. 10's form).
     noise_free: no motor noise and x0 = m0 exactly (P0 = 0), for the exact-ensemble comparison.
     """
-    noise = MotorNoise() if noise_free else NOISE
-    if backend == "mujoco":
-        dyn = FiniteDifferenceDynamics(system(model_path), noise)
-    elif backend == "symbolic":
-        if model_path is not None:
-            raise ValueError("the symbolic pendulum is the shipped model's equations; "
-                             "an edited MJCF needs backend='mujoco'")
-        dyn = symbolic_dynamics(noise)
-    else:
-        raise ValueError(f"unknown backend {backend!r}; use 'mujoco' or 'symbolic'")
+    dyn = build.dynamics(backend, NOISE, noise_free, system=system, symbolic=symbolic_dynamics, model_path=model_path)
     Q = np.diag([Q_THETA, 0.0, 0.0, 0.0])
     cost = QuadraticCost(R=np.eye(2), Qf=Q, r=np.zeros(4), Q=Q)
-    return Problem(dynamics=dyn, xi=Bernoulli(alpha), m0=M0, P0=0 * P0 if noise_free else P0, T=T, N=nodes,
-                   cost=cost, terminal_mean={0: 0.0})
+    return build.problem(dyn, Bernoulli(alpha), M0, P0, T, nodes, cost, terminal_mean={0: 0.0}, noise_free=noise_free)
 
 
 def timecourses(system: MjSystem, solution):

@@ -10,8 +10,7 @@ from typing import Optional
 import casadi as ca
 import numpy as np
 
-from usooc_mj import metrics, mjmodels, profiles
-from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
+from usooc_mj import build, metrics, mjmodels, profiles
 from usooc_mj.dynamics.symbolic import SymbolicDynamics
 from usooc_mj.disturbances import JointTorque
 from usooc_mj.mjsystem import AffineGainReference, MjSystem
@@ -89,19 +88,10 @@ def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = 
     if abs(ONSET / T * nodes - round(ONSET / T * nodes)) > 1e-9:
         raise ValueError(f"the disturbance starts at 0.8 T = {ONSET} s, which must be a grid node: "
                          f"use a number of intervals that is a multiple of 5, not {nodes}")
-    xi = Bernoulli(alpha)
-    noise = MotorNoise() if noise_free else NOISE
-    if backend == "mujoco":
-        dyn = FiniteDifferenceDynamics(system(model_path), noise)
-    elif backend == "symbolic":
-        if model_path is not None:
-            raise ValueError("the symbolic wrist is Eq. 27-29 itself; an edited MJCF needs backend='mujoco'")
-        dyn = symbolic_dynamics(noise)
-    else:
-        raise ValueError(f"unknown backend {backend!r}; use 'mujoco' or 'symbolic'")
+    dyn = build.dynamics(backend, NOISE, noise_free, system=system, symbolic=symbolic_dynamics, model_path=model_path)
     cost = QuadraticCost(R=np.eye(2), Qf=np.diag([1.0, 0.1, 0.0, 0.0]), r=[THETA_T, 0.0, 0.0, 0.0])  # Eq. 30
-    return Problem(dynamics=dyn, xi=xi, m0=M0, P0=0 * P0 if noise_free else P0, T=T, N=nodes, cost=cost,
-                   terminal_mean={0: THETA_T, 1: 0.0})
+    return build.problem(dyn, Bernoulli(alpha), M0, P0, T, nodes, cost, terminal_mean={0: THETA_T, 1: 0.0},
+                         noise_free=noise_free)
 
 
 def emg_window_measures(system: MjSystem, solution):
