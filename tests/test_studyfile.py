@@ -219,3 +219,22 @@ def test_the_problem_carries_the_files_numbers_at_their_state_indices(slider):
     assert problem.terminal_mean == {0: 0.05, 1: 0.0}
     assert np.allclose(np.diag(problem.cost.Qf), [100, 0, 0, 0]) and np.allclose(problem.cost.r, [0.05, 0, 0, 0])
     assert problem.xi.alpha == 0.2 and problem.T == 0.5 and problem.N == 50
+
+
+def test_the_readmes_python_study_is_the_study_files_problem(monkeypatch):
+    """The README's Python example, run as written from the repository root, declares the same
+    problem as studies/slider.toml: the two problems' digests (every number and profile) agree."""
+    from usooc_mj.fingerprint import problem_fingerprint
+
+    root = Path(__file__).parents[1]
+    readme = (root / "README.md").read_text()
+    code = readme.split("**In Python.**", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(root)
+    namespace = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    study = namespace["SLIDER"]
+    from_file = read(root / "studies" / "slider.toml")
+    for alpha in (0.2, 0.5):
+        a, b = study.problem(alpha), from_file.problem(alpha)
+        assert problem_fingerprint(a) == problem_fingerprint(b)
+        assert a.xi == b.xi

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, Mapping, Optional, Tuple
 
+import mujoco
 import numpy as np
 
 from . import build, profiles
@@ -33,6 +34,7 @@ ACTIONS = ("joint_force", "site_force", "velocity_field", "parameter")
 # the key of the swept values for each distribution of ξ, and the Study.variable it is
 SWEEPS = {"bernoulli": ("alphas", "alpha"), "gaussian": ("sds", "sd"), "discrete": ("scales", "scale")}
 COVARIANCES = ("direct", "cholesky")
+GUESSES = ("constant", "minimum_jerk")  # [solver] guess: where a solve that is not warm-started starts
 _REQUIRED = object()
 
 
@@ -115,7 +117,7 @@ class StudySpec:
     initial_sd: float
     target: Mapping[int, float]
     effort: np.ndarray            # diagonal of R, per actuator
-    terminal: np.ndarray          # diagonal of Qf, per state
+    terminal: np.ndarray          # Qf (nx, nx): state weights on its diagonal, sites' endpoint variances
     running: np.ndarray           # diagonal of Q, per state
     outputs: Tuple[SiteOutput, ...] = ()
     output_weights: Tuple[float, ...] = ()   # per output axis
@@ -140,7 +142,7 @@ class StudySpec:
         for i, value in self.target.items():
             r[i] = value
         dyn = build.dynamics(backend, self.noise, noise_free, system=self.system, model_path=model_path)
-        cost = QuadraticCost(R=np.diag(self.effort), Qf=np.diag(self.terminal), r=r,
+        cost = QuadraticCost(R=np.diag(self.effort), Qf=self.terminal, r=r,
                              Q=np.diag(self.running) if self.running.any() else None,
                              Wy=np.diag(self.output_weights) if self.outputs else None)
         return build.problem(dyn, self.xi(alpha), self.m0, self.initial_sd ** 2 * np.eye(nx), self.duration,
@@ -168,7 +170,32 @@ class StudySpec:
                      warm_start=solver.pop("warm_start", False), panels=panels,
                      solver_options=solver.pop("ipopt", {}) | ({"tol": solver.pop("tol")} if "tol" in solver else {}),
                      coarse_nodes=solver.pop("coarse_nodes", None),
-                     cold_covariance=solver.pop("covariance", "direct"), max_iter=solver.pop("max_iter", None), seed=self.seed)
+                     cold_covariance=solver.pop("covariance", "direct"), max_iter=solver.pop("max_iter", None),
+                     guess=minimum_jerk_guess if solver.pop("guess", "constant") == "minimum_jerk" else None,
+                     seed=self.seed)
+
+
+def minimum_jerk_guess(problem: Problem):
+    """A start (m (K, nx), u (K, nu)) on the grid: each joint with a position target on a minimum-jerk
+    path from m0 to it (Flash & Hogan 1985), its velocity that path's; other states with a target
+    on a minimum-jerk curve to it, the rest held at m0; every command and every activation without
+    a target 5 % into its actuator's ctrlrange (0 where unbounded), as the arm study's guess (a
+    muscle at its initial 1e-4 gives the solver an arm without stiffness to start from)."""
+    dyn, t, nq = problem.dynamics, problem.t, problem.dynamics.system.nq
+    m = np.tile(np.asarray(problem.m0, float), (len(t), 1))
+    for i, value in problem.terminal_mean.items():
+        if nq <= i < 2 * nq and i - nq in problem.terminal_mean:
+            continue  # the velocity of a joint moved below
+        q, q_dot = profiles.minimum_jerk(t, problem.T, problem.m0[i], value)
+        m[:, i] = q
+        if i < nq:
+            m[:, nq + i] = q_dot
+    lo, hi = dyn.ctrl_lo, dyn.ctrl_hi
+    u = np.where(np.isfinite(lo) & np.isfinite(hi), lo + 0.05 * (hi - lo), np.where(np.isfinite(lo), lo, 0.0))
+    for j, a in enumerate(dyn.system.act_index):
+        if a >= 0 and a not in problem.terminal_mean:
+            m[:, a] = u[j]
+    return m, np.tile(u, (len(t), 1))
 
 
 def _names(system: MjSystem, group: str):
@@ -195,6 +222,34 @@ def _state_values(table: _Table, system: MjSystem, low: float = -np.inf, what: s
             out[names[name]] = sub.number(name, low=low)
         sub.done()
     return out
+
+
+def _site_variance_weights(table: _Table, system: MjSystem, target: Mapping[int, float]) -> np.ndarray:
+    """Qf (nx, nx) from {site: weight} (1/m²): w·Jᵀ J on the joint positions, J the site's position
+    Jacobian at the target posture, so that with the mean held at the target the terminal cost is
+    the site's endpoint variance w·tr(J P_qq Jᵀ) to first order (as the arm study's). Needs a
+    target for every joint."""
+    Qf = np.zeros((system.nx, system.nx))
+    if not table.data:
+        return Qf
+    missing = [system.state_names[i] for i in range(system.nq) if i not in target]
+    if missing:
+        raise table.error(next(iter(table.data)), f"a site's endpoint variance needs a [target] qpos for every "
+                                                  f"joint; missing {missing}")
+    m = system.model
+    data = mujoco.MjData(m)
+    data.qpos[:] = [target[i] for i in range(system.nq)]
+    mujoco.mj_forward(m, data)
+    sites = [m.site(i).name for i in range(m.nsite)]
+    for name in list(table.data):
+        if name not in sites:
+            raise table.error(name, f"the model has no site named {name!r}; its sites are {sites}")
+        w = table.number(name, low=0.0)
+        J = np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, data, J, None, sites.index(name))
+        Qf[:system.nq, :system.nq] += w * J.T @ J
+    table.done()
+    return Qf
 
 
 def _axis(table: _Table, key: str, default=_REQUIRED) -> int:
@@ -390,11 +445,16 @@ def read(path) -> StudySpec:
         effort = np.full(system.nu, cost_table.number("effort", low=0.0))
     if not effort.any():
         raise cost_table.error("effort", "some actuator needs an effort weight > 0 (R ≠ 0)")
-    terminal, running = np.zeros(system.nx), np.zeros(system.nx)
+    terminal, running = np.zeros((system.nx, system.nx)), np.zeros(system.nx)
     for key, weights in (("terminal", terminal), ("running", running)):
         sub = cost_table.table(key)
         for i, w in _state_values(sub, system, low=0.0).items():
-            weights[i] = w
+            if key == "terminal":
+                weights[i, i] = w
+            else:
+                weights[i] = w
+        if key == "terminal":
+            terminal += _site_variance_weights(sub.table("site"), system, target)
         sub.done()
     cost_table.done()
 
@@ -425,6 +485,7 @@ def read(path) -> StudySpec:
             ("warm_start", bool, None, ""),
             ("coarse_nodes", int, lambda v: 1 <= v < nodes, f"an integer in [1, nodes = {nodes})"),
             ("covariance", str, lambda v: v in COVARIANCES, f"one of {list(COVARIANCES)}"),
+            ("guess", str, lambda v: v in GUESSES, f"one of {list(GUESSES)}"),
             ("ipopt", dict, None, "")):
         if key in solver_table:
             solver[key] = solver_table.take(key, kinds, check=check, what=what)
