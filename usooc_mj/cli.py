@@ -15,6 +15,7 @@ from pathlib import Path
 from . import studies
 from .dynamics import HESSIANS
 from .errors import ModelError, SimulationError
+from .interrupt import Interrupted, catching_sigint
 
 
 def _alphas(text):
@@ -60,10 +61,16 @@ def cmd_study(args):
     if args.reverse:
         alphas.reverse()
     seed = study.seed if args.seed is None else args.seed
-    records = run(study, out, alphas=alphas, rollouts=args.rollouts, seed=seed, model_path=model,
-                  backend=args.backend, nodes=args.nodes, max_iter=args.max_iter, transcription=args.transcription,
-                  noise_free=args.noise_free, warm_start=args.warm_start, hessian=args.hessian,
-                  progress=lambda msg: print(msg, flush=True))
+    try:
+        with catching_sigint():
+            records = run(study, out, alphas=alphas, rollouts=args.rollouts, seed=seed, model_path=model,
+                          backend=args.backend, nodes=args.nodes, max_iter=args.max_iter,
+                          transcription=args.transcription, noise_free=args.noise_free, warm_start=args.warm_start,
+                          hessian=args.hessian, progress=lambda msg: print(msg, flush=True))
+    except Interrupted:
+        print(f"\ninterrupted: the α in flight was not recorded; every finished α is kept in {out}. "
+              "Run the same command again to resume.", file=sys.stderr)
+        return 130
     print()
     _print_table(records, study.outcome.key, list(dict.fromkeys(p.key for p in study.panels)))
     if any(r["converged"] for r in records):

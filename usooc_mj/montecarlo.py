@@ -50,6 +50,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from . import interrupt
 from .errors import ModelError, SimulationError
 from .mjsystem import MjSystem
 from .moments import lower_factor
@@ -237,6 +238,7 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
 
     states = np.empty((len(t), n, system.nx))
     for i in range(nsteps + 1):
+        interrupt.check()
         if i % spi == 0:
             k = i // spi
             states[k, :, :nq] = b.bind("qpos")
@@ -299,6 +301,7 @@ def replay_symbolic(dynamics, solution: Solution, xi_dist, m0, P0, n: int, seed:
     step = dynamics.drift_diffusion_map(n)
     states = np.empty((len(t), n, dynamics.nx))
     for i in range((len(t) - 1) * steps_per_interval + 1):
+        interrupt.check()
         if i % steps_per_interval == 0:
             k = i // steps_per_interval
             states[k] = x

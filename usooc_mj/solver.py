@@ -7,7 +7,7 @@ from typing import Optional
 import casadi as ca
 import numpy as np
 
-from . import moments
+from . import interrupt, moments
 from .dynamics import check_hessian
 from .problem import Problem, StationaryProblem
 from .solution import Solution, resample
@@ -90,7 +90,8 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_ite
     """Solve the transcription from w0 with Ipopt's options updated by `ipopt` (a study's own, e.g.
     the arm's monotone barrier) and, from a warm start, by WARM_START_OPTIONS; returns (w, cost, Ipopt status, iterations, success, seconds,
     stats). A failed solve is not an exception: its last iterate and status come back. Only
-    Solve_Succeeded counts as converged (not Solved_To_Acceptable_Level)."""
+    Solve_Succeeded counts as converged (not Solved_To_Acceptable_Level). Raises
+    usooc_mj.interrupt.Interrupted when Ctrl-C stopped it (inside interrupt.catching_sigint)."""
     nlp = tr.nlp
     nlp.var_scale = _variable_scale(tr, w0)
     tol = dyn.tolerance if tol is None else tol
@@ -102,11 +103,13 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_ite
     options.update(ipopt or {})
     if warm:
         options.update(WARM_START_OPTIONS)
+    interrupt.check()
     solver = nlp.ipopt(options, None if on_iterate is None else (lambda w: on_iterate(*tr.unpack(w))))
     s = nlp.var_scale
     start = time.perf_counter()
     result = solver(x0=w0 / s, lbx=tr.lbw / s, ubx=tr.ubw / s, lbg=tr.lbg, ubg=tr.ubg)
     elapsed = time.perf_counter() - start
+    interrupt.check()  # a solve stopped by Ctrl-C is no answer, converged or not
     stats = solver.stats()
     status = stats.get("return_status", "unknown")
     w = np.array(result["x"]).ravel() * s

@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .. import interrupt
+
 
 @dataclass
 class Timings:
@@ -235,9 +237,8 @@ class CollocationNLP:
         callbacks = [_Oracle(self, kind) for kind in ("nlp", "grad_f", "jac_g")]
         opts = {"grad_f": callbacks[1], "jac_g": callbacks[2], "print_time": False,
                 "ipopt": dict(options)}
-        if on_iterate is not None:
-            callbacks.append(_Iterate(self, on_iterate))
-            opts["iteration_callback"] = callbacks[-1]
+        callbacks.append(_Iterate(self, on_iterate))  # also stops Ipopt on Ctrl-C (usooc_mj.interrupt)
+        opts["iteration_callback"] = callbacks[-1]
         if options.get("hessian_approximation", "exact") == "exact":
             callbacks.append(_Oracle(self, "hess_l"))
             opts["hess_lag"] = callbacks[-1]
@@ -338,7 +339,8 @@ class _NlpJacobian(ca.Callback):
 
 
 class _Iterate(ca.Callback):
-    """nlpsol's iteration callback: hands each accepted iterate, unscaled, to a function."""
+    """nlpsol's iteration callback: hands each accepted iterate, unscaled, to a function (if any), and
+    asks Ipopt to stop (User_Requested_Stop) once a Ctrl-C was caught (usooc_mj.interrupt)."""
 
     def __init__(self, nlp: CollocationNLP, on_iterate):
         ca.Callback.__init__(self)
@@ -360,5 +362,8 @@ class _Iterate(ca.Callback):
         return ca.Sparsity.dense(n, 1)
 
     def eval(self, arg):
-        self.on_iterate(np.array(arg[0]).ravel() * self.nlp.var_scale)
+        if interrupt.requested():
+            return [1]
+        if self.on_iterate is not None:
+            self.on_iterate(np.array(arg[0]).ravel() * self.nlp.var_scale)
         return [0]
