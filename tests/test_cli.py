@@ -109,6 +109,36 @@ def test_alpha_outside_unit_interval(tmp_path, capsys, alpha):
     assert not (tmp_path / "x").exists()
 
 
+BAD_INPUTS = {  # issue 14 §4: each refused with exit 2 before anything is solved or written
+    "negative rollouts": (["--rollouts", "-5"], "rollouts must be an integer ≥ 2"),
+    "one rollout": (["--rollouts", "1"], "rollouts must be an integer ≥ 2"),
+    "empty alpha list": (["--alpha", ""], "no α to sweep"),
+    "repeated alpha": (["--alpha", "0.5,0.5"], "repeat [0.5]"),
+    "no intervals": (["--nodes", "0"], "nodes must be an integer ≥ 1"),
+    "no iterations": (["--max-iter", "0"], "max_iter must be an integer ≥ 1"),
+    "negative seed": (["--seed", "-1"], "seed must be an integer ≥ 0"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_INPUTS))
+def test_bad_inputs_exit_2_and_write_nothing(tmp_path, capsys, case):
+    args, message = BAD_INPUTS[case]
+    out = tmp_path / "x"
+    code, stdout, err = run(capsys, *args, "--out", str(out))
+    assert code == 2 and message in err, err
+    assert not out.exists() and "solving" not in stdout
+
+
+@pytest.mark.parametrize("where", ["a file", "below a file"])
+def test_an_output_folder_that_cannot_be_written_is_refused_first(tmp_path, capsys, where):
+    blocker = tmp_path / "blocker"
+    blocker.write_text("not a folder")
+    out = blocker if where == "a file" else blocker / "results"
+    code, stdout, err = run(capsys, "--alpha", "0.5", "--out", str(out), *FAST)
+    assert code == 2 and "output folder" in err and "solving" not in stdout
+    assert blocker.read_text() == "not a folder"
+
+
 def test_missing_model_file(tmp_path, capsys):
     code, _, err = run(capsys, "--model", str(tmp_path / "nope.xml"), "--out", str(tmp_path / "x"), *FAST)
     assert code == 2 and "MJCF file not found" in err and "nope.xml" in err

@@ -16,6 +16,7 @@ changed cost weight, target, initial state, profile, noise or model is solved ag
 """
 
 import json
+import os
 import platform
 import time
 from pathlib import Path
@@ -101,6 +102,18 @@ def solve_with_fallback(solve, problem, fallback, warm_start=None, **options):
     return sol, steps
 
 
+def _check_writable(out: Path):
+    """Raise ValueError unless `out` is a folder that exists and is writable, or can be made in the
+    nearest existing folder above it, which must be writable (nothing is created here)."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"the output folder {out} is a file")
+    existing = out
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write the output folder {out}: {existing} is not a writable folder")
+
+
 def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: Optional[int] = None,
         seed: int = 0, model_path=None, backend: Optional[str] = None, nodes: Optional[int] = None,
         max_iter: Optional[int] = None, transcription: str = "usooc", noise_free: bool = False,
@@ -117,8 +130,9 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
     `dynamics.HESSIANS` (default: the backend's first). The α are the values of the study's
     `variable` (a disturbance probability, or the sd or scale of ξ). Raises ValueError for an empty
     or repeated list or a value the variable cannot take (an α outside [0, 1]), an unknown backend
-    or transcription, and ModelError for a grid the plant cannot replay
-    (`check_replay`), before anything is solved or written.
+    or transcription, a count that is not a positive integer (rollouts ≥ 2, nodes, max_iter ≥ 1,
+    seed ≥ 0), an output folder that cannot be written, and ModelError for a grid the plant cannot
+    replay (`check_replay`), before anything is solved or written.
     """
     alphas = list(study.alphas if alphas is None else alphas)
     check_values(study.variable, alphas)
@@ -130,15 +144,20 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
         raise ValueError(f"unknown transcription {transcription!r}; use one of {list(TRANSCRIPTIONS)}")
     noise_free = noise_free or transcription == "ensemble"
     warm_start = study.warm_start if warm_start is None else bool(warm_start)
-    rollouts = study.rollouts if rollouts is None else int(rollouts)
-    max_iter = int(max_iter if max_iter is not None else study.max_iter if study.max_iter is not None else 3000)
-    nodes = study.nodes if nodes is None else int(nodes)
+    rollouts = study.rollouts if rollouts is None else rollouts
+    max_iter = max_iter if max_iter is not None else study.max_iter if study.max_iter is not None else 3000
+    nodes = study.nodes if nodes is None else nodes
+    for name, value, least in (("rollouts", rollouts, 2), ("nodes", nodes, 1), ("max_iter", max_iter, 1),
+                               ("seed", seed, 0)):
+        if not (isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= least):
+            raise ValueError(f"{name} must be an integer ≥ {least}, got {value!r}")
+    out = Path(out)
+    _check_writable(out)
     plant = study.plant(model_path)
     first = study.problem(alphas[0], backend, model_path, nodes, noise_free)
     plant.check_replay(first)  # e.g. a grid the model's timestep does not divide: fail now, not after a solve
     hessian = check_hessian(first.dynamics, hessian)
     noise = first.dynamics.noise
-    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     model = None if plant.model_path is None else Path(plant.model_path).resolve()
     inputs = {"study": study.name, "model": None if model is None else str(model),
