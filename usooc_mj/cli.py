@@ -4,6 +4,7 @@
                      [--backend mujoco|symbolic] [--transcription usooc|ensemble] [--noise-free]
                      [--nodes N] [--max-iter N]
     usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
+    usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
     usooc check MODEL.xml [--duration T --nodes N]
     usooc compare RESULTS_A RESULTS_B [--names usooc,ensemble] [--measure mean_stiffness]
 """
@@ -88,6 +89,32 @@ def cmd_study(args):
     return 0
 
 
+def cmd_validate(args):
+    """Replay a study's saved plans again and print predicted against sampled moments at T, with z."""
+    from .validate import validate
+
+    with catching_sigint():
+        try:
+            report = validate(args.results, alphas=args.alpha, rollouts=args.rollouts, seed=args.seed,
+                              model_path=args.model, noise_scale=args.noise_scale,
+                              progress=lambda msg: print(msg, flush=True))
+        except Interrupted:
+            print("\ninterrupted: nothing was written", file=sys.stderr)
+            return 130
+    print(f"\n{'α':>6} {'state':>22} {'pred sd':>10} {'MC sd':>10} {'z sd':>7} {'z mean':>7}")
+    for entry in report["alphas"].values():
+        for name, term in entry["terminal"].items():
+            z = lambda v: "—" if v is None or v != v else f"{v:7.2f}"  # noqa: E731
+            print(f"{entry['alpha']:6.3f} {name:>22} {term['predicted_sd']:10.4g} {term['sampled_sd']:10.4g} "
+                  f"{z(term['z_sd']):>7} {z(term['z_mean']):>7}")
+        worst = entry["max_abs_z"]
+        print(f"{'':6} largest |z| at T: mean {worst['terminal_mean']:.2f}, sd {worst['terminal_sd']:.2f}, "
+              f"covariance {worst['terminal_cov']:.2f}; over time: mean {worst['mean_over_time']:.2f}, "
+              f"sd {worst['sd_over_time']:.2f}")
+    print(f"\nreport: {args.results}/validation.json, figure: {args.results}/validation.png")
+    return 0
+
+
 def cmd_check(args):
     """Print what a study would see of a model; 0 when usable (warnings or not), 2 when not."""
     from .check import inspect
@@ -167,6 +194,16 @@ def main(argv=None):
                    help="multisamples per pixel (default: the MJCF's <visual><quality offsamples>, 4 if unset; "
                         "0 renders about twice as fast without a GPU)")
     r.set_defaults(func=lambda args: __import__("usooc_mj.render", fromlist=["cmd_render"]).cmd_render(args))
+
+    v = sub.add_parser("validate", help="replay a study's saved plans again (chunked) and compare the moments, with z-scores")
+    v.add_argument("results", help="a study's output folder (from `usooc study`)")
+    v.add_argument("--alpha", type=_alphas, help="the α to replay (default: every converged one)")
+    v.add_argument("--rollouts", type=int, default=100_000, help="trials per α (default 100000)")
+    v.add_argument("--seed", type=int, default=0, help="seed of the replay (default 0)")
+    v.add_argument("--model", help="replay the plans on this MJCF instead (a model error the plan did not know)")
+    v.add_argument("--noise-scale", type=float, default=1.0,
+                   help="scale every motor-noise intensity σ by this factor (1.1: a negative control)")
+    v.set_defaults(func=cmd_validate)
 
     k = sub.add_parser("check", help="what a study would see of an MJCF model: states, controls, warnings")
     k.add_argument("model", help="the MJCF file")

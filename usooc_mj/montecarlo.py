@@ -64,7 +64,9 @@ class MonteCarlo:
 
     t (K,) s · mean (K, nx) and cov (K, nx, nx): sample moments of x · qpos (n, K, nq) float32: every
     trial's joint positions (for figures and renders; the whole state for a model that is not
-    mechanical) · xi (n, nxi): each trial's ξ · final (n, nx): each trial's state at T · seed, dt.
+    mechanical) · xi (n, nxi): each trial's ξ · final (n, nx): each trial's state at T · seed, dt ·
+    power_sums (4, K, nx): Σ over trials of (x − m)^p, p = 1…4, m the plan's predicted mean on the
+    grid: what replays of one plan in chunks add up to (usooc_mj.validate), None in older files.
     """
 
     t: np.ndarray
@@ -75,6 +77,7 @@ class MonteCarlo:
     seed: int
     dt: float
     final: np.ndarray = field(repr=False, default=None)  # (n, nx) float64 state of each trial at T
+    power_sums: np.ndarray = field(repr=False, default=None)
 
     @property
     def n(self):
@@ -83,15 +86,17 @@ class MonteCarlo:
     def save(self, path):
         path = Path(path)
         tmp = path.with_name(path.name + ".tmp.npz")
+        extra = {} if self.power_sums is None else {"power_sums": self.power_sums}
         np.savez(tmp, t=self.t, mean=self.mean, cov=self.cov, qpos=self.qpos, xi=self.xi, final=self.final,
-                 meta=json.dumps({"seed": self.seed, "dt": self.dt}))
+                 meta=json.dumps({"seed": self.seed, "dt": self.dt}), **extra)
         tmp.replace(path)
 
     @classmethod
     def load(cls, path):
         with np.load(path) as z:
             meta = json.loads(str(z["meta"]))
-            return cls(t=z["t"], mean=z["mean"], cov=z["cov"], qpos=z["qpos"], xi=z["xi"], final=z["final"], **meta)
+            return cls(t=z["t"], mean=z["mean"], cov=z["cov"], qpos=z["qpos"], xi=z["xi"], final=z["final"],
+                       power_sums=z["power_sums"] if "power_sums" in z else None, **meta)
 
 
 def _steps_per_interval(t, dt):
@@ -151,14 +156,16 @@ def _initial_draws(rng, m0, P0, n, xi_dist):
     return x0, xi_dist.sample(rng, n)
 
 
-def _summarise(t, states, nq, xi, seed, dt):
-    """MonteCarlo from the recorded states (K, n, nx)."""
+def _summarise(t, states, nq, xi, seed, dt, center):
+    """MonteCarlo from the recorded states (K, n, nx); power sums about `center` (K, nx)."""
     n = states.shape[1]
     mean = states.mean(axis=1)
     dev = states - mean[:, None, :]
     cov = np.einsum("kni,knj->kij", dev, dev) / (n - 1)
+    about = states - center[:, None, :]
+    power_sums = np.stack([np.sum(about ** p, axis=1) for p in range(1, 5)])
     return MonteCarlo(t=t, mean=mean, cov=cov, qpos=np.swapaxes(states[:, :, :nq], 0, 1).astype(np.float32),
-                      xi=xi, seed=seed, dt=dt, final=states[-1])
+                      xi=xi, seed=seed, dt=dt, final=states[-1], power_sums=power_sums)
 
 
 def _check_finite(states_k, t, n):
@@ -279,7 +286,7 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
             b.bind("act")[:, act_of[with_act]] += noise.act_additive * dW[:, 2 * with_act]
         if len(muscles):
             b.bind("act")[:, act_of[muscles]] += muscle_noise
-    return _summarise(t, states, nq, xi, seed, dt)
+    return _summarise(t, states, nq, xi, seed, dt, solution.m)
 
 
 def replay_symbolic(dynamics, solution: Solution, xi_dist, m0, P0, n: int, seed: int,
@@ -325,4 +332,4 @@ def replay_symbolic(dynamics, solution: Solution, xi_dist, m0, P0, n: int, seed:
             G = np.array(G).reshape(dynamics.nx, dynamics.nw, n, order="F")  # column c is trial c's vec(G)
             dW = rng.standard_normal((n, dynamics.nw)) * np.sqrt(dt)
             x = x + np.einsum("iwn,nw->ni", G, dW)
-    return _summarise(t, states, dynamics.nx, xi, seed, dt)
+    return _summarise(t, states, dynamics.nx, xi, seed, dt, solution.m)

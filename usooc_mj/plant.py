@@ -5,6 +5,7 @@ model). `SymbolicPlant`: a SymbolicDynamics model that is not mechanical (Monte 
 Euler–Maruyama on its own equations; measures supplied by the study).
 """
 
+import dataclasses
 from typing import Callable, Dict, Optional, Sequence
 
 from . import metrics
@@ -41,8 +42,13 @@ class MujocoPlant:
         """Raise ModelError, before any solve, if `problem`'s commands cannot be replayed here."""
         check_replayable(self.system, problem.dynamics.noise, problem.t)
 
-    def replay(self, solution: Solution, problem: Problem, n: int, seed: int) -> MonteCarlo:
-        return replay_mujoco(self.system, problem.dynamics.noise, solution, problem.xi, problem.m0, problem.P0,
+    def replay(self, solution: Solution, problem: Problem, n: int, seed: int, noise_scale: float = 1.0) -> MonteCarlo:
+        """n trials of `solution` on this plant under `problem`'s ξ, x0 and motor noise, every noise
+        intensity σ scaled by noise_scale (a replay under other noise than the plan assumed)."""
+        noise = problem.dynamics.noise
+        if noise_scale != 1.0:
+            noise = dataclasses.replace(noise, **{k: noise_scale * v for k, v in vars(noise).items()})
+        return replay_mujoco(self.system, noise, solution, problem.xi, problem.m0, problem.P0,
                              n, seed, feedback=problem.feedback)
 
     def metrics(self, solution: Solution) -> Dict[str, float]:
@@ -80,7 +86,9 @@ class SymbolicPlant:
     def check_replay(self, problem: Problem):
         """Euler–Maruyama replays any grid: nothing to check."""
 
-    def replay(self, solution: Solution, problem: Problem, n: int, seed: int) -> MonteCarlo:
+    def replay(self, solution: Solution, problem: Problem, n: int, seed: int, noise_scale: float = 1.0) -> MonteCarlo:
+        if noise_scale != 1.0:
+            raise ValueError("a symbolic model's noise is part of its equations: scaling it needs --backend mujoco")
         return replay_symbolic(self.dynamics, solution, problem.xi, problem.m0, problem.P0, n, seed,
                                feedback=problem.feedback)
 

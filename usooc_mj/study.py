@@ -9,7 +9,9 @@ A study registers itself where it is defined, as dm_control's suite tasks do:
 `usooc_mj.studies` imports every study module beside it, so each shipped study is found by name.
 """
 
+import dataclasses
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Dict, Mapping, Optional, Sequence
 
 
@@ -127,6 +129,9 @@ class Study:
     # what the sweep's values (`alphas`, records' "alpha") are: a key of VARIABLES, the field of ξ's
     # distribution that `problem` sets from them
     variable: str = "alpha"
+    # where the study is declared when it is not a registered one: its study file, or module.py:NAME
+    # (`resolve` sets it; results record it so that `usooc validate` can build the study again)
+    source: Optional[str] = None
 
     def __post_init__(self):
         if self.variable not in VARIABLES:
@@ -158,9 +163,10 @@ def resolve(spec: str) -> Study:
     without NAME)."""
     if spec.endswith(".toml"):
         from .studyfile import load
-        return load(spec)
+        return dataclasses.replace(load(spec), source=str(Path(spec).resolve()))
     if ":" in spec and spec.split(":", 1)[0].endswith(".py"):
-        return _from_module(*spec.rsplit(":", 1))
+        path, name = spec.rsplit(":", 1)
+        return dataclasses.replace(_from_module(path, name), source=f"{Path(path).resolve()}:{name}")
     from .studies import NAMES, get
 
     if spec not in NAMES:
@@ -172,7 +178,6 @@ def resolve(spec: str) -> Study:
 def _from_module(path: str, name: str) -> Study:
     """The Study `name` defined in the Python file `path`, which is run as a module of its own."""
     import importlib.util
-    from pathlib import Path
 
     file = Path(path).resolve()
     if not file.is_file():

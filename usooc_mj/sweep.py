@@ -46,7 +46,7 @@ def alpha_tag(alpha: float) -> str:
     return f"alpha_{alpha:.4f}"
 
 
-def _alpha_seed(seed: int, alpha: float) -> int:
+def alpha_seed(seed: int, alpha: float) -> int:
     """Each α's replay seed, from the study seed and α alone (independent of sweep order)."""
     return int(np.random.SeedSequence([seed, int(round(alpha * 1e6))]).generate_state(1)[0])
 
@@ -215,25 +215,25 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
                      + ", ".join(f"{step['status']} in {step['iterations']}" for step in fallback[1:]))
         files = {"solution": f"{tag}.solution.npz"}
         sol.save(out / files["solution"])
-        mc, alpha_seed = None, _alpha_seed(seed, alpha)
+        mc, replay_seed = None, alpha_seed(seed, alpha)
         if sol.converged:
             progress(f"    {sol.solver_status} in {sol.iterations} iterations, {sol.solve_time_s:.1f} s; "
                      f"cost {sol.cost:.6g}. Monte Carlo: {rollouts} trials…")
-            mc = plant.replay(sol, problem, rollouts, alpha_seed)
+            mc = plant.replay(sol, problem, rollouts, replay_seed)
             files["montecarlo"] = f"{tag}.montecarlo.npz"
             mc.save(out / files["montecarlo"])
             previous = sol
         else:
             progress(f"    NOT CONVERGED: {sol.solver_status} after {sol.iterations} iterations; "
                      "saved with converged = false, no Monte Carlo")
-        rec = _record(study, alpha, sol, mc, plant, alpha_seed, files)
+        rec = _record(study, alpha, sol, mc, plant, replay_seed, files)
         if fallback is not None:
             rec["fallback"], rec["fallback_steps"] = fallback, list(map(dict, study.fallback))
         rec["wall_time_s"] = time.perf_counter() - alpha_start  # solve, replay and measures
         rec["inputs"] = fingerprint
         record_path.write_text(json.dumps(rec, indent=2))
         records.append(rec)
-    summary = {"study": study.name, "inputs": inputs, "versions": versions(),
+    summary = {"study": study.name, "source": study.source, "inputs": inputs, "versions": versions(),
                "wall_time_s": time.perf_counter() - start, "records": records}
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2))

@@ -1,0 +1,101 @@
+"""`usooc validate` (issue 14, section 2): on a linear model with state-independent noise the
+prediction is exact, so 20000 chunked trials find every terminal moment within 4 standard errors;
+with every noise intensity 10 % too large (a negative control) the terminal sd is far outside."""
+
+import json
+
+import numpy as np
+import pytest
+
+from usooc_mj import mjmodels
+from usooc_mj.cli import main
+from usooc_mj.validate import Moments, chunk_seeds, compare
+
+STUDY = '''
+model = "slider.xml"
+duration = 0.5
+nodes = 50
+alphas = [0.5]
+rollouts = 100
+
+[initial]
+act = { push = 0.1, pull = 0.1 }
+sd = 1e-3
+
+[target]
+qpos = { slide = 0.05 }
+qvel = { slide = 0.0 }
+
+[disturbance]
+joint_force = { joint = "slide", amplitude = 1.0, onset = 0.2 }
+
+[noise]
+act_additive = 0.2
+
+[cost]
+effort = 1.0
+terminal = { qpos = { slide = 100.0 } }
+'''
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    """The slider (its MuJoCo step 2 ms instead of 1 ms, to halve the replay's time; still linear)
+    solved at α = 0.5."""
+    folder = tmp_path_factory.mktemp("validate")
+    (folder / "slider.xml").write_text(mjmodels.path("slider").read_text().replace('timestep="0.001"',
+                                                                                   'timestep="0.002"'))
+    (folder / "study.toml").write_text(STUDY)
+    assert main(["study", str(folder / "study.toml"), "--out", str(folder / "out")]) == 0
+    return folder / "out"
+
+
+def _terminal(folder):
+    return json.loads((folder / "validation.json").read_text())["alphas"]["alpha_0.5000"]
+
+
+def test_every_terminal_moment_of_a_linear_model_is_within_4_standard_errors(solved, capsys):
+    assert main(["validate", str(solved), "--rollouts", "20000"]) == 0
+    entry = _terminal(solved)
+    assert entry["n"] == 20000
+    worst = entry["max_abs_z"]
+    assert worst["terminal_mean"] <= 4 and worst["terminal_sd"] <= 4 and worst["terminal_cov"] <= 4, worst
+    assert (solved / "validation.png").is_file()
+    assert "largest |z| at T" in capsys.readouterr().out
+
+
+def test_too_much_noise_is_found(solved):
+    assert main(["validate", str(solved), "--rollouts", "20000", "--noise-scale", "1.1"]) == 0
+    z_sd = [entry["z_sd"] for name, entry in _terminal(solved)["terminal"].items() if name.startswith("act_")]
+    assert min(z_sd) > 4, z_sd  # the activations' sd at T is σa-driven: 10 % larger, dozens of SE
+
+
+def test_bad_validate_inputs_exit_2(solved, capsys):
+    assert main(["validate", str(solved), "--rollouts", "1"]) == 2
+    assert main(["validate", str(solved), "--alpha", "0.3"]) == 2
+    assert "no converged plan for α = [0.3]" in capsys.readouterr().err
+
+
+def test_chunk_seeds_are_fixed_by_the_seed_and_the_chunk_size():
+    a, b = chunk_seeds(7, 12000, 5000), chunk_seeds(7, 12000, 5000)
+    assert a == b and [n for n, _ in a] == [5000, 5000, 2000] and len({s for _, s in a}) == 3
+
+
+def test_standard_errors_of_a_known_mixture_match_repeated_experiments():
+    """The SE of a sample sd from the power sums against the spread of sample sds over 400
+    independent experiments of a Bernoulli mixture (a heavy fourth moment): within 10 %."""
+    rng = np.random.default_rng(0)
+    n, experiments = 2000, 400
+    draws = rng.normal(size=(experiments, n)) * 0.1 + (rng.random((experiments, n)) < 0.1) * 1.0
+    sds, ses = [], []
+    for x in draws:
+        sums = np.stack([np.sum(x ** p) for p in range(1, 5)]).reshape(4, 1, 1)
+        moments = Moments(n=n, center=np.zeros((1, 1)), sums=sums, final=x[:, None])
+
+        class Plan:  # the predicted moments do not enter the standard errors
+            m, P, t, state_names = np.zeros((1, 1)), np.ones((1, 1, 1)), np.zeros(1), ["x"]
+
+        entry = compare(Plan, moments)["terminal"]["x"]
+        sds.append(entry["sampled_sd"])
+        ses.append(entry["se_sd"])
+    assert np.mean(ses) == pytest.approx(np.std(sds, ddof=1), rel=0.1)

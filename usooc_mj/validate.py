@@ -1,0 +1,202 @@
+"""`usooc validate`: a study's saved plans replayed again, in chunks, and the predicted moments set
+against the sampled ones with standard errors taken from the samples themselves.
+
+A sample sd's error depends on the fourth moment (the outcome under a Bernoulli ξ is a mixture,
+not a Gaussian), so each chunk's replay returns the power sums Σ(x − m)^p, p = 1…4, about the
+plan's mean m (MonteCarlo.power_sums), which add up across chunks in bounded memory; only the
+trials' states at T are kept (n × nx), for the terminal covariance. Chunk c of a replay with seed S
+draws from numpy.random.SeedSequence(S).spawn(chunks)[c], so a result does not depend on how
+chunks are spread over processes.
+
+For n trials with central moments μ2, μ4 (per state and time) and sample variance s²:
+SE(mean) = s/√n, SE(s²) = √((μ4 − μ2²(n − 3)/(n − 1))/n), SE(s) = SE(s²)/(2s); a terminal
+covariance entry's error is the sd of d_i d_j over √n (d the deviations from the sample mean).
+z = (sampled − predicted)/SE; None where the sample has no spread.
+"""
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from .results import StudyResults
+from .solution import Solution
+from .study import resolve
+from .sweep import alpha_seed, alpha_tag, versions
+
+CHUNK = 5000  # trials per replay: the states of a chunk are held in memory (K·chunk·nx floats)
+
+
+@dataclass
+class Moments:
+    """Sums over trials of a plan's replays: n, the centre m (K, nx) they are taken about, the power
+    sums (4, K, nx) of x − m, and every trial's state at T (n, nx)."""
+
+    n: int
+    center: np.ndarray
+    sums: np.ndarray
+    final: np.ndarray
+
+    def central(self):
+        """(mean (K, nx), μ2, μ4): the sample mean and the central second and fourth moments."""
+        a1, a2, a3, a4 = self.sums / self.n
+        mu2 = a2 - a1 ** 2
+        mu4 = a4 - 4 * a1 * a3 + 6 * a1 ** 2 * a2 - 3 * a1 ** 4
+        return self.center + a1, np.maximum(mu2, 0.0), np.maximum(mu4, 0.0)
+
+
+def chunk_seeds(seed: int, n: int, chunk: int = CHUNK):
+    """[(trials, seed)] of the chunks of an n-trial replay with seed `seed`."""
+    sizes = [min(chunk, n - start) for start in range(0, n, chunk)]
+    children = np.random.SeedSequence(seed).spawn(len(sizes))
+    return [(size, int(child.generate_state(1)[0])) for size, child in zip(sizes, children)]
+
+
+def replay_in_chunks(plant, solution: Solution, problem, n: int, seed: int, chunk: int = CHUNK,
+                     noise_scale: float = 1.0, progress: Callable[[int], None] = lambda done: None) -> Moments:
+    """n trials of the plan in chunks (`chunk_seeds`), their moments added up; progress(trials done)."""
+    total, final, done = None, [], 0
+    for size, chunk_seed in chunk_seeds(seed, n, chunk):
+        mc = plant.replay(solution, problem, size, chunk_seed, noise_scale=noise_scale)
+        total = mc.power_sums if total is None else total + mc.power_sums
+        final.append(mc.final)
+        done += size
+        progress(done)
+    return Moments(n=n, center=np.asarray(solution.m, float), sums=total, final=np.concatenate(final))
+
+
+def _z(sampled, predicted, se):
+    se = np.asarray(se, float)
+    ok = se > 1e-12 * np.maximum(1.0, np.abs(predicted))
+    return np.where(ok, (np.asarray(sampled) - predicted) / np.where(ok, se, 1.0), np.nan)
+
+
+def compare(solution: Solution, moments: Moments) -> dict:
+    """Per state and time, predicted against sampled mean and sd with standard errors and z-scores;
+    and the terminal covariance entries with theirs. Arrays as nested lists, NaN for "no spread"."""
+    n = moments.n
+    mean, mu2, mu4 = moments.central()
+    s2 = mu2 * n / (n - 1)
+    sd = np.sqrt(s2)
+    se_mean = np.sqrt(s2 / n)
+    se_s2 = np.sqrt(np.maximum(mu4 - mu2 ** 2 * (n - 3) / (n - 1), 0.0) / n)
+    se_sd = np.where(sd > 0, se_s2 / (2 * np.where(sd > 0, sd, 1.0)), 0.0)
+    pred_sd = np.sqrt(np.maximum(np.einsum("kii->ki", solution.P), 0.0))
+    z_mean, z_sd = _z(mean, solution.m, se_mean), _z(sd, pred_sd, se_sd)
+    d = moments.final - moments.final.mean(axis=0)
+    products = np.einsum("ni,nj->nij", d, d)
+    cov = products.sum(axis=0) / (n - 1)
+    se_cov = products.std(axis=0, ddof=1) / np.sqrt(n)
+    z_cov = _z(cov, solution.P[-1], se_cov)
+    states = {}
+    for i, name in enumerate(solution.state_names):
+        states[name] = {
+            "predicted_mean": solution.m[:, i], "sampled_mean": mean[:, i], "se_mean": se_mean[:, i],
+            "z_mean": z_mean[:, i], "predicted_sd": pred_sd[:, i], "sampled_sd": sd[:, i], "se_sd": se_sd[:, i],
+            "z_sd": z_sd[:, i]}
+    terminal = {name: {k: float(v[-1]) for k, v in entry.items()} for name, entry in states.items()}
+    finite = lambda a: np.abs(a[np.isfinite(a)])  # noqa: E731
+    worst = {"terminal_mean": _max(finite(z_mean[-1])), "terminal_sd": _max(finite(z_sd[-1])),
+             "terminal_cov": _max(finite(z_cov[np.tril_indices(len(cov))])),
+             "mean_over_time": _max(finite(z_mean)), "sd_over_time": _max(finite(z_sd))}
+    return {"n": n, "t": solution.t, "states": states, "terminal": terminal,
+            "terminal_cov": {"predicted": solution.P[-1], "sampled": cov, "se": se_cov, "z": z_cov},
+            "max_abs_z": worst}
+
+
+def _max(a):
+    return float(a.max()) if a.size else None
+
+
+def _json(value):
+    if isinstance(value, dict):
+        return {k: _json(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return _json(value.tolist())
+    if isinstance(value, list):
+        return [_json(v) for v in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 100_000, seed: int = 0,
+             model_path=None, noise_scale: float = 1.0, chunk: int = CHUNK,
+             progress: Callable[[str], None] = print) -> dict:
+    """Replay the converged plans of the study in `folder` (those α, default all) and compare
+    (`compare`); writes validation.json and validation.png there and returns the report. The plan is
+    replayed on `model_path` when given (an edited MJCF: a plan's robustness to a model error), with
+    every noise intensity scaled by noise_scale. ValueError for bad input, before any replay."""
+    if not (isinstance(rollouts, int) and rollouts >= 2):
+        raise ValueError(f"--rollouts must be an integer ≥ 2, got {rollouts!r}")
+    if not (isinstance(noise_scale, (int, float)) and np.isfinite(noise_scale) and noise_scale >= 0):
+        raise ValueError(f"--noise-scale must be a finite number ≥ 0, got {noise_scale!r}")
+    if not (isinstance(seed, int) and seed >= 0):
+        raise ValueError(f"--seed must be an integer ≥ 0, got {seed!r}")
+    results = StudyResults(folder)
+    summary = json.loads((Path(folder) / "summary.json").read_text())
+    study = resolve(summary.get("source") or summary["study"])
+    inputs = summary["inputs"]
+    done = {r["alpha"]: r for r in results.records if r["converged"]}
+    chosen = sorted(done) if alphas is None else [float(a) for a in alphas]
+    missing = [a for a in chosen if a not in done]
+    if missing or not chosen:
+        raise ValueError(f"{folder} has no converged plan for α = {missing or chosen}; it has {sorted(done)}")
+    recorded_model = inputs.get("model")
+    plant = study.plant(Path(model_path) if model_path else (Path(recorded_model) if recorded_model else None))
+    report = {"study": summary["study"], "folder": str(Path(folder).resolve()),
+              "inputs": {"rollouts": rollouts, "seed": seed, "chunk": chunk, "noise_scale": noise_scale,
+                         "model": str(Path(model_path).resolve()) if model_path else recorded_model},
+              "versions": versions(), "alphas": {}}
+    start = time.perf_counter()
+    for alpha in chosen:
+        problem = study.problem(alpha, inputs["backend"], Path(recorded_model) if recorded_model else None,
+                                inputs["nodes"], inputs["noise_free"])
+        solution = results.solution(alpha)
+        replay_seed = alpha_seed(seed, alpha)
+        progress(f"α = {alpha:.4f}: {rollouts} trials in chunks of {chunk}…")
+        moments = replay_in_chunks(plant, solution, problem, rollouts, replay_seed, chunk, noise_scale)
+        report["alphas"][alpha_tag(alpha)] = {"alpha": alpha, "seed": replay_seed, **compare(solution, moments)}
+    report["wall_time_s"] = time.perf_counter() - start
+    out = Path(folder)
+    tmp = out / "validation.json.tmp"
+    tmp.write_text(json.dumps(_json(report), indent=1))
+    tmp.replace(out / "validation.json")
+    _figure(report, study.outcome.state, out / "validation.png")
+    return report
+
+
+def _figure(report, state: str, path):
+    """Predicted sd (line) against sampled sd ± 2 SE (band) of `state` over time, and the z-scores
+    of its mean and sd over time, one column per α."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    entries = list(report["alphas"].values())
+    fig, axes = plt.subplots(2, len(entries), figsize=(3.4 * len(entries), 6), squeeze=False, sharex=True,
+                             layout="constrained")
+    for (ax_sd, ax_z), entry in zip(axes.T, entries):
+        t, s = np.asarray(entry["t"]), entry["states"][state]
+        sampled, se = np.asarray(s["sampled_sd"]), np.asarray(s["se_sd"])
+        ax_sd.fill_between(t, sampled - 2 * se, sampled + 2 * se, color="C3", alpha=0.3, label="sampled ± 2 SE")
+        ax_sd.plot(t, s["predicted_sd"], color="C0", label="predicted")
+        ax_sd.set_title(f"α = {entry['alpha']:g}")
+        ax_z.plot(t, s["z_mean"], label="z of the mean")
+        ax_z.plot(t, s["z_sd"], label="z of the sd")
+        ax_z.axhspan(-4, 4, color="0.9", zorder=0)
+        ax_z.set_xlabel("t (s)")
+        for ax in (ax_sd, ax_z):
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel(f"sd of {state}")
+    axes[1, 0].set_ylabel("z-score")
+    axes[0, 0].legend(fontsize=8)
+    axes[1, 0].legend(fontsize=8)
+    inputs = report["inputs"]
+    fig.suptitle(f"{report['study']}: {inputs['rollouts']} trials, noise × {inputs['noise_scale']:g}")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
