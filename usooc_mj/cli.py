@@ -2,7 +2,7 @@
 
     usooc study NAME|FILE.toml|MODULE.py:NAME [--alpha 0,0.5,1] [--rollouts N] [--seed S] [--model FILE.xml] [--out DIR]
                      [--backend mujoco|symbolic] [--transcription usooc|ensemble] [--noise-free]
-                     [--nodes N] [--max-iter N]
+                     [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet]
     usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
     usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
     usooc check MODEL.xml [--duration T --nodes N]
@@ -17,6 +17,7 @@ from . import studies
 from .dynamics import HESSIANS
 from .errors import ModelError, SimulationError
 from .interrupt import Interrupted, catching_sigint
+from .progress import reporter_for
 
 
 def _alphas(text):
@@ -51,7 +52,7 @@ def _print_table(records, key, measures):
 def cmd_study(args):
     from .figures import study_figure
     from .results import StudyResults
-    from .sweep import run
+    from .sweep import check, run
 
     from .study import resolve
 
@@ -62,12 +63,22 @@ def cmd_study(args):
     if args.reverse:
         alphas.reverse()
     seed = study.seed if args.seed is None else args.seed
+    if args.workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    options = dict(alphas=alphas, rollouts=args.rollouts, seed=seed, model_path=model, backend=args.backend,
+                   nodes=args.nodes, max_iter=args.max_iter, transcription=args.transcription,
+                   noise_free=args.noise_free, warm_start=args.warm_start, hessian=args.hessian,
+                   reporter=reporter_for(args.quiet))
     try:
         with catching_sigint():
-            records = run(study, out, alphas=alphas, rollouts=args.rollouts, seed=seed, model_path=model,
-                          backend=args.backend, nodes=args.nodes, max_iter=args.max_iter,
-                          transcription=args.transcription, noise_free=args.noise_free, warm_start=args.warm_start,
-                          hessian=args.hessian, progress=lambda msg: print(msg, flush=True))
+            if args.scheduler is None and args.workers == 1:
+                records = run(study, out, **options)
+            else:
+                from .distributed import client_for
+
+                check(study, out, **{k: v for k, v in options.items() if k != "reporter"})  # before a cluster starts
+                with client_for(args.workers, args.scheduler) as client:
+                    records = run(study, out, distributed=client, **options)
     except Interrupted:
         print(f"\ninterrupted: the α in flight was not recorded; every finished α is kept in {out}. "
               "Run the same command again to resume.", file=sys.stderr)
@@ -173,6 +184,11 @@ def main(argv=None):
                    help="what Ipopt gets as the Lagrangian's Hessian: 'exact' (symbolic backend), 'gauss-newton' "
                         "(the MuJoCo backend's default: the curvature of f and y, not of A, C, G) or 'lbfgs' "
                         "(quasi-Newton); default: the backend's first")
+    p.add_argument("--workers", type=int, default=1,
+                   help="solve on a local Dask cluster of this many worker processes, the α in contiguous chains "
+                        "(default 1: here, one α after another)")
+    p.add_argument("--scheduler", help="solve on the Dask cluster at this address (tcp://host:8786) instead")
+    p.add_argument("--quiet", action="store_true", help="print no progress (the table and errors only)")
     p.add_argument("--reverse", action="store_true",
                    help="solve the α in reverse order (with warm starts, a check for hysteresis)")
     p.set_defaults(func=cmd_study)

@@ -200,14 +200,14 @@ def _feedback_part(solution, feedback, Ls, ti, x, y, rng, dt):
 
 
 def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_dist, m0, P0, n: int,
-                  seed: int, feedback=None) -> MonteCarlo:
+                  seed: int, feedback=None, progress=None) -> MonteCarlo:
     """Simulate n trials of the plan on `system` and return their statistics on the grid: the
     open-loop command solution.u(t), or with `feedback` (the problem's Feedback; the plan holds its
     gains) the control law of the module docstring.
 
     x0 ~ N(m0, P0), ξ ~ xi_dist (one draw per trial), noise as in the module docstring; all from
     numpy.random.default_rng(seed). Raises SimulationError if a trial goes non-finite or MuJoCo
-    warns (e.g. a bad qacc it would silently reset).
+    warns (e.g. a bad qacc it would silently reset). progress(step, steps): after each step.
     """
     if n < 2:
         raise ValueError(f"a Monte Carlo replay needs at least 2 trials, got {n}")
@@ -246,6 +246,8 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
     states = np.empty((len(t), n, system.nx))
     for i in range(nsteps + 1):
         interrupt.check()
+        if progress is not None:
+            progress(i, nsteps)
         if i % spi == 0:
             k = i // spi
             states[k, :, :nq] = b.bind("qpos")
@@ -290,13 +292,14 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
 
 
 def replay_symbolic(dynamics, solution: Solution, xi_dist, m0, P0, n: int, seed: int,
-                    steps_per_interval: int = 20, feedback=None) -> MonteCarlo:
+                    steps_per_interval: int = 20, feedback=None, progress=None) -> MonteCarlo:
     """Simulate n trials of the plan on a SymbolicDynamics model by Euler–Maruyama: solution.u(t),
     or with `feedback` its control law (module docstring), the sensory noise's increment added to
     the command's effect as B K L_s ΔW_s.
 
     dt = grid step / steps_per_interval; x0 ~ N(m0, P0), ξ ~ xi_dist, ΔW ~ N(0, dt I), all from
-    numpy.random.default_rng(seed). Raises SimulationError on NaN/Inf.
+    numpy.random.default_rng(seed). Raises SimulationError on NaN/Inf. progress(step, steps): after
+    each step.
     """
     if n < 2:
         raise ValueError(f"a Monte Carlo replay needs at least 2 trials, got {n}")
@@ -307,8 +310,11 @@ def replay_symbolic(dynamics, solution: Solution, xi_dist, m0, P0, n: int, seed:
     x, xi = _initial_draws(rng, m0, P0, n, xi_dist)
     step = dynamics.drift_diffusion_map(n)
     states = np.empty((len(t), n, dynamics.nx))
-    for i in range((len(t) - 1) * steps_per_interval + 1):
+    nsteps = (len(t) - 1) * steps_per_interval
+    for i in range(nsteps + 1):
         interrupt.check()
+        if progress is not None:
+            progress(i, nsteps)
         if i % steps_per_interval == 0:
             k = i // steps_per_interval
             states[k] = x

@@ -42,14 +42,16 @@ class MujocoPlant:
         """Raise ModelError, before any solve, if `problem`'s commands cannot be replayed here."""
         check_replayable(self.system, problem.dynamics.noise, problem.t)
 
-    def replay(self, solution: Solution, problem: Problem, n: int, seed: int, noise_scale: float = 1.0) -> MonteCarlo:
+    def replay(self, solution: Solution, problem: Problem, n: int, seed: int, noise_scale: float = 1.0,
+               progress=None) -> MonteCarlo:
         """n trials of `solution` on this plant under `problem`'s ξ, x0 and motor noise, every noise
-        intensity σ scaled by noise_scale (a replay under other noise than the plan assumed)."""
+        intensity σ scaled by noise_scale (a replay under other noise than the plan assumed);
+        progress(step, steps) after each MuJoCo step."""
         noise = problem.dynamics.noise
         if noise_scale != 1.0:
             noise = dataclasses.replace(noise, **{k: noise_scale * v for k, v in vars(noise).items()})
         return replay_mujoco(self.system, noise, solution, problem.xi, problem.m0, problem.P0,
-                             n, seed, feedback=problem.feedback)
+                             n, seed, feedback=problem.feedback, progress=progress)
 
     def metrics(self, solution: Solution) -> Dict[str, float]:
         """Time means over [0, T] at the mean state: mean_joint_stiffness (−∂τ/∂q, N·m/rad) and its
@@ -86,11 +88,12 @@ class SymbolicPlant:
     def check_replay(self, problem: Problem):
         """Euler–Maruyama replays any grid: nothing to check."""
 
-    def replay(self, solution: Solution, problem: Problem, n: int, seed: int, noise_scale: float = 1.0) -> MonteCarlo:
+    def replay(self, solution: Solution, problem: Problem, n: int, seed: int, noise_scale: float = 1.0,
+               progress=None) -> MonteCarlo:
         if noise_scale != 1.0:
             raise ValueError("a symbolic model's noise is part of its equations: scaling it needs --backend mujoco")
         return replay_symbolic(self.dynamics, solution, problem.xi, problem.m0, problem.P0, n, seed,
-                               feedback=problem.feedback)
+                               feedback=problem.feedback, progress=progress)
 
     def metrics(self, solution: Solution) -> Dict[str, float]:
         return self.measures(solution)

@@ -1,8 +1,11 @@
 """Solve a Problem with Ipopt and return a Solution that knows whether it converged."""
 
+import contextlib
 import dataclasses
 import time
-from typing import Optional
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional
 
 import casadi as ca
 import numpy as np
@@ -86,7 +89,18 @@ def _variable_scale(tr, w0):
 WARM_START_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
 
 
-def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_iterate=None):
+@dataclass(frozen=True)
+class Monitor:
+    """What a solve reports while it runs: `log`, a file that the full Ipopt output of every solve
+    (starting solves included) is appended to; on_iteration(iteration, objective, constraint
+    violation), called at every iteration Ipopt accepts (the violation: the largest bound of the
+    constraints that is broken, in their own units)."""
+
+    log: Optional[Path] = None
+    on_iteration: Optional[Callable[[int, float, float], None]] = None
+
+
+def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_iterate=None, monitor=None):
     """Solve the transcription from w0 with Ipopt's options updated by `ipopt` (a study's own, e.g.
     the arm's monotone barrier) and, from a warm start, by WARM_START_OPTIONS; returns (w, cost, Ipopt status, iterations, success, seconds,
     stats). A failed solve is not an exception: its last iterate and status come back. Only
@@ -104,10 +118,20 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_ite
     if warm:
         options.update(WARM_START_OPTIONS)
     interrupt.check()
-    solver = nlp.ipopt(options, None if on_iterate is None else (lambda w: on_iterate(*tr.unpack(w))))
+    monitor = monitor or Monitor()
+    on_values = None
+    if monitor.on_iteration is not None:
+        count = iter(range(10 ** 9))
+        on_values = (lambda f, g: monitor.on_iteration(
+            next(count), f, float(max(np.max(tr.lbg - g, initial=0.0), np.max(g - tr.ubg, initial=0.0)))))
+    if monitor.log is not None and not verbose:
+        options["print_level"] = 5
+    solver = nlp.ipopt(options, None if on_iterate is None else (lambda w: on_iterate(*tr.unpack(w))), on_values)
     s = nlp.var_scale
     start = time.perf_counter()
-    result = solver(x0=w0 / s, lbx=tr.lbw / s, ubx=tr.ubw / s, lbg=tr.lbg, ubg=tr.ubg)
+    with (open(monitor.log, "a") if monitor.log is not None and not verbose else contextlib.nullcontext()) as log, \
+            (contextlib.redirect_stdout(log) if log is not None else contextlib.nullcontext()):
+        result = solver(x0=w0 / s, lbx=tr.lbw / s, ubx=tr.ubw / s, lbg=tr.lbg, ubg=tr.ubg)
     elapsed = time.perf_counter() - start
     interrupt.check()  # a solve stopped by Ctrl-C is no answer, converged or not
     stats = solver.stats()
@@ -161,7 +185,7 @@ def _count_start(name, start, timing, iterations, elapsed):
 def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
           tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False, info=None,
           ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None, covariance: str = "direct",
-          on_iterate=None) -> Solution:
+          on_iterate=None, monitor: Optional[Monitor] = None) -> Solution:
     """Transcribe Problem 1 (USOOC moments) and solve it.
 
     The start is `warm_start` (a Solution of the same grid) if given, else `initial_guess` along
@@ -181,22 +205,24 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     starting solves, and stats["coarse"], stats["open_loop"] describe them. covariance: the
     variable that holds P, "direct" (vech P; a covariance wherever the defects hold) or "cholesky"
     (its lower-triangular factor; a covariance at every iterate), `transcription.Transcription`.
-    on_iterate(m, P, D, u): called with every iterate Ipopt accepts on the problem's grid.
+    on_iterate(m, P, D, u): called with every iterate Ipopt accepts on the problem's grid. monitor:
+    where the Ipopt log goes and who hears of each iteration (`Monitor`; the starting solves too).
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
     open_loop, warm_start = _open_loop_start(problem, warm_start, guess=guess, max_iter=max_iter, tol=tol,
                                              hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
-                                             coarse_nodes=coarse_nodes, covariance=covariance)
+                                             coarse_nodes=coarse_nodes, covariance=covariance, monitor=monitor)
     coarse, warm_start = _coarse_start(solve, problem, coarse_nodes, warm_start, guess, max_iter=max_iter, tol=tol,
                                        hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
-                                       covariance=covariance)
+                                       covariance=covariance, monitor=monitor)
     m, P, D, u = ((warm_start.m, warm_start.P, warm_start.D, warm_start.u) if warm_start is not None
                   else initial_guess(problem, path=guess))
     K = _start_gains(problem, warm_start)
     tr = transcribe(problem, hessian, probe=(m, u), covariance=covariance)
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(m, P, D, u, K), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt, on_iterate)
+        tr, tr.pack(m, P, D, u, K), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt, on_iterate,
+        monitor)
     iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
     iterations, elapsed = _count_start("open_loop", open_loop, timing, iterations, elapsed)
     m, P, D, u = tr.unpack(w)
@@ -221,7 +247,8 @@ def _start_gains(problem, warm_start):
 
 def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
                    tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False,
-                   info=None, ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None) -> Solution:
+                   info=None, ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None,
+                   monitor: Optional[Monitor] = None) -> Solution:
     """Solve the exact ensemble transcription (G ≡ 0, deterministic x0, discrete ξ).
 
     The Solution holds the exact moments of the ensemble: m = Σ w_j x_j, P = Σ w_j (x_j − m)(x_j − m)ᵀ,
@@ -229,7 +256,7 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
     transcription) if given: its u, and each copy at `moments.conditional_means`, m + D Σ⁺ (ξ_j − μ)
     under this problem's ξ (the copies themselves for a Bernoulli ξ and an ensemble solution at the
     same α). Else each copy starts from `initial_guess` along `guess` = (m, u), as in `solve`.
-    coarse_nodes, ipopt: as in `solve`.
+    coarse_nodes, ipopt, monitor: as in `solve`.
     """
     dyn = problem.dynamics
     if problem.feedback is not None or problem.constraints:
@@ -237,7 +264,8 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
                          "use the USOOC transcription (solve)")
     hessian = check_hessian(dyn, hessian)
     coarse, warm_start = _coarse_start(solve_ensemble, problem, coarse_nodes, warm_start, guess, max_iter=max_iter,
-                                       tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt)
+                                       tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
+                                       monitor=monitor)
     keep = problem.xi.weights > 0
     xi = problem.xi.support[keep]
     if warm_start is not None:
@@ -248,7 +276,7 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
         X, u = np.stack([s[0] for s in starts]), starts[0][3]
     tr = transcribe_ensemble(problem, hessian, probe=(X, u))
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(X, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt)
+        tr, tr.pack(X, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt, monitor=monitor)
     iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
     X, u = tr.unpack(w)
     m = np.einsum("j,jki->ki", tr.w, X)

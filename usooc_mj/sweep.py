@@ -5,7 +5,8 @@ Outputs in the study's folder (`out`):
     summary.json                one record per α, the inputs, seed and package versions
     alpha_<α>.solution.npz      the solution (usooc_mj.solution.Solution.load)
     alpha_<α>.montecarlo.npz    its Monte Carlo replay (usooc_mj.montecarlo.MonteCarlo.load)
-    alpha_<α>.json              the α's record, written once that α is finished
+    alpha_<α>.ipopt.log         the full Ipopt output of its solves (starting and fallback solves too)
+    alpha_<α>.json              the α's record, written once that α is finished (atomically, last)
     figure.png                  the study's figure
 
 A sweep that is interrupted keeps every finished α: run again with the same inputs and it picks up
@@ -15,10 +16,13 @@ of the run, the digests of the problem without α and of the plant (usooc_mj.fin
 changed cost weight, target, initial state, profile, noise or model is solved again.
 """
 
+import contextlib
 import json
 import os
 import platform
+import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
@@ -30,8 +34,9 @@ from . import __version__
 from .dynamics import check_hessian
 from .fingerprint import described_fields, file_sha256, plant_fingerprint, problem_fingerprint
 from .montecarlo import MonteCarlo
+from .progress import Reporter
 from .solution import Solution
-from .solver import solve, solve_ensemble
+from .solver import Monitor, solve, solve_ensemble
 from .study import Study, check_values
 
 TRANSCRIPTIONS = {"usooc": solve, "ensemble": solve_ensemble}
@@ -102,6 +107,122 @@ def solve_with_fallback(solve, problem, fallback, warm_start=None, **options):
     return sol, steps
 
 
+@dataclass(frozen=True)
+class Settings:
+    """A run's settings after their defaults: what every α's solve and replay need."""
+
+    backend: str
+    transcription: str
+    noise_free: bool
+    nodes: int
+    rollouts: int
+    max_iter: int
+    hessian: str
+    model_path: Optional[Path]
+    warm_start: bool
+
+
+@dataclass
+class AlphaResult:
+    """One α solved and replayed: its solution, the fallback's steps (None without one), its Monte
+    Carlo (None when the solve failed), the replay's seed, the seconds it took, and the Ipopt log
+    (its text, when it was not written to the results folder as it ran)."""
+
+    solution: Solution
+    fallback: Optional[list]
+    montecarlo: Optional[MonteCarlo]
+    seed: int
+    wall_time_s: float
+    start: Optional[Solution] = None   # the warm start it was given
+    log_text: Optional[str] = None
+
+    def next_start(self, previous: Optional[Solution]) -> Optional[Solution]:
+        """The warm start of the α after it: this solution when it converged, else the one before."""
+        return self.solution if self.solution.converged else previous
+
+
+def solve_alpha(study: Study, alpha: float, settings: Settings, seed: int, warm: Optional[Solution] = None,
+                plant=None, reporter: Optional[Reporter] = None, log: Optional[Path] = None) -> AlphaResult:
+    """Solve α (from `warm` if given, else the study's cold start), with the study's fallback, and
+    replay it `settings.rollouts` times with `seed` when it converged. Touches no results folder: the
+    Ipopt log goes to `log` when given (appended to), else its text comes back in the result. Runs on
+    a Dask worker as well as here (plant and reporter None there)."""
+    begin = time.perf_counter()
+    plant = plant or study.plant(settings.model_path)
+    reporter = reporter or Reporter(lambda text: None)
+    problem = study.problem(alpha, settings.backend, settings.model_path, settings.nodes, settings.noise_free)
+    usooc = settings.transcription == "usooc"
+    with (contextlib.nullcontext(log) if log is not None else _temporary_log()) as log_path:
+        Path(log_path).unlink(missing_ok=True)
+        sol, fallback = solve_with_fallback(
+            TRANSCRIPTIONS[settings.transcription], problem, study.fallback if usooc else (),
+            warm_start=warm, max_iter=settings.max_iter,
+            guess=study.guess(problem) if study.guess and warm is None else None,
+            info={"study": study.name, "alpha": alpha}, hessian=settings.hessian, ipopt=dict(study.solver_options),
+            coarse_nodes=study.coarse_nodes, monitor=Monitor(log=Path(log_path), on_iteration=reporter.iteration),
+            **({"covariance": study.cold_covariance} if usooc and warm is None else {}))
+        text = None if log is not None else Path(log_path).read_text()
+    if fallback is not None:
+        reporter.message(f"    the solve failed ({fallback[0]['status']}); fallback: "
+                         + ", ".join(f"{step['status']} in {step['iterations']}" for step in fallback[1:]))
+    mc = None
+    if sol.converged:
+        reporter.message(f"    {sol.solver_status} in {sol.iterations} iterations, {sol.solve_time_s:.1f} s; "
+                         f"cost {sol.cost:.6g}. Monte Carlo: {settings.rollouts} trials…")
+        mc = plant.replay(sol, problem, settings.rollouts, seed, progress=reporter.replay)
+    return AlphaResult(sol, fallback, mc, seed, time.perf_counter() - begin, warm, text)
+
+
+@contextlib.contextmanager
+def _temporary_log():
+    with tempfile.TemporaryDirectory() as folder:
+        yield Path(folder) / "ipopt.log"
+
+
+def _write(study, out: Path, alpha: float, result: AlphaResult, plant, fingerprint, reporter) -> dict:
+    """Write α's solution, replay, Ipopt log (if it came as text) and record to `out`, each file
+    atomically and the record last (a killed sweep leaves no record of an α half written); returns
+    the record."""
+    tag = alpha_tag(alpha)
+    sol = result.solution
+    if result.log_text is not None:
+        _atomic_text(out / f"{tag}.ipopt.log", result.log_text)
+    files = {"solution": f"{tag}.solution.npz"}
+    sol.save(out / files["solution"])
+    if result.montecarlo is not None:
+        files["montecarlo"] = f"{tag}.montecarlo.npz"
+        result.montecarlo.save(out / files["montecarlo"])
+    else:
+        reporter.message(f"    NOT CONVERGED: {sol.solver_status} after {sol.iterations} iterations; "
+                         "saved with converged = false, no Monte Carlo")
+    rec = _record(study, alpha, sol, result.montecarlo, plant, result.seed, files)
+    if result.fallback is not None:
+        rec["fallback"], rec["fallback_steps"] = result.fallback, list(map(dict, study.fallback))
+    rec["wall_time_s"] = result.wall_time_s  # solve, replay and measures
+    rec["inputs"] = fingerprint
+    _atomic_text(out / f"{tag}.json", json.dumps(rec, indent=2))
+    return rec
+
+
+def _reuse(study, out: Path, alpha: float, old: dict, plant, fingerprint):
+    """(the record, the solution) of a finished α: its solve and replay reused, its measures taken
+    anew from them (a measure added to the study since needs no new solve)."""
+    sol = Solution.load(out / old["files"]["solution"])
+    mc = MonteCarlo.load(out / old["files"]["montecarlo"])
+    rec = _record(study, alpha, sol, mc, plant, old["seed"], old["files"])
+    rec["wall_time_s"], rec["inputs"] = old.get("wall_time_s"), fingerprint
+    if old.get("fallback") is not None:
+        rec["fallback"], rec["fallback_steps"] = old["fallback"], old["fallback_steps"]
+    _atomic_text(out / f"{alpha_tag(alpha)}.json", json.dumps(rec, indent=2))
+    return rec, sol
+
+
+def _atomic_text(path: Path, text: str):
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
 def _check_writable(out: Path):
     """Raise ValueError unless `out` is a folder that exists and is writable, or can be made in the
     nearest existing folder above it, which must be writable (nothing is created here)."""
@@ -114,26 +235,11 @@ def _check_writable(out: Path):
         raise ValueError(f"cannot write the output folder {out}: {existing} is not a writable folder")
 
 
-def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: Optional[int] = None,
-        seed: int = 0, model_path=None, backend: Optional[str] = None, nodes: Optional[int] = None,
-        max_iter: Optional[int] = None, transcription: str = "usooc", noise_free: bool = False,
-        warm_start: Optional[bool] = None, hessian: Optional[str] = None,
-        progress: Callable[[str], None] = print):
-    """Run the sweep and write its outputs to `out`; returns the list of per-α records.
-
-    transcription: "usooc" (Problem 1, moments) or "ensemble" (exact, one copy of the system per
-    value of ξ; needs noise_free, which it implies). max_iter: Ipopt's iteration limit (default: the
-    study's, else 3000); a converged record is reused under any limit it converged within, as Ipopt's
-    iterates do not depend on it, unless the fallback made it (its first solve stopped at the
-    limit). warm_start: start each α from the solution of
-    the α solved before it (default: the study's `warm_start`). hessian: one of
-    `dynamics.HESSIANS` (default: the backend's first). The α are the values of the study's
-    `variable` (a disturbance probability, or the sd or scale of ξ). Raises ValueError for an empty
-    or repeated list or a value the variable cannot take (an α outside [0, 1]), an unknown backend
-    or transcription, a count that is not a positive integer (rollouts ≥ 2, nodes, max_iter ≥ 1,
-    seed ≥ 0), an output folder that cannot be written, and ModelError for a grid the plant cannot
-    replay (`check_replay`), before anything is solved or written.
-    """
+def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model_path=None, backend=None,
+             nodes=None, max_iter=None, transcription: str = "usooc", noise_free: bool = False, warm_start=None,
+             hessian=None):
+    """Every input of `run` checked and given its default, nothing written: (alphas, out, plant,
+    settings, inputs)."""
     alphas = list(study.alphas if alphas is None else alphas)
     check_values(study.variable, alphas)
     alphas = [float(a) for a in alphas]
@@ -158,7 +264,6 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
     plant.check_replay(first)  # e.g. a grid the model's timestep does not divide: fail now, not after a solve
     hessian = check_hessian(first.dynamics, hessian)
     noise = first.dynamics.noise
-    out.mkdir(parents=True, exist_ok=True)
     model = None if plant.model_path is None else Path(plant.model_path).resolve()
     inputs = {"study": study.name, "model": None if model is None else str(model),
               "model_sha256": None if model is None else file_sha256(model), "backend": backend,
@@ -168,7 +273,49 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
               "solver_options": dict(study.solver_options), "hessian": hessian, "coarse_nodes": study.coarse_nodes,
               "cold_covariance": study.cold_covariance,
               "problem_sha256": problem_fingerprint(first), "plant_sha256": plant_fingerprint(plant, first.t)}
+    settings = Settings(backend=backend, transcription=transcription, noise_free=noise_free, nodes=nodes,
+                        rollouts=rollouts, max_iter=max_iter, hessian=hessian, model_path=model_path,
+                        warm_start=warm_start)
+    return alphas, out, plant, settings, inputs
+
+
+def check(study: Study, out, **options) -> None:
+    """Raise what `run` would raise for bad input, before anything is solved or written."""
+    _prepare(study, out, **options)
+
+
+def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: Optional[int] = None,
+        seed: int = 0, model_path=None, backend: Optional[str] = None, nodes: Optional[int] = None,
+        max_iter: Optional[int] = None, transcription: str = "usooc", noise_free: bool = False,
+        warm_start: Optional[bool] = None, hessian: Optional[str] = None,
+        progress: Callable[[str], None] = print, reporter: Optional[Reporter] = None, distributed=None):
+    """Run the sweep and write its outputs to `out`; returns the list of per-α records.
+
+    transcription: "usooc" (Problem 1, moments) or "ensemble" (exact, one copy of the system per
+    value of ξ; needs noise_free, which it implies). max_iter: Ipopt's iteration limit (default: the
+    study's, else 3000); a converged record is reused under any limit it converged within, as Ipopt's
+    iterates do not depend on it, unless the fallback made it (its first solve stopped at the
+    limit). warm_start: start each α from the solution of
+    the α solved before it (default: the study's `warm_start`). hessian: one of
+    `dynamics.HESSIANS` (default: the backend's first). The α are the values of the study's
+    `variable` (a disturbance probability, or the sd or scale of ξ). Raises ValueError for an empty
+    or repeated list or a value the variable cannot take (an α outside [0, 1]), an unknown backend
+    or transcription, a count that is not a positive integer (rollouts ≥ 2, nodes, max_iter ≥ 1,
+    seed ≥ 0), an output folder that cannot be written, and ModelError for a grid the plant cannot
+    replay (`check_replay`), before anything is solved or written.
+
+    progress: where the plain messages go, unless a `reporter` (usooc_mj.progress) is given.
+    distributed: None to solve here, one α after another; or a dask.distributed Client, on whose
+    workers contiguous chains of the α are solved, each warm-started along itself
+    (usooc_mj.distributed.run_chains), while this process writes each α as it arrives.
+    """
+    alphas, out, plant, settings, inputs = _prepare(
+        study, out, alphas, rollouts, seed, model_path, backend, nodes, max_iter, transcription, noise_free,
+        warm_start, hessian)
+    out.mkdir(parents=True, exist_ok=True)
     fingerprint = {k: v for k, v in inputs.items() if k != "alphas"}
+    max_iter, warm_start, transcription, backend = settings.max_iter, settings.warm_start, settings.transcription, \
+        settings.backend
 
     def reusable(old):
         """A converged record of the same inputs (max_iter aside: `max_iter` above) and fallback."""
@@ -180,62 +327,43 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
             return old.get("fallback_steps") == list(map(dict, study.fallback)) and old_limit == max_iter
         return old["iterations"] <= max_iter
 
-    records, previous = [], None
+    reporter = reporter or Reporter(progress)
     start = time.perf_counter()
-    for n, alpha in enumerate(alphas, 1):
-        tag = alpha_tag(alpha)
-        record_path = out / f"{tag}.json"
-        if record_path.exists():
-            old = json.loads(record_path.read_text())
-            if reusable(old):
-                progress(f"[{n}/{len(alphas)}] α = {alpha:.4f}: already done, reusing {record_path.name}")
-                # the solve and the replay are reused; the measures are taken anew from them, so a
-                # measure added to the study since needs no new solve
-                previous = Solution.load(out / old["files"]["solution"])
-                mc = MonteCarlo.load(out / old["files"]["montecarlo"])
-                rec = _record(study, alpha, previous, mc, plant, old["seed"], old["files"])
-                rec["wall_time_s"], rec["inputs"] = old.get("wall_time_s"), fingerprint
-                if old.get("fallback") is not None:
-                    rec["fallback"], rec["fallback_steps"] = old["fallback"], old["fallback_steps"]
-                record_path.write_text(json.dumps(rec, indent=2))
-                records.append(rec)
-                continue
-        alpha_start = time.perf_counter()
-        problem = study.problem(alpha, backend, model_path, nodes, noise_free)
-        progress(f"[{n}/{len(alphas)}] α = {alpha:.4f}: solving ({transcription}, {backend} backend, N = {nodes})…")
-        warm = previous if warm_start else None
-        sol, fallback = solve_with_fallback(
-            TRANSCRIPTIONS[transcription], problem, study.fallback if transcription == "usooc" else (),
-            warm_start=warm, max_iter=max_iter, guess=study.guess(problem) if study.guess and warm is None else None,
-            info={"study": study.name, "alpha": alpha}, hessian=hessian, ipopt=dict(study.solver_options),
-            coarse_nodes=study.coarse_nodes,
-            **({"covariance": study.cold_covariance} if transcription == "usooc" and warm is None else {}))
-        if fallback is not None:
-            progress(f"    the solve failed ({fallback[0]['status']}); fallback: "
-                     + ", ".join(f"{step['status']} in {step['iterations']}" for step in fallback[1:]))
-        files = {"solution": f"{tag}.solution.npz"}
-        sol.save(out / files["solution"])
-        mc, replay_seed = None, alpha_seed(seed, alpha)
-        if sol.converged:
-            progress(f"    {sol.solver_status} in {sol.iterations} iterations, {sol.solve_time_s:.1f} s; "
-                     f"cost {sol.cost:.6g}. Monte Carlo: {rollouts} trials…")
-            mc = plant.replay(sol, problem, rollouts, replay_seed)
-            files["montecarlo"] = f"{tag}.montecarlo.npz"
-            mc.save(out / files["montecarlo"])
-            previous = sol
+    reporter.start(len(alphas))
+    done = {}  # α → record
+    try:
+        reused = {}  # α → its reused solution, the warm start of the α after it
+        for n, alpha in enumerate(alphas, 1):
+            record_path = out / f"{alpha_tag(alpha)}.json"
+            old = json.loads(record_path.read_text()) if record_path.exists() else None
+            if old is not None and reusable(old):
+                reporter.message(f"[{n}/{len(alphas)}] α = {alpha:.4f}: already done, reusing {record_path.name}")
+                done[alpha], reused[alpha] = _reuse(study, out, alpha, old, plant, fingerprint)
+                reporter.alpha_done()
+        todo = [a for a in alphas if a not in done]
+        label = {a: f"[{alphas.index(a) + 1}/{len(alphas)}] α = {a:.4f}" for a in todo}
+        if distributed is None:
+            previous = None
+            for alpha in alphas:
+                if alpha in reused:
+                    previous = reused[alpha]
+                    continue
+                reporter.message(f"{label[alpha]}: solving ({transcription}, {backend} backend, N = {settings.nodes})…")
+                result = solve_alpha(study, alpha, settings, alpha_seed(seed, alpha), previous if warm_start else None,
+                                     plant=plant, reporter=reporter, log=out / f"{alpha_tag(alpha)}.ipopt.log")
+                done[alpha] = _write(study, out, alpha, result, plant, fingerprint, reporter)
+                previous = result.next_start(previous)
+                reporter.alpha_done()
         else:
-            progress(f"    NOT CONVERGED: {sol.solver_status} after {sol.iterations} iterations; "
-                     "saved with converged = false, no Monte Carlo")
-        rec = _record(study, alpha, sol, mc, plant, replay_seed, files)
-        if fallback is not None:
-            rec["fallback"], rec["fallback_steps"] = fallback, list(map(dict, study.fallback))
-        rec["wall_time_s"] = time.perf_counter() - alpha_start  # solve, replay and measures
-        rec["inputs"] = fingerprint
-        record_path.write_text(json.dumps(rec, indent=2))
-        records.append(rec)
+            from .distributed import run_chains
+            for alpha, result in run_chains(distributed, study, alphas, todo, reused, settings, seed, reporter):
+                reporter.message(f"{label[alpha]}: arrived from a worker")
+                done[alpha] = _write(study, out, alpha, result, plant, fingerprint, reporter)
+                reporter.alpha_done()
+    finally:
+        reporter.close()
+    records = [done[a] for a in alphas]
     summary = {"study": study.name, "source": study.source, "inputs": inputs, "versions": versions(),
                "wall_time_s": time.perf_counter() - start, "records": records}
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2))
-    tmp.replace(out / "summary.json")
+    _atomic_text(out / "summary.json", json.dumps(summary, indent=2))
     return records

@@ -230,14 +230,14 @@ class CollocationNLP:
         return H
 
     # -- Ipopt -----------------------------------------------------------------------------------------
-    def ipopt(self, options, on_iterate=None):
+    def ipopt(self, options, on_iterate=None, on_values=None):
         """A CasADi nlpsol of this NLP in the scaled variables, with every derivative from here.
         options: Ipopt's options (without the "ipopt." prefix); on_iterate(w): called with every
-        iterate (unscaled) that Ipopt accepts."""
+        iterate (unscaled) that Ipopt accepts; on_values(f, g): with its objective and constraints."""
         callbacks = [_Oracle(self, kind) for kind in ("nlp", "grad_f", "jac_g")]
         opts = {"grad_f": callbacks[1], "jac_g": callbacks[2], "print_time": False,
                 "ipopt": dict(options)}
-        callbacks.append(_Iterate(self, on_iterate))  # also stops Ipopt on Ctrl-C (usooc_mj.interrupt)
+        callbacks.append(_Iterate(self, on_iterate, on_values))  # also stops Ipopt on Ctrl-C (usooc_mj.interrupt)
         opts["iteration_callback"] = callbacks[-1]
         if options.get("hessian_approximation", "exact") == "exact":
             callbacks.append(_Oracle(self, "hess_l"))
@@ -339,12 +339,13 @@ class _NlpJacobian(ca.Callback):
 
 
 class _Iterate(ca.Callback):
-    """nlpsol's iteration callback: hands each accepted iterate, unscaled, to a function (if any), and
+    """nlpsol's iteration callback: hands each accepted iterate, unscaled, and its objective and
+    constraints to functions (if any), and
     asks Ipopt to stop (User_Requested_Stop) once a Ctrl-C was caught (usooc_mj.interrupt)."""
 
-    def __init__(self, nlp: CollocationNLP, on_iterate):
+    def __init__(self, nlp: CollocationNLP, on_iterate, on_values=None):
         ca.Callback.__init__(self)
-        self.nlp, self.on_iterate = nlp, on_iterate
+        self.nlp, self.on_iterate, self.on_values = nlp, on_iterate, on_values
         self.construct("on_iterate", {})
 
     def get_n_in(self):
@@ -366,4 +367,6 @@ class _Iterate(ca.Callback):
             return [1]
         if self.on_iterate is not None:
             self.on_iterate(np.array(arg[0]).ravel() * self.nlp.var_scale)
+        if self.on_values is not None:
+            self.on_values(float(arg[1]), np.array(arg[2]).ravel())
         return [0]
