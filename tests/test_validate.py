@@ -9,7 +9,8 @@ import pytest
 
 from usooc_mj import mjmodels
 from usooc_mj.cli import main
-from usooc_mj.validate import Moments, chunk_seeds, compare
+from usooc_mj.plant import chunk_seeds
+from usooc_mj.validate import Moments, compare
 
 STUDY = '''
 model = "slider.xml"
@@ -79,6 +80,7 @@ def test_bad_validate_inputs_exit_2(solved, capsys):
 def test_chunk_seeds_are_fixed_by_the_seed_and_the_chunk_size():
     a, b = chunk_seeds(7, 12000, 5000), chunk_seeds(7, 12000, 5000)
     assert a == b and [n for n, _ in a] == [5000, 5000, 2000] and len({s for _, s in a}) == 3
+    assert chunk_seeds(7, 4000, 5000) == [(4000, 7)]  # one chunk: the unchunked replay, its own seed
 
 
 def test_standard_errors_of_a_known_mixture_match_repeated_experiments():
@@ -99,3 +101,20 @@ def test_standard_errors_of_a_known_mixture_match_repeated_experiments():
         sds.append(entry["sampled_sd"])
         ses.append(entry["se_sd"])
     assert np.mean(ses) == pytest.approx(np.std(sds, ddof=1), rel=0.1)
+
+
+def test_a_chunked_replay_pools_to_the_moments_of_its_chunks(solved):
+    """12 000 trials in chunks of 5000: the pooled sample mean and covariance equal those of all
+    the trials' states at T computed directly, and only the first KEEP trajectories are kept."""
+    from usooc_mj.plant import KEEP, replay_chunked
+    from usooc_mj.results import StudyResults
+    from usooc_mj.study import resolve
+
+    summary = json.loads((solved / "summary.json").read_text())
+    study = resolve(summary["source"])
+    problem = study.problem(0.5, "mujoco", None, 50, False)
+    sol = StudyResults(solved).solution(0.5)
+    mc = replay_chunked(study.plant(None), sol, problem, 12000, 3)
+    assert mc.n == 12000 and mc.kept == KEEP and mc.final.shape == (12000, 4)
+    assert np.allclose(mc.mean[-1], mc.final.mean(axis=0), rtol=0, atol=1e-12)
+    assert np.allclose(mc.cov[-1], np.cov(mc.final.T), rtol=1e-10, atol=1e-14)

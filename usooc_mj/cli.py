@@ -104,11 +104,19 @@ def cmd_validate(args):
     """Replay a study's saved plans again and print predicted against sampled moments at T, with z."""
     from .validate import validate
 
+    if args.workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    options = dict(alphas=args.alpha, rollouts=args.rollouts, seed=args.seed, model_path=args.model,
+                   noise_scale=args.noise_scale, progress=lambda msg: print(msg, flush=True))
     with catching_sigint():
         try:
-            report = validate(args.results, alphas=args.alpha, rollouts=args.rollouts, seed=args.seed,
-                              model_path=args.model, noise_scale=args.noise_scale,
-                              progress=lambda msg: print(msg, flush=True))
+            if args.scheduler is None and args.workers == 1:
+                report = validate(args.results, **options)
+            else:
+                from .distributed import client_for
+
+                with client_for(args.workers, args.scheduler) as client:
+                    report = validate(args.results, client=client, **options)
         except Interrupted:
             print("\ninterrupted: nothing was written", file=sys.stderr)
             return 130
@@ -219,6 +227,8 @@ def main(argv=None):
     v.add_argument("--model", help="replay the plans on this MJCF instead (a model error the plan did not know)")
     v.add_argument("--noise-scale", type=float, default=1.0,
                    help="scale every motor-noise intensity σ by this factor (1.1: a negative control)")
+    v.add_argument("--workers", type=int, default=1, help="replay the chunks on a local Dask cluster of this many workers")
+    v.add_argument("--scheduler", help="replay the chunks on the Dask cluster at this address instead")
     v.set_defaults(func=cmd_validate)
 
     k = sub.add_parser("check", help="what a study would see of an MJCF model: states, controls, warnings")

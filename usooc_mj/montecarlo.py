@@ -45,6 +45,7 @@ feedforward command u_ff(t), where the linearised G is evaluated.
 import copy
 import json
 from dataclasses import dataclass, field
+from typing import Sequence
 from pathlib import Path
 
 import mujoco
@@ -81,7 +82,28 @@ class MonteCarlo:
 
     @property
     def n(self):
+        """The number of trials (all of them: `qpos` may hold only the first `kept` of a chunked replay)."""
+        return self.xi.shape[0]
+
+    @property
+    def kept(self):
+        """The number of trials whose joint positions over time are kept (`qpos`)."""
         return self.qpos.shape[0]
+
+    @classmethod
+    def combine(cls, parts: Sequence["MonteCarlo"], seed: int, keep: int = 1000) -> "MonteCarlo":
+        """One replay from replays of the same plan on the same grid (chunks): the sample mean and
+        covariance of all trials (pooled exactly, Chan et al.'s parallel formula), power sums added,
+        every trial's ξ and state at T, the joint positions of the first `keep` trials only; `seed`
+        the replay's (the chunks' seeds are spawned from it)."""
+        n = np.array([p.n for p in parts], float)
+        total = n.sum()
+        mean = np.einsum("c,cki->ki", n, np.stack([p.mean for p in parts])) / total
+        spread = sum((p.n - 1) * p.cov + p.n * np.einsum("ki,kj->kij", p.mean - mean, p.mean - mean) for p in parts)
+        sums = None if any(p.power_sums is None for p in parts) else sum(p.power_sums for p in parts)
+        return cls(t=parts[0].t, mean=mean, cov=spread / (total - 1), qpos=np.concatenate([p.qpos for p in parts])[:keep],
+                   xi=np.concatenate([p.xi for p in parts]), seed=seed, dt=parts[0].dt,
+                   final=np.concatenate([p.final for p in parts]), power_sums=sums)
 
     def save(self, path):
         path = Path(path)

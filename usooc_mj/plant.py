@@ -8,6 +8,8 @@ Euler–Maruyama on its own equations; measures supplied by the study).
 import dataclasses
 from typing import Callable, Dict, Optional, Sequence
 
+import numpy as np
+
 from . import metrics
 from .mjsystem import MjSystem
 from .montecarlo import MonteCarlo, check_replayable, replay_mujoco, replay_symbolic
@@ -100,3 +102,48 @@ class SymbolicPlant:
 
     def replay_checks(self, montecarlo: MonteCarlo) -> Dict[str, float]:
         return {}  # no joints
+
+
+CHUNK = 5000  # trials per replay call: a chunk's states are held in memory (K·chunk·nx floats)
+KEEP = 1000   # trials of a chunked replay whose joint positions over time are kept (figures, videos)
+
+
+def chunk_seeds(seed: int, n: int, chunk: int = CHUNK):
+    """[(trials, seed)] of the chunks of an n-trial replay with seed `seed`: one chunk with `seed`
+    itself when n ≤ chunk (an unchunked replay), else chunks of `chunk` trials drawing from
+    numpy.random.SeedSequence(seed).spawn(chunks), so that the samples depend on (seed, n, chunk)
+    alone, not on where the chunks run."""
+    if n <= chunk:
+        return [(n, seed)]
+    sizes = [min(chunk, n - start) for start in range(0, n, chunk)]
+    return [(size, int(child.generate_state(1)[0]))
+            for size, child in zip(sizes, np.random.SeedSequence(seed).spawn(len(sizes)))]
+
+
+def replay_chunked(plant, solution: Solution, problem: Problem, n: int, seed: int, noise_scale: float = 1.0,
+                   chunk: int = CHUNK, keep: int = KEEP, client=None, progress=None) -> MonteCarlo:
+    """plant.replay of n trials in chunks (`chunk_seeds`) pooled into one MonteCarlo
+    (MonteCarlo.combine, the joint positions of the first `keep` trials kept), in bounded memory:
+    each chunk's trajectories are dropped once summed. The chunks run on the Dask `client`'s workers
+    when one is given, else here (progress(step, steps) of each chunk's replay)."""
+    seeds = chunk_seeds(seed, n, chunk)
+    if len(seeds) == 1:
+        return plant.replay(solution, problem, n, seed, noise_scale=noise_scale, progress=progress)
+    if client is None:
+        parts = [plant.replay(solution, problem, size, s, noise_scale=noise_scale, progress=progress)
+                 for size, s in seeds]
+    else:
+        futures = [client.submit(_replay_part, plant, solution, problem, size, s, noise_scale, keep, pure=False)
+                   for size, s in seeds]
+        parts = client.gather(futures)
+    return MonteCarlo.combine([_trimmed(p, keep) for p in parts], seed, keep)
+
+
+def _trimmed(mc: MonteCarlo, keep: int) -> MonteCarlo:
+    return dataclasses.replace(mc, qpos=mc.qpos[:keep])
+
+
+def _replay_part(plant, solution, problem, n, seed, noise_scale, keep):
+    """One chunk on a worker, its trajectories trimmed to `keep` before they travel back."""
+    return _trimmed(plant.replay(solution, problem, n, seed, noise_scale=noise_scale), keep)
+

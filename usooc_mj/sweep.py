@@ -34,6 +34,7 @@ from . import __version__
 from .dynamics import check_hessian
 from .fingerprint import described_fields, file_sha256, plant_fingerprint, problem_fingerprint
 from .montecarlo import MonteCarlo
+from .plant import replay_chunked
 from .progress import Reporter
 from .solution import Solution
 from .solver import Monitor, solve, solve_ensemble
@@ -169,7 +170,7 @@ def solve_alpha(study: Study, alpha: float, settings: Settings, seed: int, warm:
     if sol.converged:
         reporter.message(f"    {sol.solver_status} in {sol.iterations} iterations, {sol.solve_time_s:.1f} s; "
                          f"cost {sol.cost:.6g}. Monte Carlo: {settings.rollouts} trials…")
-        mc = plant.replay(sol, problem, settings.rollouts, seed, progress=reporter.replay)
+        mc = replay_chunked(plant, sol, problem, settings.rollouts, seed, progress=reporter.replay)
     return AlphaResult(sol, fallback, mc, seed, time.perf_counter() - begin, warm, text)
 
 

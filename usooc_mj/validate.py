@@ -4,9 +4,9 @@ against the sampled ones with standard errors taken from the samples themselves.
 A sample sd's error depends on the fourth moment (the outcome under a Bernoulli ξ is a mixture,
 not a Gaussian), so each chunk's replay returns the power sums Σ(x − m)^p, p = 1…4, about the
 plan's mean m (MonteCarlo.power_sums), which add up across chunks in bounded memory; only the
-trials' states at T are kept (n × nx), for the terminal covariance. Chunk c of a replay with seed S
-draws from numpy.random.SeedSequence(S).spawn(chunks)[c], so a result does not depend on how
-chunks are spread over processes.
+trials' states at T are kept (n × nx), for the terminal covariance. The chunks' seeds are spawned
+from the α's (plant.chunk_seeds), so a result does not depend on how chunks are spread over
+processes.
 
 For n trials with central moments μ2, μ4 (per state and time) and sample variance s²:
 SE(mean) = s/√n, SE(s²) = √((μ4 − μ2²(n − 3)/(n − 1))/n), SE(s) = SE(s²)/(2s); a terminal
@@ -22,13 +22,11 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from .plant import CHUNK, replay_chunked
 from .results import StudyResults
 from .solution import Solution
 from .study import resolve
 from .sweep import alpha_seed, alpha_tag, versions
-
-CHUNK = 5000  # trials per replay: the states of a chunk are held in memory (K·chunk·nx floats)
-
 
 @dataclass
 class Moments:
@@ -40,32 +38,17 @@ class Moments:
     sums: np.ndarray
     final: np.ndarray
 
+    @classmethod
+    def of(cls, mc, solution: Solution) -> "Moments":
+        """The moments of a replay of `solution` (MonteCarlo.power_sums are about its mean)."""
+        return cls(n=mc.n, center=np.asarray(solution.m, float), sums=mc.power_sums, final=mc.final)
+
     def central(self):
         """(mean (K, nx), μ2, μ4): the sample mean and the central second and fourth moments."""
         a1, a2, a3, a4 = self.sums / self.n
         mu2 = a2 - a1 ** 2
         mu4 = a4 - 4 * a1 * a3 + 6 * a1 ** 2 * a2 - 3 * a1 ** 4
         return self.center + a1, np.maximum(mu2, 0.0), np.maximum(mu4, 0.0)
-
-
-def chunk_seeds(seed: int, n: int, chunk: int = CHUNK):
-    """[(trials, seed)] of the chunks of an n-trial replay with seed `seed`."""
-    sizes = [min(chunk, n - start) for start in range(0, n, chunk)]
-    children = np.random.SeedSequence(seed).spawn(len(sizes))
-    return [(size, int(child.generate_state(1)[0])) for size, child in zip(sizes, children)]
-
-
-def replay_in_chunks(plant, solution: Solution, problem, n: int, seed: int, chunk: int = CHUNK,
-                     noise_scale: float = 1.0, progress: Callable[[int], None] = lambda done: None) -> Moments:
-    """n trials of the plan in chunks (`chunk_seeds`), their moments added up; progress(trials done)."""
-    total, final, done = None, [], 0
-    for size, chunk_seed in chunk_seeds(seed, n, chunk):
-        mc = plant.replay(solution, problem, size, chunk_seed, noise_scale=noise_scale)
-        total = mc.power_sums if total is None else total + mc.power_sums
-        final.append(mc.final)
-        done += size
-        progress(done)
-    return Moments(n=n, center=np.asarray(solution.m, float), sums=total, final=np.concatenate(final))
 
 
 def _z(sampled, predicted, se):
@@ -124,12 +107,13 @@ def _json(value):
 
 
 def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 100_000, seed: int = 0,
-             model_path=None, noise_scale: float = 1.0, chunk: int = CHUNK,
+             model_path=None, noise_scale: float = 1.0, chunk: int = CHUNK, client=None,
              progress: Callable[[str], None] = print) -> dict:
     """Replay the converged plans of the study in `folder` (those α, default all) and compare
     (`compare`); writes validation.json and validation.png there and returns the report. The plan is
     replayed on `model_path` when given (an edited MJCF: a plan's robustness to a model error), with
-    every noise intensity scaled by noise_scale. ValueError for bad input, before any replay."""
+    every noise intensity scaled by noise_scale, in chunks (plant.replay_chunked) on the Dask
+    `client`'s workers when one is given. ValueError for bad input, before any replay."""
     if not (isinstance(rollouts, int) and rollouts >= 2):
         raise ValueError(f"--rollouts must be an integer ≥ 2, got {rollouts!r}")
     if not (isinstance(noise_scale, (int, float)) and np.isfinite(noise_scale) and noise_scale >= 0):
@@ -158,7 +142,8 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
         solution = results.solution(alpha)
         replay_seed = alpha_seed(seed, alpha)
         progress(f"α = {alpha:.4f}: {rollouts} trials in chunks of {chunk}…")
-        moments = replay_in_chunks(plant, solution, problem, rollouts, replay_seed, chunk, noise_scale)
+        mc = replay_chunked(plant, solution, problem, rollouts, replay_seed, noise_scale, chunk, keep=0, client=client)
+        moments = Moments.of(mc, solution)
         report["alphas"][alpha_tag(alpha)] = {"alpha": alpha, "seed": replay_seed, **compare(solution, moments)}
     report["wall_time_s"] = time.perf_counter() - start
     out = Path(folder)
