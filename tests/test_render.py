@@ -58,10 +58,8 @@ needs_gl = pytest.mark.skipif(GL is None, reason="no offscreen OpenGL library ca
 
 
 def read_video(path):
-    import imageio_ffmpeg
-    import mediapy
+    import mediapy  # its ffmpeg is set by importing usooc_mj.render
 
-    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
     return np.asarray(mediapy.read_video(str(path)))
 
 
@@ -265,7 +263,7 @@ def test_a_disturbed_trials_ghost_sits_on_its_trajectory():
 def test_cli_video_single(wrist_results, tmp_path, capsys):
     out = tmp_path / "renders" / "wrist_a050.mp4"
     rc = main(["render", str(wrist_results), "--alpha", "0.5", "--trials", "8", "--out", str(out),
-               "--fps", "20", "--width", str(W), "--height", str(H)])
+               "--fps", "20", "--slowmo", "1", "--width", str(W), "--height", str(H)])
     io = capsys.readouterr()
     assert rc == 0, io.err
     assert str(out) in io.out and "frame 11/11" in io.err          # progress, then the path
@@ -345,3 +343,62 @@ def test_cli_unwritable_output(wrist_results, tmp_path, capsys):
     for flag, name in (("--out", "clip.mp4"), ("--still", "still.png")):
         assert main(["render", str(wrist_results), "--alpha", "0.5", flag, str(blocker / name)]) == 2
         assert "cannot write" in capsys.readouterr().err
+
+
+def test_a_short_movement_plays_slowed_to_last_3_s():
+    assert R.default_slowmo(0.5) == 6 and R.default_slowmo(2.0) == 2 and R.default_slowmo(3.0) == 1
+    assert R.default_slowmo(0.75) == 4 and R.default_slowmo(10.0) == 1
+    assert len(R.frame_times(0.0, 0.5, 20, R.default_slowmo(0.5))) - 1 >= 3 * 20
+
+
+@needs_gl
+def test_the_default_spread_makes_the_trials_visible_and_no_larger(wrist_results):
+    """The wrist's trials at T lie a few pixels from the mean at 320×240; auto_spread picks the
+    smallest factor of NICE_FACTORS that puts their rms distance at ≥ 10 px, measured here by
+    projecting the enlarged trials' fingertips independently of the factor's own computation."""
+    from usooc_mj.results import StudyResults
+
+    panel = R.panel_from_results(StudyResults(wrist_results), 0.5, 20)
+    renderer = R.Renderer(mjmodels.path("wrist"), W, H)
+    try:
+        def spread_px(p):
+            renderer.render(p, float(p.t[-1]))
+            mean = renderer.project(renderer.site_positions(p.nominal_qpos[-1]))
+            tips = renderer.project(np.stack([renderer.site_positions(q[-1]) for q in p.trial_qpos]))
+            return float(np.sqrt(np.mean(np.sum((tips - mean) ** 2, axis=-1))))
+
+        k = R.auto_spread(renderer, panel)
+        assert spread_px(panel) < R.MIN_SPREAD_PX and k > 1
+        enlarged = panel.enlarged(k)
+        assert np.allclose(enlarged.trial_qpos - panel.nominal_qpos, k * (panel.trial_qpos - panel.nominal_qpos))
+        assert spread_px(enlarged) >= R.MIN_SPREAD_PX
+        smaller = R.NICE_FACTORS[R.NICE_FACTORS.index(k) - 1]
+        assert spread_px(panel.enlarged(smaller)) < R.MIN_SPREAD_PX
+    finally:
+        renderer.close()
+
+
+@needs_gl
+def test_a_default_clip_is_slowed_and_enlarged_and_says_so(wrist_results, tmp_path, capsys):
+    out = tmp_path / "wrist.mp4"
+    assert main(["render", str(wrist_results), "--alpha", "0.5", "--trials", "8", "--out", str(out),
+                 "--fps", "10", "--width", str(W), "--height", str(H)]) == 0
+    text = capsys.readouterr().out
+    assert "6x slow motion" in text and "drawn ×" in text
+    assert len(read_video(out)) == 31  # 0.5 s × 6 at 10 fps, both ends
+
+
+def test_mediapy_reads_a_clip_with_no_ffmpeg_set_up_by_hand(tmp_path):
+    """In a fresh interpreter, importing the render module is all mediapy needs to read a clip back."""
+    clip = tmp_path / "c.mp4"
+    code = textwrap.dedent(f"""
+        import numpy as np, mediapy
+        import usooc_mj.render as R
+        R.write_video({str(clip)!r}, [np.full((16, 16, 3), v, np.uint8) for v in (0, 128, 255)], 10)
+        print(mediapy.read_video({str(clip)!r}).shape)
+    """)
+    env = {k: v for k, v in os.environ.items() if k != "PATH"} | {"PATH": "/nonexistent"}
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "(3, 16, 16, 3)"
+

@@ -46,10 +46,28 @@ SLIDER_TOML = textwrap.dedent('''\
     ''')
 
 
+# ... and its MJCF, word for word (mjmodels/slider.xml is this model with a camera, a light, a floor
+# and a site for videos added).
+SLIDER_XML = textwrap.dedent('''\
+    <mujoco model="slider">
+      <option timestep="0.001" integrator="Euler" gravity="0 0 0"/>
+      <worldbody><body name="cart">
+        <joint name="slide" type="slide" axis="1 0 0" stiffness="20" damping="2"/>
+        <geom type="box" size="0.05 0.05 0.05" mass="0.5"/></body></worldbody>
+      <tendon><fixed name="t_push"><joint joint="slide" coef="1"/></fixed>
+              <fixed name="t_pull"><joint joint="slide" coef="-1"/></fixed></tendon>
+      <actuator>
+        <general name="push" tendon="t_push" ctrlrange="0 1" dyntype="filter" dynprm="0.05" gainprm="10"/>
+        <general name="pull" tendon="t_pull" ctrlrange="0 1" dyntype="filter" dynprm="0.05" gainprm="10"/>
+      </actuator>
+    </mujoco>
+    ''')
+
+
 @pytest.fixture
 def slider(tmp_path):
     """The example's two files in a fresh folder; returns the study file's path."""
-    (tmp_path / "slider.xml").write_text(mjmodels.path("slider").read_text())
+    (tmp_path / "slider.xml").write_text(SLIDER_XML)
     path = tmp_path / "slider.toml"
     path.write_text(SLIDER_TOML)
     return path
@@ -238,3 +256,23 @@ def test_the_readmes_python_study_is_the_study_files_problem(monkeypatch):
         a, b = study.problem(alpha), from_file.problem(alpha)
         assert problem_fingerprint(a) == problem_fingerprint(b)
         assert a.xi == b.xi
+
+
+def test_the_shipped_slider_has_the_examples_dynamics():
+    """mjmodels/slider.xml adds only what a video needs: its drift equals the example MJCF's."""
+    import mujoco as mj
+
+    def drift(model):
+        data = mj.MjData(model)
+        rng = np.random.default_rng(0)
+        out = []
+        for _ in range(5):
+            data.qpos[:], data.qvel[:], data.act[:], data.ctrl[:] = (rng.normal(size=1), rng.normal(size=1),
+                                                                      rng.random(2), rng.random(2))
+            mj.mj_forward(model, data)
+            out.append(np.concatenate([data.qacc, data.act_dot]))
+        return np.array(out)
+
+    shipped = mj.MjModel.from_xml_path(str(mjmodels.path("slider")))
+    assert np.array_equal(drift(shipped), drift(mj.MjModel.from_xml_string(SLIDER_XML)))
+

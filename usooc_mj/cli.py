@@ -212,7 +212,11 @@ def main(argv=None):
     r.add_argument("--width", type=int, default=640)
     r.add_argument("--height", type=int, default=480)
     r.add_argument("--fps", type=float, help="frame rate (default: the model's or the study's)")
-    r.add_argument("--slowmo", type=float, default=1.0, help="slow-motion factor (default 1: real time)")
+    r.add_argument("--slowmo", type=float,
+                   help="slow-motion factor (default: the smallest that makes the clip last 3 s; 1: real time)")
+    r.add_argument("--spread", type=float,
+                   help="draw each trial's deviation from the mean K times larger (default: the factor that makes "
+                        "the spread at T at least 10 px, 1 if it is already; stated in the caption)")
     r.add_argument("--camera", help="MJCF camera name (default: the model's render camera)")
     r.add_argument("--samples", type=int,
                    help="multisamples per pixel (default: the MJCF's <visual><quality offsamples>, 4 if unset; "

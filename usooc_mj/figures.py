@@ -1,6 +1,8 @@
 """The study figure: impedance against α (Fig 6C-D of Berret et al. 2024) and predicted against
 Monte Carlo spread of the task variable over time."""
 
+from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -16,7 +18,8 @@ def study_figure(results: StudyResults, path, panels, outcome_state: str, label:
     """Write the figure to `path` (PNG): top row the `panels` (usooc_mj.study.Panel: a record key
     against the swept value or ξ's variance, `variable` a key of study.VARIABLES) over the converged α; below, for up to `max_columns` α spread over the
     sweep, predicted m ± sd (line, band) against Monte Carlo mean ± sd (dashed, dotted) of
-    `outcome_state` over time, and the two standard deviations themselves."""
+    `outcome_state` over time, and the two standard deviations themselves, with the disturbance's
+    onset marked; the title names the study and its model file (an edited model's own name)."""
     var = VARIABLES[variable]
     done = [r for r in results.records if r["converged"]]
     alphas = np.array([r["alpha"] for r in done])
@@ -29,7 +32,10 @@ def study_figure(results: StudyResults, path, panels, outcome_state: str, label:
         ax.set_xlabel(var.label if panel.x == "alpha" else var.variance_label)
         ax.set_ylabel(panel.label)
         ax.grid(alpha=0.3)
-    top.suptitle(f"{results.study}: optimal feedforward strategy against {var.symbol}")
+    inputs = results.summary.get("inputs", {})
+    model = f" ({Path(inputs['model']).name})" if inputs.get("model") else ""
+    top.suptitle(f"{results.study}{model}: optimal feedforward strategy against {var.symbol}")
+    onset = inputs.get("disturbance_onset_s")
     grid = bottom.subplots(2, max(1, len(shown)), sharey="row", sharex=True, squeeze=False)
     axes, sd_axes = grid[0], grid[1]
     for ax, ax_sd, r in zip(axes, sd_axes, shown):
@@ -48,6 +54,10 @@ def study_figure(results: StudyResults, path, panels, outcome_state: str, label:
         ax_sd.plot(mc.t, mc_sd, "--", color="C3", label="Monte Carlo sd")
         ax_sd.set_xlabel("t (s)")
         ax_sd.grid(alpha=0.3)
+        if onset:  # ξ acts from its onset on (a disturbance acting from t = 0 is not marked)
+            for a in (ax, ax_sd):
+                a.axvline(onset, color="0.4", ls="--", lw=0.8)
+            ax.text(onset, 1.0, " ξ onset", transform=ax.get_xaxis_transform(), va="top", fontsize=8, color="0.3")
     axes[0].set_ylabel(label)
     sd_axes[0].set_ylabel(f"sd of {label}")
     axes[0].legend(loc="lower right", fontsize=8)

@@ -41,6 +41,7 @@ default: about 2.5× the time of `--samples 0`, for smooth edges); each trace se
 so ghost traces share a budget of GHOST_TRACE_BUDGET points. benchmarks/bench_render.py measures it.
 """
 
+import dataclasses
 import math
 import os
 import shlex
@@ -50,10 +51,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator, Optional, Sequence
 
+import imageio_ffmpeg
+import mediapy
 import mujoco
 import numpy as np
 
 from .errors import ModelError
+from .sweep import alpha_tag
+
+# mediapy finds its ffmpeg on PATH; point it at imageio-ffmpeg's binary (a dependency), so that
+# mediapy.read_video and write_video work on the clips with no ffmpeg installed by hand
+mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
 
 RENDER_TEXT = "usooc_render"
 DEFAULT_FPS = 60.0
@@ -253,6 +261,7 @@ class Panel:
     trial_struck: Optional[np.ndarray] = None
     title: str = ""
     onset: Optional[float] = None
+    spread: float = 1.0  # the trials are drawn at nominal + spread·(trial − nominal) ("deviations ×K")
 
     def checked(self, nq: int, source: str) -> "Panel":
         t = np.asarray(self.t, float)
@@ -270,7 +279,14 @@ class Panel:
             raise RenderError(f"trial_struck has {len(struck)} entries for {len(trials)} trials")
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(trials))):
             raise RenderError("the trajectories hold NaN or Inf")
-        return Panel(t, q, trials, struck, self.title, self.onset)
+        if not (np.isfinite(self.spread) and self.spread > 0):
+            raise RenderError(f"the spread factor must be > 0, got {self.spread}")
+        return Panel(t, q, trials, struck, self.title, self.onset, float(self.spread))
+
+    def enlarged(self, spread: float) -> "Panel":
+        """This panel with each trial's deviation from the mean drawn `spread` times larger."""
+        trials = None if self.trial_qpos is None else self.nominal_qpos + spread * (self.trial_qpos - self.nominal_qpos)
+        return dataclasses.replace(self, trial_qpos=trials, spread=spread)
 
 
 def interpolate(t: np.ndarray, q: np.ndarray, tf: np.ndarray) -> np.ndarray:
@@ -287,6 +303,34 @@ def frame_times(t0: float, t1: float, fps: float, slowmo: float = 1.0) -> np.nda
         raise RenderError(f"the frame rate and the slow-motion factor must be > 0, got fps={fps}, slowmo={slowmo}")
     step = 1.0 / (fps * slowmo)
     return t0 + step * np.arange(int(math.floor((t1 - t0) / step + 1e-9)) + 1)
+
+
+MIN_CLIP_S = 3.0     # s: a movement shorter than this plays slowed down by default (default_slowmo)
+MIN_SPREAD_PX = 10   # px: the trials' spread at T below which their deviations are enlarged (auto_spread)
+NICE_FACTORS = (1, 2, 3, 4, 5, 6, 8, 10, 15, 20, 30, 40, 50, 100, 200, 500, 1000)
+
+
+def _nice_at_least(x: float) -> float:
+    return next((f for f in NICE_FACTORS if f >= x - 1e-9), float(math.ceil(x)))
+
+
+def default_slowmo(duration: float) -> float:
+    """The slow-motion factor of a clip of a `duration` s movement: the smallest of NICE_FACTORS
+    that makes it last at least MIN_CLIP_S (1 for a movement that long already)."""
+    return _nice_at_least(MIN_CLIP_S / duration) if duration < MIN_CLIP_S else 1.0
+
+
+def auto_spread(renderer: "Renderer", panel: Panel) -> float:
+    """The factor, from NICE_FACTORS, by which the trials' deviations must be enlarged for the traced
+    site's spread at T (the rms pixel distance of the trials from the mean, on `renderer`'s camera)
+    to reach MIN_SPREAD_PX; 1 when it does already or when there are no trials or sites."""
+    if panel.trial_qpos is None or not len(panel.trial_qpos) or not renderer.site_ids:
+        return 1.0
+    renderer.render(panel, float(panel.t[-1]))  # sets the camera of the last frame
+    mean = renderer.project(renderer.site_positions(panel.nominal_qpos[-1]))
+    trials = renderer.project(np.stack([renderer.site_positions(q[-1]) for q in panel.trial_qpos]))
+    px = float(np.sqrt(np.mean(np.sum((trials - mean) ** 2, axis=-1))))
+    return 1.0 if px >= MIN_SPREAD_PX else _nice_at_least(MIN_SPREAD_PX / max(px, 1e-6))
 
 
 # --------------------------------------------------------------------------------------------
@@ -478,6 +522,8 @@ class Renderer:
         lines = [panel.title or self.model_path.stem, f"t = {tf:.3f} s"]
         if slowmo != 1:
             lines[-1] += f"   ({slowmo:g}x slower)"
+        if panel.spread != 1:
+            lines.append(f"deviations x{panel.spread:g}")
         mujoco.mjr_overlay(font, mujoco.mjtGridPos.mjGRID_TOPLEFT, self.viewport, "\n".join(lines), "", con)
         struck = int(np.sum(panel.trial_struck))
         legend = ["mean: solid"]
@@ -603,10 +649,6 @@ def render_frames(model_path, t, nominal_qpos, trial_qpos=None, trial_struck=Non
 def write_video(path, frames, fps: float, progress: Optional[Callable[[int, int], None]] = None,
                 total: Optional[int] = None) -> int:
     """Encode frames (an iterable of equal RGB arrays) to H.264 MP4 with mediapy; returns the count."""
-    import imageio_ffmpeg
-    import mediapy
-
-    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
     count, writer = 0, None
     try:
         for frame in frames:
@@ -627,8 +669,6 @@ def write_video(path, frames, fps: float, progress: Optional[Callable[[int, int]
 
 
 def write_still(path, image):
-    import mediapy
-
     mediapy.write_image(path, image)
 
 
@@ -676,10 +716,6 @@ def demo_panel(model_path, n: int = 20, T: float = 0.5, K: int = 51, alpha: floa
 # --------------------------------------------------------------------------------------------
 # `usooc render`
 # --------------------------------------------------------------------------------------------
-
-def _alpha_tag(alpha: float) -> str:
-    return f"a{int(round(alpha * 100)):03d}"
-
 
 def resolve_model(results) -> Path:
     """The study's MJCF: the recorded path, else the shipped model of the same file name. Warns on
@@ -787,7 +823,7 @@ def cmd_render(args) -> int:
     still = Path(args.still) if args.still else None
     out = Path(args.out) if args.out else None
     if still is None and out is None:
-        out = Path("renders") / f"{results.study}_{'_'.join(_alpha_tag(a) for a in alphas)}.mp4"
+        out = Path("renders") / f"{results.study}_{'_'.join(alpha_tag(a) for a in alphas)}.mp4"
     if out is not None:
         _check_writable(out, (".mp4",), "the video")
     if still is not None:
@@ -796,12 +832,14 @@ def cmd_render(args) -> int:
         raise RenderError("--time sets the time of a still; give --still FILE.png")
     if args.slowmo is not None and not args.slowmo > 0:
         raise RenderError(f"--slowmo must be > 0, got {args.slowmo}")
+    if args.spread is not None and not args.spread > 0:
+        raise RenderError(f"--spread must be > 0, got {args.spread}")
     if args.fps is not None and not args.fps > 0:
         raise RenderError(f"--fps must be > 0, got {args.fps}")
     if out is not None and (args.width % 2 or args.height % 2):
         raise RenderError(f"H.264 needs an even --width and --height, got {args.width}×{args.height}")
-    slowmo = args.slowmo or 1.0
     t0, t1 = min(p.t[0] for p in panels), max(p.t[-1] for p in panels)
+    slowmo = default_slowmo(t1 - t0) if args.slowmo is None else args.slowmo
     ts = t1 if args.time is None else args.time
     if not t0 - 1e-9 <= ts <= t1 + 1e-9:
         raise RenderError(f"--time {ts} is outside the movement, [{t0:g}, {t1:g}] s")
@@ -809,6 +847,11 @@ def cmd_render(args) -> int:
                         samples=getattr(args, "samples", None))
     fps = renderer.settings.fps
     try:
+        spread = args.spread if args.spread is not None else max(auto_spread(renderer, p) for p in panels)
+        panels = [p.enlarged(spread) for p in panels]
+        if args.spread is None and spread != 1:
+            print(f"the trials' spread at T is under {MIN_SPREAD_PX} px: their deviations from the mean are drawn "
+                  f"×{spread:g} (--spread K to choose, --spread 1 for true size)")
         if still is not None:
             image = next(iter_frames(model_path, panels, [ts], slowmo=slowmo, renderer=renderer))
             write_still(still, image)
