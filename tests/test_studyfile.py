@@ -276,3 +276,96 @@ def test_the_shipped_slider_has_the_examples_dynamics():
     shipped = mj.MjModel.from_xml_path(str(mjmodels.path("slider")))
     assert np.array_equal(drift(shipped), drift(mj.MjModel.from_xml_string(SLIDER_XML)))
 
+
+
+# The shipped wrist study (Eq. 24, 27-30; studies/wrist) written as a study file: a second
+# implementation of its problem, from the file format alone.
+WRIST_TOML = textwrap.dedent(f'''\
+    model = "{mjmodels.path("wrist")}"
+    duration = 0.5
+    nodes = 50
+    alphas = [0.0, 0.25, 0.5, 0.75, 1.0]
+
+    [initial]
+    qpos = {{ wrist = -0.5235987755982988 }}
+    act = {{ flexor = 1e-4, extensor = 1e-4 }}
+    sd = 0.0031622776601683794           # P0 = 1e-5 I
+
+    [target]
+    qpos = {{ wrist = 0.5235987755982988 }}
+    qvel = {{ wrist = 0.0 }}
+
+    [rest_point]
+    joint = "wrist"
+    actuators = ["flexor", "extensor"]
+    from = -0.5235987755982988
+    to = 0.5235987755982988
+
+    [disturbance]
+    joint_force = {{ joint = "wrist", amplitude = 0.75, onset = 0.4, profile = "sigmoid" }}
+
+    [noise]
+    act_additive = 2e-4
+    ctrl_multiplicative = 2e-2
+
+    [cost]
+    effort = 1.0
+    terminal = {{ qpos = {{ wrist = 1.0 }}, qvel = {{ wrist = 0.1 }} }}
+    ''')
+
+WRIST_FEEDBACK = textwrap.dedent('''
+    [feedback]
+    states = ["wrist", "wrist_dot"]
+    noise = [3.046174197867086e-06, 1.2184696791468344e-05]   # (0.1°)², (0.2°)² rad²·s
+    ''')
+
+
+@pytest.mark.parametrize("study_name, extra", [("wrist", ""), ("wrist_feedback", WRIST_FEEDBACK)])
+def test_the_wrist_as_a_study_file_is_the_shipped_wrists_problem(tmp_path, study_name, extra):
+    """A moving rest point, the paper's triggered sigmoid and (for wrist_feedback) proprioceptive
+    feedback, written in the format: the problems' digests equal the shipped studies' at each α."""
+    from usooc_mj.fingerprint import problem_fingerprint
+    from usooc_mj.studies import get
+
+    path = tmp_path / "wrist.toml"
+    path.write_text(WRIST_TOML + extra)
+    spec, shipped = read(path), get(study_name)
+    for alpha in (0.0, 0.5):
+        ours, theirs = spec.problem(alpha), shipped.problem(alpha, "mujoco", None, shipped.nodes, False)
+        assert problem_fingerprint(ours) == problem_fingerprint(theirs)
+
+
+@pytest.mark.parametrize("addition, word", [
+    ('\n[feedback]\nstates = ["elbow"]\n', "feedback.states"),
+    ('\n[feedback]\nstates = ["wrist"]\nnoise = [1.0, 2.0]\n', "feedback.noise"),
+    ('\n[[constraint]]\nstate = "wrist"\ngamma = 2.0\n', "constraint[0].upper"),
+    ('\n[[constraint]]\nstate = "wrist"\ncontrol = "flexor"\nupper = 1.0\ngamma = 2.0\n', "constraint[0]"),
+    ('\n[rest_point]\njoint = "wrist"\nactuators = ["flexor", "nosuch"]\nfrom = 0\nto = 1\n', "nosuch"),
+])
+def test_bad_feedback_constraints_and_rest_points_name_their_key(tmp_path, addition, word):
+    path = tmp_path / "wrist.toml"
+    path.write_text(WRIST_TOML.replace("\n[rest_point]", "\n[unused_rest_point]", 0) + addition
+                    if "rest_point" not in addition else WRIST_TOML.split("[rest_point]")[0] + addition
+                    + "[disturbance]" + WRIST_TOML.split("[disturbance]")[1])
+    with pytest.raises(StudyFileError, match=word.replace("[", r"\[").replace("]", r"\]")):
+        read(path)
+
+
+def test_a_chance_constraint_in_a_study_file_holds_at_the_solution(tmp_path):
+    """The slider's slide kept 5 mm below where the unconstrained plan's mean + 2 sd reaches over
+    [0.25, 0.4] s: the solved plan meets the bound (mean + 2 sd ≤ it) by moving its mean."""
+    from usooc_mj.solver import solve
+
+    (tmp_path / "slider.xml").write_text(SLIDER_XML)
+    path = tmp_path / "slider.toml"
+    path.write_text(SLIDER_TOML)
+    free = solve(read(path).problem(0.5))
+    window = (free.t >= 0.25 - 1e-9) & (free.t <= 0.4 + 1e-9)
+    reach = float(np.max(free.m[window, 0] + 2 * free.sd(0)[window]))
+    bound = reach - 0.005
+    path.write_text(SLIDER_TOML + f"\n[[constraint]]\nstate = \"slide\"\ngamma = 2.0\nupper = {bound!r}\n"
+                    "from = 0.25\nto = 0.4\n")
+    held = solve(read(path).problem(0.5))
+    assert free.converged and held.converged
+    assert np.max(held.m[window, 0] + 2 * held.sd(0)[window]) <= bound + 1e-6
+    assert held.cost > free.cost

@@ -50,8 +50,11 @@ def client_for(workers: Optional[int] = None, scheduler: Optional[str] = None):
 
 
 def _solve(study, alpha, settings, seed, warm):
+    """One α on a worker, with one MuJoCo thread: the workers share the machine's cores."""
+    from .mjsystem import use_threads
     from .sweep import solve_alpha
 
+    use_threads(1)
     return solve_alpha(study, alpha, settings, seed, warm)
 
 

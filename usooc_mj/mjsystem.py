@@ -45,6 +45,17 @@ class AffineGainReference:
     reference: Callable[[np.ndarray], tuple]
 
 
+# Threads of each mujoco.batch call (0: all CPUs). A Dask worker, one of several processes sharing
+# the machine's cores, sets it to 1 (usooc_mj.distributed), so that the workers do not oversubscribe.
+BATCH_THREADS = 0
+
+
+def use_threads(n: int) -> None:
+    """Run every mujoco.batch made from now on on n threads (0: all CPUs)."""
+    global BATCH_THREADS
+    BATCH_THREADS = int(n)
+
+
 class MjSystem:
     """A loaded, checked MJCF model with its ξ actions and time-varying parameters.
 
@@ -204,7 +215,7 @@ class MjSystem:
     # -- batched evaluation -------------------------------------------------------------------
     def batch(self, nsim: int, model: Optional[mujoco.MjModel] = None) -> mjbatch.Batch:
         """A new `mujoco.batch.Batch` of nsim simulations of `model` (default: this model)."""
-        b = mjbatch.Batch(self.model if model is None else model, nsim, nthread=0)
+        b = mjbatch.Batch(self.model if model is None else model, nsim, nthread=BATCH_THREADS)
         for output in ("qacc", "act_dot", "qfrc_actuator", "sensordata", "site_xpos", "xipos"):
             b.bind(output)  # outputs are copied out only for fields bound before a call
         for name in {name for a in self._actions for name in a.expanded}:

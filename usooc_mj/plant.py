@@ -144,6 +144,10 @@ def _trimmed(mc: MonteCarlo, keep: int) -> MonteCarlo:
 
 
 def _replay_part(plant, solution, problem, n, seed, noise_scale, keep):
-    """One chunk on a worker, its trajectories trimmed to `keep` before they travel back."""
+    """One chunk on a worker (one MuJoCo thread there), its trajectories trimmed to `keep` before
+    they travel back."""
+    from .mjsystem import use_threads
+
+    use_threads(1)
     return _trimmed(plant.replay(solution, problem, n, seed, noise_scale=noise_scale), keep)
 

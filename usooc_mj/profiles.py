@@ -137,3 +137,15 @@ class Samples:
 
     def __call__(self, t):
         return self.amplitude * np.interp(np.asarray(t, float), self.t, self.values)
+
+
+class MinimumJerkPath:
+    """(q, q̇) at t on the minimum-jerk path from q0 to q1 over [0, T] (`minimum_jerk`): a moving
+    rest point for usooc_mj.mjsystem.AffineGainReference."""
+
+    def __init__(self, T: float, q0: float, q1: float):
+        self.T, self.q0, self.q1 = float(T), float(q0), float(q1)
+
+    def __call__(self, t):
+        return minimum_jerk(t, self.T, self.q0, self.q1)
+

@@ -21,7 +21,8 @@ import numpy as np
 from . import build, profiles
 from .errors import ModelError
 from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, SiteVelocityField
-from .mjsystem import MjSystem, SiteOutput
+from .feedback import ChanceConstraint, Feedback, SdBound
+from .mjsystem import AffineGainReference, MjSystem, SiteOutput
 from .noise import MotorNoise
 from .plant import MujocoPlant
 from .problem import DISTRIBUTIONS, Problem, QuadraticCost
@@ -120,15 +121,19 @@ class StudySpec:
     terminal: np.ndarray          # Qf (nx, nx): state weights on its diagonal, sites' endpoint variances
     running: np.ndarray           # diagonal of Q, per state
     outputs: Tuple[SiteOutput, ...] = ()
-    output_weights: Tuple[float, ...] = ()   # per output axis
+    output_weights: Tuple[float, ...] = ()   # per output axis (0 for the outputs only sensed or constrained)
     antagonists: Tuple[Tuple[str, str], ...] = ()
     outcome: Optional[Outcome] = None
     solver: Mapping[str, Any] = field(default_factory=dict)
+    reference: Optional[AffineGainReference] = None
+    feedback: Optional[Feedback] = None
+    constraints: Tuple[Any, ...] = ()
 
     def system(self, model_path=None) -> MjSystem:
-        """The MJCF model (`model_path` instead of the file's, e.g. `usooc study --model`) with ξ's action
-        and the cost's outputs."""
-        return MjSystem(model_path or self.model, disturbances=self.disturbances, outputs=self.outputs)
+        """The MJCF model (`model_path` instead of the file's, e.g. `usooc study --model`) with ξ's
+        actions, the moving rest point and the outputs of the cost, the feedback and the constraints."""
+        return MjSystem(model_path or self.model, disturbances=self.disturbances, reference=self.reference,
+                        outputs=self.outputs)
 
     def problem(self, alpha: float, backend: str = "mujoco", model_path=None, nodes: Optional[int] = None,
                 noise_free: bool = False) -> Problem:
@@ -144,9 +149,10 @@ class StudySpec:
         dyn = build.dynamics(backend, self.noise, noise_free, system=self.system, model_path=model_path)
         cost = QuadraticCost(R=np.diag(self.effort), Qf=self.terminal, r=r,
                              Q=np.diag(self.running) if self.running.any() else None,
-                             Wy=np.diag(self.output_weights) if self.outputs else None)
+                             Wy=np.diag(self.output_weights) if any(self.output_weights) else None)
         return build.problem(dyn, self.xi(alpha), self.m0, self.initial_sd ** 2 * np.eye(nx), self.duration,
-                             self.nodes if nodes is None else nodes, cost, self.target, noise_free=noise_free)
+                             self.nodes if nodes is None else nodes, cost, self.target, noise_free=noise_free,
+                             feedback=self.feedback, constraints=self.constraints)
 
     def xi(self, value: float):
         """ξ's distribution at the swept value."""
@@ -378,6 +384,103 @@ def _outputs(cost: _Table) -> Tuple[Tuple[SiteOutput, ...], Tuple[float, ...]]:
     return tuple(outputs), tuple(weights)
 
 
+def _site_signals(table: _Table, key: str, single: bool = False) -> Tuple[SiteOutput, ...]:
+    """Site outputs named under `key`: a list of { site, quantity, axes } (or, single, one table
+    { site, quantity, axis }), as outputs of the model."""
+    if key not in table:
+        return ()
+    if single:
+        sub = table.table(key)
+        axis = sub.take("axis", str, check=lambda v: v in AXES, what="x, y or z")
+        out = (SiteOutput(sub.take("site", str), _quantity(sub), (AXES[axis],)),)
+        sub.done()
+        return out
+    items = table.take(key, list, check=lambda v: all(isinstance(e, dict) for e in v), what="a list of tables")
+    out = []
+    for n, item in enumerate(items):
+        sub = _Table(item, table.file, table.key(f"{key}[{n}]"))
+        axes = sub.take("axes", list, ["x", "y", "z"], lambda v: len(v) > 0 and all(a in AXES for a in v),
+                        "a non-empty list of x, y, z")
+        out.append(SiteOutput(sub.take("site", str), _quantity(sub), tuple(AXES[a] for a in axes)))
+        sub.done()
+    return tuple(out)
+
+
+def _quantity(table: _Table) -> str:
+    return table.take("quantity", str, "position", lambda v: v in ("position", "velocity", "acceleration"),
+                      "position, velocity or acceleration")
+
+
+def _rest_point(table: _Table, duration: float) -> Optional[AffineGainReference]:
+    """Hogan's moving rest point: `joint`'s rest position on a minimum-jerk path `from` → `to` over
+    the movement, for the affine-gain `actuators` (usooc_mj.mjsystem.AffineGainReference)."""
+    if not table.data:
+        return None
+    joint = table.take("joint", str)
+    actuators = table.take("actuators", list, check=lambda v: len(v) > 0 and all(isinstance(a, str) for a in v),
+                           what="a non-empty list of actuator names")
+    path = profiles.MinimumJerkPath(duration, table.number("from"), table.number("to"))
+    table.done()
+    return AffineGainReference(joint, tuple(actuators), path)
+
+
+def _feedback(table: _Table, system: MjSystem, first_output: int, n_outputs: int) -> Optional[Feedback]:
+    """The control law u = u_ff + K (s(x) − s(m) + w_s) of [feedback]: sensed `states` by state
+    name and `sites` (outputs first_output… of the model), sensory noise Σ_s, `constant`, `gain_limit`."""
+    if not table.data:
+        return None
+    states = table.take("states", list, [], lambda v: all(n in system.state_names for n in v),
+                        f"a list of state names, of {system.state_names}")
+    ns = len(states) + n_outputs
+    if ns == 0:
+        raise table.error("states", "feedback needs sensed states or sites")
+    noise = table.take("noise", (float, list), 0.0, lambda v: _numbers_at_least_0(v, None if np.ndim(v) == 0 else ns),
+                       f"a number ≥ 0 or {ns} of them (one per sensed signal)")
+    gain_limit = table.number("gain_limit", None, low=0.0)
+    feedback = Feedback(states=tuple(system.state_names.index(n) for n in states),
+                        outputs=tuple(range(first_output, first_output + n_outputs)),
+                        noise=noise if np.ndim(noise) == 0 else tuple(float(v) for v in noise),
+                        constant=table.take("constant", bool, False), gain_limit=gain_limit)
+    table.done()
+    return feedback
+
+
+def _constraint(table: _Table, system: MjSystem, output: Optional[int], duration: float):
+    """A ChanceConstraint (gamma, upper and/or lower) or an SdBound (sd_max) on a `state`, a
+    `control` or a `site` signal (the model's output `output`), over [from, to] s."""
+    kinds = [k for k in ("state", "control", "site") if k in table]
+    if len(kinds) != 1:
+        raise table.error(kinds[1] if kinds else "state", "constrain exactly one of state, control or site")
+    if kinds[0] == "state":
+        quantity, index = "state", _named(table, "state", system.state_names)
+    elif kinds[0] == "control":
+        quantity, index = "control", _named(table, "control", system.control_names)
+    else:
+        quantity, index = "output", output
+    t_from = table.number("from", 0.0, low=0.0, high=duration)
+    t_to = table.number("to", None, low=t_from, high=duration)
+    if "sd_max" in table:
+        out = SdBound(quantity, index, table.number("sd_max", low=0.0, strict_low=True), t_from, t_to)
+    else:
+        out = ChanceConstraint(quantity, index, table.number("gamma", low=0.0), table.number("upper", None),
+                               table.number("lower", None), t_from, t_to)
+        if out.upper is None and out.lower is None:
+            raise table.error("upper", "a chance constraint needs an upper and/or a lower bound")
+    table.done()
+    return out
+
+
+def _numbers_at_least_0(value, count: Optional[int]) -> bool:
+    """Whether `value` is a number ≥ 0 (count None) or a list of `count` of them."""
+    items = [value] if count is None else value
+    return (count is None or len(items) == count) and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0 for v in items)
+
+
+def _named(table: _Table, key: str, names) -> int:
+    return list(names).index(table.take(key, str, check=lambda v: v in names, what=f"one of {list(names)}"))
+
+
 def load(path) -> Study:
     """The Study declared in the TOML file at `path`; StudyFileError (naming file and key) or
     ModelError for a file or model that cannot be run. The model is compiled and every name checked."""
@@ -416,10 +519,20 @@ def read(path) -> StudySpec:
     noise_table.done()
     cost_table = top.table("cost")
     outputs, output_weights = _outputs(cost_table)
+    feedback_table = top.table("feedback")
+    sensed = _site_signals(feedback_table, "sites")
+    constraint_tables = [_Table(c, file, f"constraint[{n}]") for n, c in enumerate(
+        top.take("constraint", list, [], lambda v: all(isinstance(c, dict) for c in v), "a list of tables"))]
+    constrained = [_site_signals(c, "site", single=True) for c in constraint_tables]
+    first_sensed = len(output_weights)
+    all_outputs = outputs + sum(sensed, ()) + sum(constrained, ())
+    output_weights = output_weights + (0.0,) * (sum(len(o.axes) for o in all_outputs) - len(output_weights))
+    reference = _rest_point(top.table("rest_point"), duration)
     try:
-        system = MjSystem(model, disturbances=disturbances, outputs=outputs)
+        system = MjSystem(model, disturbances=disturbances, reference=reference, outputs=all_outputs)
     except ModelError as err:
         raise StudyFileError(f"{file}: {err}") from err
+    outputs = all_outputs
 
     initial = top.table("initial")
     act_lo = np.where(np.isfinite(system.state_lo), system.state_lo, 0.0)
@@ -477,6 +590,12 @@ def read(path) -> StudySpec:
             if n not in system.control_names:
                 raise top.error("antagonists", f"the model has no actuator named {n!r}; actuators are {system.control_names}")
 
+    feedback = _feedback(feedback_table, system, first_sensed, sum(len(o.axes) for o in sum(sensed, ())))
+    constraints, next_output = [], first_sensed + sum(len(o.axes) for o in sum(sensed, ()))
+    for table, site in zip(constraint_tables, constrained):
+        constraints.append(_constraint(table, system, next_output if site else None, duration))
+        next_output += sum(len(o.axes) for o in site)
+
     solver_table = top.table("solver")
     solver = {}
     for key, kinds, check, what in (
@@ -497,4 +616,5 @@ def read(path) -> StudySpec:
                      distribution=distribution, distribution_params=distribution_params, onset=onset, noise=noise,
                      m0=m0, initial_sd=sd, target=target, effort=effort, terminal=terminal, running=running,
                      outputs=outputs, output_weights=output_weights,
-                     antagonists=tuple(tuple(p) for p in pairs), outcome=outcome, solver=solver)
+                     antagonists=tuple(tuple(p) for p in pairs), outcome=outcome, solver=solver,
+                     reference=reference, feedback=feedback, constraints=tuple(constraints))
