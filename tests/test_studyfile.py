@@ -369,3 +369,15 @@ def test_a_chance_constraint_in_a_study_file_holds_at_the_solution(tmp_path):
     assert free.converged and held.converged
     assert np.max(held.m[window, 0] + 2 * held.sd(0)[window]) <= bound + 1e-6
     assert held.cost > free.cost
+
+
+def test_a_site_target_is_met_by_the_inverse_kinematics_of_the_joints():
+    """studies/tendon_reach.toml asks for the hand 20 cm in front of its start: the joint targets
+    the file resolves are the posture that mjmodels/tendon_arm.xml documents for that point (its
+    "reach_end" keyframe, from the closed-form inverse kinematics of the two links)."""
+    import mujoco as mj
+
+    spec = read(Path(__file__).parents[1] / "studies" / "tendon_reach.toml")
+    model = mj.MjModel.from_xml_path(str(mjmodels.path("tendon_arm")))
+    assert np.allclose([spec.target[0], spec.target[1]], model.key("reach_end").qpos, atol=1e-7)
+    assert spec.target[2] == 0.0 and spec.target[3] == 0.0

@@ -230,6 +230,54 @@ def _state_values(table: _Table, system: MjSystem, low: float = -np.inf, what: s
     return out
 
 
+def _site_target(table: _Table, system: MjSystem, m0: np.ndarray, target: Mapping[int, float]) -> Dict[int, float]:
+    """Joint targets {qpos index: value} from one site's target position, { hand = [x, y] } on the
+    world axes `axes` (default x, y for two values, x, y, z for three): the inverse kinematics,
+    solved by Gauss–Newton from m0's posture, of as many joints (those without a qpos target) as
+    the target has coordinates, so that the posture is unique near m0. StudyFileError when the
+    counts differ or the target is out of reach."""
+    if not table.data:
+        return {}
+    if len(table.data) != 1:
+        raise table.error(sorted(table.data)[1], "give one site target")
+    name = next(iter(table.data))
+    m = system.model
+    sites = [m.site(i).name for i in range(m.nsite)]
+    if name not in sites:
+        raise table.error(name, f"the model has no site named {name!r}; its sites are {sites}")
+    value = table.take(name, (list, dict))
+    sub = _Table(value if isinstance(value, dict) else {"position": value}, table.file, table.key(name))
+    position = sub.take("position", list, check=lambda v: len(v) in (1, 2, 3) and all(
+        isinstance(c, (int, float)) and not isinstance(c, bool) for c in v), what="1 to 3 coordinates")
+    axes = sub.take("axes", list, ["x", "y", "z"][:len(position)], lambda v: len(v) == len(position) and all(
+        a in AXES for a in v), f"{len(position)} of x, y, z")
+    sub.done()
+    free = [i for i in range(system.nq) if i not in target]
+    if len(free) != len(position):
+        raise table.error(name, f"a site target of {len(position)} coordinates fixes as many joints; "
+                                f"{len(free)} joints have no qpos target ({[system.state_names[i] for i in free]})")
+    rows, goal = [AXES[a] for a in axes], np.asarray(position, float)
+    data = mujoco.MjData(m)
+    q = np.array(m0[:system.nq], float)
+    for i, v in target.items():
+        if i < system.nq:
+            q[i] = v
+    J = np.zeros((3, m.nv))
+    for _ in range(100):
+        data.qpos[:] = q
+        mujoco.mj_kinematics(m, data)
+        mujoco.mj_comPos(m, data)  # what mj_jacSite reads
+        error = goal - data.site_xpos[sites.index(name)][rows]
+        if np.max(np.abs(error)) < 1e-12:
+            break
+        mujoco.mj_jacSite(m, data, J, None, sites.index(name))
+        q[free] += np.linalg.lstsq(J[np.ix_(rows, free)], error, rcond=None)[0]
+    if np.max(np.abs(error)) > 1e-9:
+        raise table.error(name, f"the target {goal.tolist()} m is out of the site's reach from the initial posture "
+                                f"(closest {np.max(np.abs(error)):.3g} m away)")
+    return {i: float(q[i]) for i in free}
+
+
 def _site_variance_weights(table: _Table, system: MjSystem, target: Mapping[int, float]) -> np.ndarray:
     """Qf (nx, nx) from {site: weight} (1/m²): w·Jᵀ J on the joint positions, J the site's position
     Jacobian at the target posture, so that with the mean held at the target the terminal cost is
@@ -544,6 +592,7 @@ def read(path) -> StudySpec:
     initial.done()
     target_table = top.table("target")
     target = _state_values(target_table, system)
+    target.update(_site_target(target_table.table("site"), system, m0, target))
     target_table.done()
 
     effort_value = cost_table.take("effort", (float, dict), 1.0)
