@@ -158,6 +158,8 @@ BAD = {  # a change of the example → a word the message must contain (the key 
     "wrong shape": (("seed = 0", 'seed = 0\nantagonists = [["push"]]'), "antagonists"),
     "model file missing": (('model = "slider.xml"', 'model = "nothere.xml"'), "nothere.xml"),
     "not TOML": (("nodes = 50", "nodes = = 50"), "TOML"),
+    "unknown fallback option": (("terminal = { qpos = { slide = 100.0 } }", 'terminal = { qpos = { slide = 100.0 } }'
+                                 '\n[solver]\nfallback = [{ hesian = "lbfgs" }]'), "solver.fallback"),
 }
 
 

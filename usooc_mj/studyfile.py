@@ -178,6 +178,7 @@ class StudySpec:
                      coarse_nodes=solver.pop("coarse_nodes", None),
                      cold_covariance=solver.pop("covariance", "direct"), max_iter=solver.pop("max_iter", None),
                      guess=minimum_jerk_guess if solver.pop("guess", "constant") == "minimum_jerk" else None,
+                     fallback=tuple(solver.pop("fallback", ())),
                      seed=self.seed)
 
 
@@ -518,6 +519,14 @@ def _constraint(table: _Table, system: MjSystem, output: Optional[int], duration
     return out
 
 
+def _fallback_step(step) -> bool:
+    """Whether `step` is one step of Study.fallback: solver.solve overrides of these keys only."""
+    checks = {"tol": lambda v: isinstance(v, float) and 0 < v < 1,
+              "max_iter": lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 1,
+              "hessian": lambda v: v in ("gauss-newton", "lbfgs"), "ipopt": lambda v: isinstance(v, dict)}
+    return isinstance(step, dict) and bool(step) and all(k in checks and checks[k](v) for k, v in step.items())
+
+
 def _numbers_at_least_0(value, count: Optional[int]) -> bool:
     """Whether `value` is a number ≥ 0 (count None) or a list of `count` of them."""
     items = [value] if count is None else value
@@ -654,6 +663,8 @@ def read(path) -> StudySpec:
             ("coarse_nodes", int, lambda v: 1 <= v < nodes, f"an integer in [1, nodes = {nodes})"),
             ("covariance", str, lambda v: v in COVARIANCES, f"one of {list(COVARIANCES)}"),
             ("guess", str, lambda v: v in GUESSES, f"one of {list(GUESSES)}"),
+            ("fallback", list, lambda v: all(_fallback_step(step) for step in v),
+             "a list of tables of tol, max_iter, hessian (gauss-newton or lbfgs) and ipopt"),
             ("ipopt", dict, None, "")):
         if key in solver_table:
             solver[key] = solver_table.take(key, kinds, check=check, what=what)
