@@ -276,7 +276,7 @@ def test_cli_video_single(wrist_results, tmp_path, capsys):
 def test_cli_grid_and_slow_motion(wrist_results, tmp_path, capsys):
     out = tmp_path / "grid.mp4"
     rc = main(["render", str(wrist_results), "--alpha", "0,0.5", "--layout", "grid", "--trials", "8",
-               "--out", str(out), "--fps", "10", "--slowmo", "2", "--width", str(W), "--height", str(H)])
+               "--out", str(out), "--fps", "10", "--slowmo", "2", "--spread", "1", "--width", str(W), "--height", str(H)])
     assert rc == 0, capsys.readouterr().err
     video = read_video(out)
     assert video.shape == (11, H, 2 * W, 3)                        # 0.5 s × 10 fps × 2; two panels side by side

@@ -62,6 +62,12 @@ class JointTorque:
     joint: str
     profile: TimeProfile
 
+    def torque(self, t, xi):
+        """profile(t)·ξ_i: the torque at times t (s) for ξ_i, as NumPy arrays or as CasADi symbols when
+        the profile takes them, so that a symbolic model (usooc_mj.dynamics.symbolic) adds the same
+        disturbance to its equations as the MJCF model gets."""
+        return self.profile(t) * xi
+
     def sensors(self, i: int) -> Sequence:
         return ()
 
@@ -69,7 +75,7 @@ class JointTorque:
         dof = model.jnt_dofadr[element_id(model, mujoco.mjtObj.mjOBJ_JOINT, "joint", self.joint)]
 
         def apply(b, rows, t, xi, kinematics):
-            b.bind("qfrc_applied")[:rows, dof] += self.profile(t) * xi
+            b.bind("qfrc_applied")[:rows, dof] += self.torque(t, xi)
 
         return Action(apply)
 

@@ -191,7 +191,7 @@ class Problem:
         if not (self.T > 0 and int(self.N) == self.N and self.N >= 1):
             raise ValueError(f"need T > 0 and an integer N ≥ 1, got T={self.T!r}, N={self.N!r}")
         dyn = self.dynamics
-        if len(self.xi.mean) != dyn.nxi:
+        if dyn.nxi and len(self.xi.mean) != dyn.nxi:  # dynamics without ξ (nxi = 0) take none of it
             raise ValueError(f"ξ has {len(self.xi.mean)} components but the dynamics take {dyn.nxi}")
         if self.feedback is not None:
             if not isinstance(self.feedback, Feedback):

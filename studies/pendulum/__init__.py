@@ -60,12 +60,17 @@ INERTIA = sum(i + m * h**2 for m, h, i in _segments())     # ≈ 0.1902 kg·m² 
 
 
 def disturbance_torque(t):
-    """1 N·m per unit ξ at every t (the torque acts over the whole 5 s when it occurs)."""
-    return TAU_XI * np.ones_like(np.asarray(t, dtype=float))
+    """1 N·m per unit ξ at every t (the torque acts over the whole 5 s when it occurs); t as a NumPy
+    array or a CasADi symbol."""
+    return TAU_XI + 0.0 * (t if isinstance(t, (ca.SX, ca.MX)) else np.asarray(t, dtype=float))
+
+
+# ξ's action, shared by the MJCF model and the symbolic one
+DISTURBANCE = JointTorque("elbow", disturbance_torque)
 
 
 def system(model_path: Optional[Path] = None) -> MjSystem:
-    return MjSystem(model_path or mjmodels.path("pendulum"), disturbances=[JointTorque("elbow", disturbance_torque)])
+    return MjSystem(model_path or mjmodels.path("pendulum"), disturbances=[DISTURBANCE])
 
 
 def symbolic_dynamics(noise: MotorNoise = NOISE) -> SymbolicDynamics:
@@ -76,7 +81,7 @@ def symbolic_dynamics(noise: MotorNoise = NOISE) -> SymbolicDynamics:
         theta, omega, a1, a2 = x[0], x[1], x[2], x[3]
         tau1 = a1 * (KN - KS * theta - KD * omega)
         tau2 = a2 * (KN + KS * theta + KD * omega)
-        return ca.vertcat(omega, (MGL * ca.sin(theta) + tau1 - tau2 - B_VISC * omega + TAU_XI * xi[0]) / INERTIA,
+        return ca.vertcat(omega, (MGL * ca.sin(theta) + tau1 - tau2 - B_VISC * omega + DISTURBANCE.torque(t, xi[0])) / INERTIA,
                           (u[0] - a1) / RHO, (u[1] - a2) / RHO)
 
     def diffusion(x, u, t):

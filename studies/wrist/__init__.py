@@ -45,10 +45,14 @@ def disturbance_torque(t):
     return profiles.triggered_sigmoid_torque(t, ONSET)
 
 
+# ξ's action, shared by the MJCF model and the symbolic one
+DISTURBANCE = JointTorque("wrist", disturbance_torque)
+
+
 def system(model_path: Optional[Path] = None) -> MjSystem:
     """The MJCF wrist with ξ acting as τp(t) on the hinge and the moving rest point θr(t)."""
     return MjSystem(model_path or mjmodels.path("wrist"),
-                    disturbances=[JointTorque("wrist", disturbance_torque)],
+                    disturbances=[DISTURBANCE],
                     reference=AffineGainReference("wrist", ("flexor", "extensor"), reference))
 
 
@@ -61,7 +65,7 @@ def symbolic_dynamics(noise: MotorNoise = NOISE) -> SymbolicDynamics:
         tau1 = a1 * (KN - KS * (theta - theta_r) - KD * (omega - omega_r))  # Eq. 28
         tau2 = a2 * (KN + KS * (theta - theta_r) + KD * (omega - omega_r))
         return ca.vertcat(omega,
-                          (tau1 - tau2 - B_VISC * omega + disturbance_torque(t) * xi[0]) / I,  # Eq. 27
+                          (tau1 - tau2 - B_VISC * omega + DISTURBANCE.torque(t, xi[0])) / I,  # Eq. 27
                           (u[0] - a1) / RHO,
                           (u[1] - a2) / RHO)
 
