@@ -10,6 +10,7 @@ A study registers itself where it is defined, as dm_control's suite tasks do:
 """
 
 import dataclasses
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Dict, Mapping, Optional, Sequence
@@ -118,7 +119,8 @@ class Study:
     # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
     # "direct" or "cholesky"; a warm-started solve always holds P directly
     cold_covariance: str = "direct"
-    # what to do when an α's solve fails: steps of solver.solve keyword overrides (tol, ipopt), each
+    # what to do when an α's solve fails: steps of solver.solve keyword overrides (tol, ipopt,
+    # max_iter, hessian), each
     # started from the step before it (the first from the failed solve's start); the α counts as
     # converged when the last step converges (`solve_with_fallback`). Empty: a failed solve stays failed.
     fallback: Sequence[Mapping[str, Any]] = ()
@@ -184,7 +186,11 @@ def _from_module(path: str, name: str) -> Study:
         raise ValueError(f"study module not found: {file}")
     module_spec = importlib.util.spec_from_file_location(f"usooc_user_study_{file.stem}", file)
     module = importlib.util.module_from_spec(module_spec)
+    sys.modules[module_spec.name] = module  # as an import would: its dataclasses and pickling look it up
     module_spec.loader.exec_module(module)
+    import cloudpickle  # Dask's serialiser: workers cannot import this module by name, so send it by value
+
+    cloudpickle.register_pickle_by_value(module)
     study = getattr(module, name, None)
     if not isinstance(study, Study):
         found = [k for k, v in vars(module).items() if isinstance(v, Study)]
