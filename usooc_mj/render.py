@@ -584,9 +584,16 @@ class Renderer:
         return self.ghost.site_xpos[sid].copy()
 
     def close(self):
+        """Free the OpenGL context (also on leaving a `with Renderer(...) as r:` block)."""
         if self.context is not None:
             self.context.free()
             self.context = None
+
+    def __enter__(self) -> "Renderer":
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 # --------------------------------------------------------------------------------------------
@@ -843,10 +850,9 @@ def cmd_render(args) -> int:
     ts = t1 if args.time is None else args.time
     if not t0 - 1e-9 <= ts <= t1 + 1e-9:
         raise RenderError(f"--time {ts} is outside the movement, [{t0:g}, {t1:g}] s")
-    renderer = Renderer(model_path, args.width, args.height, camera=args.camera, fps=args.fps,
-                        samples=getattr(args, "samples", None))
-    fps = renderer.settings.fps
-    try:
+    with Renderer(model_path, args.width, args.height, camera=args.camera, fps=args.fps,
+                  samples=getattr(args, "samples", None)) as renderer:
+        fps = renderer.settings.fps
         spread = args.spread if args.spread is not None else max(auto_spread(renderer, p) for p in panels)
         panels = [p.enlarged(spread) for p in panels]
         if args.spread is None and spread != 1:
@@ -862,8 +868,6 @@ def cmd_render(args) -> int:
             n = write_video(out, frames, fps, _Progress(f"rendering {out.name}"), len(times))
             print(f"video: {out} ({n} frames at {fps:g} fps, {n / fps:.2f} s"
                   + (f", {slowmo:g}x slow motion" if slowmo != 1 else "") + ")")
-    finally:
-        renderer.close()
     return 0
 
 
@@ -889,9 +893,8 @@ def _demo_main(argv=None):
     out = Path(args.out)
     if out.suffix.lower() == ".mp4":
         _check_writable(out, (".mp4",), "the video")
-        r = Renderer(path, args.width, args.height)
-        write_video(out, iter_frames(path, panel, renderer=r), r.settings.fps)
-        r.close()
+        with Renderer(path, args.width, args.height) as r:
+            write_video(out, iter_frames(path, panel, renderer=r), r.settings.fps)
     else:
         _check_writable(out, (".png", ".jpg", ".jpeg"), "the still")
         write_still(out, next(iter_frames(path, panel, [args.time], width=args.width, height=args.height)))
