@@ -1,0 +1,56 @@
+"""Videos and stills of a study's Monte Carlo replay (`usooc render`).
+
+Nothing is simulated here: the frames are drawn from trajectories already computed, the solution's
+mean motion m(t) (drawn solid, in the model's own colours) and the joint positions of N sampled
+Monte Carlo trials (semi-transparent ghosts, orange where ξ struck in that trial, blue where it did
+not), interpolated linearly from the grid to the frame times. Traced sites leave a line behind each
+trajectory; a caption names the study, α and the time, and a time bar marks the disturbance onset.
+
+Modules, one job each:
+
+    settings    the per-model settings below, colours and drawing constants, cameras and sites
+    gl          the offscreen OpenGL context (EGL or OSMesa) and what to install without one
+    scene       Panel (one trajectory set: mean, trials, ξ, title, onset, spread); Renderer, a
+                context manager that draws one frame of a Panel at time t into an RGB array
+                (ghosts, traces, captions, the time bar; `project` maps world points to pixels
+                with the same camera); iter_frames / render_frames (one or several Panels in
+                sync); default_slowmo, auto_spread; demo_panel (made-up motion)
+    encoding    write_video / write_still: H.264 MP4 through mediapy (its ffmpeg from
+                imageio-ffmpeg, set on import), PNG
+    cli         panel_from_results, cmd_render: `usooc render` on a study folder (usooc_mj.results)
+
+Per-model settings live in the MJCF as a custom text element (all keys optional):
+
+    <custom><text name="usooc_render" data="camera=top site=fingertip fps=60"/></custom>
+
+    camera=NAME      the MJCF camera to film with (default: the model's first camera, else a free
+                     camera framing the whole model)
+    site=A,B         sites whose paths are traced (default: one site, on the deepest body of the tree
+                     and farthest from its origin: the hand or fingertip of a limb)
+    fps=F            frame rate of the video (default 60)
+    ghost_alpha=A    opacity of the trial ghosts (default 0.3)
+    headlight=H      diffuse and specular intensity of MuJoCo's headlight, 0-1 (default: the model's
+                     <visual><headlight>)
+
+`usooc render --camera/--fps` override them. Offscreen OpenGL comes from EGL (MUJOCO_GL=egl, the
+default, also Mesa's software EGL on a machine with no GPU), or from OSMesa with MUJOCO_GL=osmesa.
+
+Speed (software GL has no GPU to hide costs): shadows, reflections, skybox, haze and fog are off;
+capsules and spheres use 16×8 facets where the MJCF keeps MuJoCo's default 28×16 (no visible
+difference at 640×480, 2-3× faster); multisampling follows <visual><quality offsamples> (4 by
+default: about 2.5× the time of `--samples 0`, for smooth edges); each trace segment is a line geom,
+so ghost traces share a budget of GHOST_TRACE_BUDGET points. benchmarks/bench_render.py measures it.
+"""
+
+from .cli import cmd_render, panel_from_results, resolve_model
+from .encoding import write_still, write_video
+from .gl import APT_EGL, APT_OSMESA, gl_backend, gl_context
+from .scene import (MIN_CLIP_S, MIN_SPREAD_PX, NICE_FACTORS, Panel, Renderer, auto_spread, default_slowmo, demo_panel,
+                    frame_times, grid_columns, interpolate, iter_frames, render_frames)
+from .settings import DEFAULT_FPS, RENDER_TEXT, RenderError, RenderSettings, load_model, model_settings
+
+__all__ = ["APT_EGL", "APT_OSMESA", "DEFAULT_FPS", "MIN_CLIP_S", "MIN_SPREAD_PX", "NICE_FACTORS", "RENDER_TEXT",
+           "Panel", "RenderError", "RenderSettings", "Renderer", "auto_spread", "cmd_render", "default_slowmo",
+           "demo_panel", "frame_times", "gl_backend", "gl_context", "grid_columns", "interpolate", "iter_frames",
+           "load_model", "model_settings", "panel_from_results", "render_frames", "resolve_model", "write_still",
+           "write_video"]

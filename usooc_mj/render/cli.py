@@ -1,0 +1,192 @@
+"""`usooc render` on a study's results folder, and `python -m usooc_mj.render` (a preview of a model
+with made-up motion)."""
+
+import sys
+import time
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..sweep import alpha_tag
+from .encoding import write_still, write_video
+from .scene import MIN_SPREAD_PX, Panel, Renderer, auto_spread, default_slowmo, demo_panel, frame_times, iter_frames
+from .settings import RenderError
+
+
+def resolve_model(results) -> Path:
+    """The study's MJCF: the recorded path, else the shipped model of the same file name. Warns on
+    stderr, naming both hashes, when that file's SHA-256 is not the one the study recorded."""
+    from .. import mjmodels
+    from ..fingerprint import file_sha256
+
+    recorded = results.model_path
+    if recorded.is_file():
+        path = recorded
+    else:
+        try:
+            path = mjmodels.path(recorded.stem)
+        except FileNotFoundError:
+            path = None
+        if path is None or not path.is_file():
+            raise RenderError(f"the study's model {recorded} does not exist (moved?) and no shipped model has "
+                              "that name")
+        print(f"note: {recorded} is gone; rendering with the shipped {path}", file=sys.stderr)
+    sha = file_sha256(path)
+    if results.model_sha256 is not None and sha != results.model_sha256:
+        print(f"warning: {path} has changed since the study ran (SHA-256 {sha}, recorded {results.model_sha256}); "
+              "the replay is drawn on the model as it is now", file=sys.stderr)
+    return path
+
+
+def panel_from_results(results, alpha: float, trials: int, title: Optional[str] = None) -> Panel:
+    """The mean motion and the first `trials` Monte Carlo trials of α from a StudyResults folder."""
+    try:
+        sol = results.solution(alpha)
+        mc = results.montecarlo(alpha)
+    except KeyError as err:
+        raise RenderError(str(err.args[0]) if err.args else str(err)) from None
+    if trials < 0:
+        raise RenderError(f"--trials must be ≥ 0, got {trials}")
+    if trials > mc.n:
+        raise RenderError(f"α = {alpha:g} has {mc.n} simulated trials in {results.folder}; --trials {trials} "
+                          f"asks for more (use --trials ≤ {mc.n}, or rerun the study with --rollouts {trials})")
+    nq = mc.qpos.shape[2]
+    if not np.allclose(sol.t, mc.t):
+        raise RenderError(f"α = {alpha:g}: the solution and its Monte Carlo replay are on different grids")
+    struck = np.any(np.asarray(mc.xi[:trials]) != 0, axis=1)
+    onset = results.summary.get("inputs", {}).get("disturbance_onset_s")
+    return Panel(mc.t, sol.m[:, :nq], mc.qpos[:trials], struck,
+                 title or f"{results.study}   alpha = {alpha:g}", onset)
+
+
+def _check_writable(path: Path, kinds: Sequence[str], what: str):
+    if path.suffix.lower() not in kinds:
+        raise RenderError(f"{what} {path} must end in {' or '.join(kinds)}")
+    if path.is_dir():
+        raise RenderError(f"cannot write {what} {path}: it is a folder")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        existed = path.exists()
+        with open(path, "ab"):
+            pass
+        if not existed:
+            path.unlink()
+    except OSError as err:
+        raise RenderError(f"cannot write {what} {path}: {err.strerror or err}") from None
+
+
+class _Progress:
+    """Progress on stderr: a rewritten line on a terminal, a line every 10 % otherwise."""
+
+    def __init__(self, label, stream=None):
+        self.label, self.stream, self.start, self.last = label, stream or sys.stderr, None, -1
+
+    def __call__(self, done, total):
+        now = time.perf_counter()
+        if self.start is None:  # the rate leaves out the first frame (start-up of ffmpeg and the scene)
+            self.start = now
+        rate = f", {(done - 1) / (now - self.start):.1f} frames/s" if done > 1 else ""
+        msg = f"{self.label}: frame {done}/{total}{rate}"
+        if self.stream.isatty():
+            print("\r" + msg, end="\n" if done == total else "", file=self.stream, flush=True)
+        else:
+            decile = int(10 * done / total)
+            if decile != self.last or done == total:
+                self.last = decile
+                print(msg, file=self.stream, flush=True)
+
+
+def cmd_render(args) -> int:
+    """`usooc render RESULTS --alpha ... [--out X.mp4 | --still X.png --time T]`; returns an exit code."""
+    from ..results import StudyResults
+
+    folder = Path(args.results)
+    if not folder.is_dir():
+        raise RenderError(f"results folder {folder} does not exist; run `usooc study NAME --out {folder}` first")
+    results = StudyResults(folder)
+    alphas = list(args.alpha)
+    if not alphas:
+        raise RenderError("--alpha needs at least one value")
+    if args.layout == "single" and len(alphas) > 1:
+        raise RenderError(f"--layout single shows one α; for {alphas} use --layout grid")
+    for a in alphas:  # every α must be there before anything is drawn
+        try:
+            results.record(a)
+        except KeyError as err:
+            raise RenderError(err.args[0]) from None
+    panels = [panel_from_results(results, a, args.trials) for a in alphas]
+    model_path = resolve_model(results)
+    still = Path(args.still) if args.still else None
+    out = Path(args.out) if args.out else None
+    if still is None and out is None:
+        out = Path("renders") / f"{results.study}_{'_'.join(alpha_tag(a) for a in alphas)}.mp4"
+    if out is not None:
+        _check_writable(out, (".mp4",), "the video")
+    if still is not None:
+        _check_writable(still, (".png", ".jpg", ".jpeg"), "the still")
+    if args.time is not None and still is None:
+        raise RenderError("--time sets the time of a still; give --still FILE.png")
+    if args.slowmo is not None and not args.slowmo > 0:
+        raise RenderError(f"--slowmo must be > 0, got {args.slowmo}")
+    if args.spread is not None and not args.spread > 0:
+        raise RenderError(f"--spread must be > 0, got {args.spread}")
+    if args.fps is not None and not args.fps > 0:
+        raise RenderError(f"--fps must be > 0, got {args.fps}")
+    if out is not None and (args.width % 2 or args.height % 2):
+        raise RenderError(f"H.264 needs an even --width and --height, got {args.width}×{args.height}")
+    t0, t1 = min(p.t[0] for p in panels), max(p.t[-1] for p in panels)
+    slowmo = default_slowmo(t1 - t0) if args.slowmo is None else args.slowmo
+    ts = t1 if args.time is None else args.time
+    if not t0 - 1e-9 <= ts <= t1 + 1e-9:
+        raise RenderError(f"--time {ts} is outside the movement, [{t0:g}, {t1:g}] s")
+    with Renderer(model_path, args.width, args.height, camera=args.camera, fps=args.fps,
+                  samples=getattr(args, "samples", None)) as renderer:
+        fps = renderer.settings.fps
+        spread = args.spread if args.spread is not None else max(auto_spread(renderer, p) for p in panels)
+        panels = [p.enlarged(spread) for p in panels]
+        if args.spread is None and spread != 1:
+            print(f"the trials' spread at T is under {MIN_SPREAD_PX} px: their deviations from the mean are drawn "
+                  f"×{spread:g} (--spread K to choose, --spread 1 for true size)")
+        if still is not None:
+            image = next(iter_frames(model_path, panels, [ts], slowmo=slowmo, renderer=renderer))
+            write_still(still, image)
+            print(f"still: {still} ({image.shape[1]}×{image.shape[0]}, t = {ts:.3f} s)")
+        if out is not None:
+            times = frame_times(t0, t1, fps, slowmo)
+            frames = iter_frames(model_path, panels, times, slowmo=slowmo, renderer=renderer)
+            n = write_video(out, frames, fps, _Progress(f"rendering {out.name}"), len(times))
+            print(f"video: {out} ({n} frames at {fps:g} fps, {n / fps:.2f} s"
+                  + (f", {slowmo:g}x slow motion" if slowmo != 1 else "") + ")")
+    return 0
+
+
+def _demo_main(argv=None):
+    """`python -m usooc_mj.render MODEL OUT.png|OUT.mp4 [--time T] [--keyframes A,B]`: a synthetic preview
+    (demo_panel) of a model's framing, traces and ghosts, with no study needed."""
+    import argparse
+
+    from .. import mjmodels
+
+    p = argparse.ArgumentParser(prog="python -m usooc_mj.render", description=_demo_main.__doc__.split(":")[0])
+    p.add_argument("model", help="a shipped model name or an MJCF path")
+    p.add_argument("out", help="OUT.png for a still, OUT.mp4 for a clip")
+    p.add_argument("--time", type=float, default=0.45, help="time of the still (default 0.45 s)")
+    p.add_argument("--keyframes", help="start,end keyframe names to move between")
+    p.add_argument("--trials", type=int, default=20)
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    args = p.parse_args(argv)
+    path = Path(args.model) if args.model.endswith(".xml") else mjmodels.path(args.model)
+    keys = args.keyframes.split(",") if args.keyframes else None
+    panel = demo_panel(path, n=args.trials, keyframes=keys)
+    out = Path(args.out)
+    if out.suffix.lower() == ".mp4":
+        _check_writable(out, (".mp4",), "the video")
+        with Renderer(path, args.width, args.height) as r:
+            write_video(out, iter_frames(path, panel, renderer=r), r.settings.fps)
+    else:
+        _check_writable(out, (".png", ".jpg", ".jpeg"), "the still")
+        write_still(out, next(iter_frames(path, panel, [args.time], width=args.width, height=args.height)))
+    print(out)
+    return 0
