@@ -46,7 +46,6 @@ import copy
 import json
 from dataclasses import dataclass, field
 from typing import Sequence
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -56,7 +55,7 @@ from .errors import ModelError, SimulationError
 from .mjsystem import MjSystem
 from .moments import lower_factor
 from .noise import MotorNoise
-from .solution import Solution, resample
+from .solution import Solution, resample, save_npz
 
 
 @dataclass
@@ -106,12 +105,10 @@ class MonteCarlo:
                    final=np.concatenate([p.final for p in parts]), power_sums=sums)
 
     def save(self, path):
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp.npz")
+        """Write the replay to `path` (.npz), atomically (solution.save_npz)."""
         extra = {} if self.power_sums is None else {"power_sums": self.power_sums}
-        np.savez(tmp, t=self.t, mean=self.mean, cov=self.cov, qpos=self.qpos, xi=self.xi, final=self.final,
+        save_npz(path, t=self.t, mean=self.mean, cov=self.cov, qpos=self.qpos, xi=self.xi, final=self.final,
                  meta=json.dumps({"seed": self.seed, "dt": self.dt}), **extra)
-        tmp.replace(path)
 
     @classmethod
     def load(cls, path):

@@ -24,6 +24,15 @@ def resample(t_from, values, t_to):
     return out.reshape((len(t_to),) + values.shape[1:])
 
 
+def save_npz(path, **arrays):
+    """np.savez of `arrays` to `path`, atomically: written beside it and renamed, so that a crash or
+    a kill leaves the old file or the new one, never half of one."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez(tmp, **arrays)
+    tmp.replace(path)
+
+
 @dataclass
 class Solution:
     t: np.ndarray
@@ -77,12 +86,9 @@ class Solution:
                 "info": self.info, "stats": self.stats}
 
     def save(self, path):
-        """Write the solution to `path` (.npz), atomically: a crash leaves no half-written file."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp.npz")
+        """Write the solution to `path` (.npz), atomically (`save_npz`)."""
         gains = {} if self.K is None else {"K": self.K}
-        np.savez(tmp, t=self.t, m=self.m, P=self.P, D=self.D, u=self.u, meta=json.dumps(self.meta()), **gains)
-        tmp.replace(path)
+        save_npz(path, t=self.t, m=self.m, P=self.P, D=self.D, u=self.u, meta=json.dumps(self.meta()), **gains)
 
     @classmethod
     def load(cls, path):

@@ -11,6 +11,7 @@ from typing import Iterator, Optional, Sequence
 import mujoco
 import numpy as np
 
+from ..profiles import minimum_jerk
 from .gl import gl_context
 from .settings import (CALM_RGB, FAST_SLICES, GHOST_SHRINK, GHOST_TRACE_BUDGET, MAX_TRACE_POINTS, MIN_TRACE_POINTS,
                        NOMINAL_TRACE_LIFT, NOMINAL_TRACE_ON_DARK, NOMINAL_TRACE_RGBA, STRUCK_RGB, _RENDER_FLAGS_OFF,
@@ -426,8 +427,7 @@ def demo_panel(model_path, n: int = 20, T: float = 0.5, K: int = 51, alpha: floa
     rng = np.random.default_rng(seed)
     t = np.linspace(0.0, T, K)
     onset = 0.8 * T if onset is None else onset
-    s = t / T
-    mj = 10 * s**3 - 15 * s**4 + 6 * s**5
+    mj = minimum_jerk(t, T, 0.0, 1.0)[0]
     q = np.tile(model.qpos0, (K, 1))
     moved = []
     for j in range(model.njnt):
@@ -447,6 +447,6 @@ def demo_panel(model_path, n: int = 20, T: float = 0.5, K: int = 51, alpha: floa
     trials = np.repeat(q[None], n, axis=0)
     push = np.clip((t - onset) / max(T - onset, 1e-9), 0, None) ** 2
     for a, half in moved:
-        trials[:, :, a] += 0.05 * half * rng.standard_normal((n, 1)) * s
+        trials[:, :, a] += 0.05 * half * rng.standard_normal((n, 1)) * (t / T)  # a spread growing with time
         trials[:, :, a] += np.where(struck, 1, 0)[:, None] * 0.4 * half * push * rng.uniform(0.5, 1.0, (n, 1))
     return Panel(t, q, trials, struck, title or f"{Path(model_path).stem} (synthetic)", onset)
