@@ -43,6 +43,7 @@ def one_worker(tmp_path_factory):
     return _records(out)
 
 
+@pytest.mark.slow  # part of the must-holds; slow: `pytest -m slow`
 def test_two_local_workers_give_the_records_of_one(one_worker, tmp_path):
     out = tmp_path / "wrist"
     assert main(SWEEP + ["--workers", "2", "--out", str(out)]) == 0
@@ -51,6 +52,7 @@ def test_two_local_workers_give_the_records_of_one(one_worker, tmp_path):
 
 
 @pytest.mark.skipif(shutil.which("dask") is None, reason="the dask command line is not installed")
+@pytest.mark.slow  # part of the must-holds; slow: `pytest -m slow`
 def test_a_scheduler_and_two_workers_on_localhost_give_the_records_of_one(one_worker, tmp_path):
     scheduler_file = tmp_path / "scheduler.json"
     processes = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", "0",

@@ -205,6 +205,7 @@ def test_a_gaussian_xi_on_a_linear_model_is_exact(slider_file, tmp_path):
     assert records[1]["predicted"]["slide_T_sd"] > 1.5 * records[0]["predicted"]["slide_T_sd"]  # ξ's spread shows
 
 
+@pytest.mark.slow  # part of the must-holds; slow: `pytest -m slow`
 def test_two_correlated_components_each_with_its_action(slider_file, tmp_path):
     """ξ = (ξ1, ξ2) Gaussian with correlation 0.8: a step on the joint at 0.1 s and a site-free
     ramp at 0.3 s, Σ a full matrix."""

@@ -16,6 +16,7 @@ COMMAND = [sys.executable, "-m", "usooc_mj.cli", "study", "wrist", "--alpha", "0
 
 
 @pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process")
+@pytest.mark.slow  # part of the must-holds; slow: `pytest -m slow`
 def test_ctrl_c_during_a_solve_exits_130_at_once_and_the_rerun_resumes(tmp_path):
     out = tmp_path / "wrist"
     command = COMMAND + ["--out", str(out)]

@@ -121,6 +121,7 @@ CHANGES = {  # one value of the example changed at a time, each defining another
 }
 
 
+@pytest.mark.slow  # part of the must-holds; slow: `pytest -m slow`
 def test_changed_values_resolve_and_an_unchanged_rerun_reuses(slider):
     out = slider.parent / "out"
     text = SLIDER_TOML.replace("alphas = [0.2, 0.5]", "alphas = [0.5]")

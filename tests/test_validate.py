@@ -65,6 +65,7 @@ def test_every_terminal_moment_of_a_linear_model_is_within_4_standard_errors(sol
     assert "largest |z| at T" in capsys.readouterr().out
 
 
+@pytest.mark.slow  # part of the must-holds; slow: `pytest -m slow`
 def test_too_much_noise_is_found(solved):
     assert main(["validate", str(solved), "--rollouts", "20000", "--noise-scale", "1.1"]) == 0
     z_sd = [entry["z_sd"] for name, entry in _terminal(solved)["terminal"].items() if name.startswith("act_")]
@@ -103,6 +104,7 @@ def test_standard_errors_of_a_known_mixture_match_repeated_experiments():
     assert np.mean(ses) == pytest.approx(np.std(sds, ddof=1), rel=0.1)
 
 
+@pytest.mark.slow  # part of the must-holds; slow: `pytest -m slow`
 def test_a_chunked_replay_pools_to_the_moments_of_its_chunks(solved):
     """12 000 trials in chunks of 5000: the pooled sample mean and covariance equal those of all
     the trials' states at T computed directly, and only the first KEEP trajectories are kept."""

@@ -139,9 +139,10 @@ class StudySpec:
                 noise_free: bool = False) -> Problem:
         """Problem 1 at the swept value α (ξ ~ Bernoulli(α), or the sd of a Gaussian ξ, or the scale of
         a discrete one), ξ acting as the file's actions,
-        J = E[(x_T − r)ᵀ Qf (x_T − r) + ∫ uᵀ R u + xᵀ Q x + yᵀ Wy y dt] with the file's diagonal
-        weights (r: the target where the file gives one, else 0), E[x_T] = target. noise_free: no
-        motor noise and x0 = m0 exactly, as the exact ensemble needs."""
+        J = E[(x_T − r)ᵀ Qf (x_T − r) + ∫ uᵀ R u + xᵀ Q x + yᵀ Wy y dt] with the file's weights (R, Q,
+        Wy diagonal; Qf the state weights plus the sites' endpoint variances; r the target where the
+        file gives one, else 0), E[x_T] = target, and the file's feedback and constraints. noise_free:
+        no motor noise and x0 = m0 exactly, as the exact ensemble needs."""
         nx = len(self.m0)
         r = np.zeros(nx)
         for i, value in self.target.items():
