@@ -12,7 +12,6 @@ from pathlib import Path
 from typing import List, Optional
 
 import mujoco
-import numpy as np
 
 from .errors import ModelError
 from .mjsystem import MjSystem
@@ -158,7 +157,9 @@ def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
             warn(f"{data.ncon} contact(s) at {where}: a contact switching on or off between finite-difference "
                  "points makes the derivatives wrong there; the engine assumes smooth, contact-free dynamics")
             break
-    colliding = int(np.sum((m.geom_contype != 0) | (m.geom_conaffinity != 0)))
-    if colliding and not (m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT):
-        report.lines.append(f"contacts: {colliding} geoms can collide (contype/conaffinity); the engine does "
-                            "not model contact: check that none touch during the movement")
+    ctype, caff, body = m.geom_contype, m.geom_conaffinity, m.geom_bodyid
+    pairs = int(sum(1 for i in range(m.ngeom) for j in range(i + 1, m.ngeom)
+                    if body[i] != body[j] and ((ctype[i] & caff[j]) or (ctype[j] & caff[i]))))
+    if pairs and not (m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT):
+        report.lines.append(f"contacts: {pairs} pairs of geoms on different bodies can collide (contype/conaffinity); "
+                            "the engine does not model contact: check that none touch during the movement")
