@@ -2,6 +2,7 @@
 
 import contextlib
 import dataclasses
+import itertools
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -121,7 +122,7 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_ite
     monitor = monitor or Monitor()
     on_values = None
     if monitor.on_iteration is not None:
-        count = iter(range(10 ** 9))
+        count = itertools.count()
         on_values = (lambda f, g: monitor.on_iteration(
             next(count), f, float(max(np.max(tr.lbg - g, initial=0.0), np.max(g - tr.ubg, initial=0.0)))))
     if monitor.log is not None and not verbose:
