@@ -60,7 +60,7 @@
     <quality shadowsize="0"/>
   </visual>
 
-  <!-- How `usooc render` films the model (keys: usooc_mj/render.py). -->
+  <!-- How `usooc render` films the model (keys: usooc_mj/render/settings.py). -->
   <custom>
     <text name="usooc_render" data="camera=side site=hand fps=60"/>
   </custom>

@@ -34,7 +34,7 @@
     <quality shadowsize="0"/>
   </visual>
 
-  <!-- How `usooc render` films the wrist (see usooc_mj/render.py): camera, traced site, frame rate, and
+  <!-- How `usooc render` films the wrist (see usooc_mj/render/settings.py): camera, traced site, frame rate, and
        a dimmer headlight so that the skin is not washed out under the table light. -->
   <custom>
     <text name="usooc_render" data="camera=top site=fingertip fps=60 headlight=0.1"/>

@@ -227,3 +227,20 @@ def test_cold_solves_hold_the_covariance_the_study_names_and_warm_ones_hold_it_d
     records = sweep.run(study, tmp_path, progress=lambda msg: None)
     assert calls == [(True, "cholesky"), (False, "direct")]
     assert all(r["converged"] for r in records) and records[0]["inputs"]["cold_covariance"] == "cholesky"
+
+
+def test_a_comment_edited_in_the_model_keeps_its_results_and_a_value_edited_solves_again(wrist_xml, tmp_path):
+    """Reuse follows the compiled model, not the file's bytes: a comment does not define a result."""
+    messages = []
+
+    def sweep_once():
+        messages.clear()
+        sweep.run(wrist.STUDY, tmp_path, alphas=[0.5], rollouts=2, nodes=10, model_path=wrist_xml,
+                  progress=messages.append)
+        return any("already done" in m for m in messages)
+
+    assert not sweep_once()
+    wrist_xml.write_text(wrist_xml.read_text().replace("<mujoco", "<!-- a note -->\n<mujoco", 1))
+    assert sweep_once()
+    wrist_xml.write_text(wrist_xml.read_text().replace('damping="0.05"', 'damping="0.06"'))
+    assert not sweep_once()

@@ -319,10 +319,14 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
         settings.backend
 
     def reusable(old):
-        """A converged record of the same inputs (max_iter aside: `max_iter` above) and fallback."""
+        """A converged record of the same inputs and fallback: max_iter aside (`max_iter` above), and
+        the model file's bytes aside, since the compiled model in the problem's and the plant's digests
+        defines the result (a comment edited in the MJCF does not void it)."""
         old_inputs = dict(old.get("inputs") or {})
         old_limit = old_inputs.pop("max_iter", None)
-        if not (old.get("converged") and old_inputs == {k: v for k, v in fingerprint.items() if k != "max_iter"}):
+        old_inputs.pop("model_sha256", None)
+        if not (old.get("converged") and old_inputs == {k: v for k, v in fingerprint.items()
+                                                        if k not in ("max_iter", "model_sha256")}):
             return False
         if old.get("fallback") is not None:  # defined by its steps, and by the limit its first solve hit
             return old.get("fallback_steps") == list(map(dict, study.fallback)) and old_limit == max_iter
