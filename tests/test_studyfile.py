@@ -201,7 +201,7 @@ def _names_in_model(path):
                                                                 if m.actuator_actnum[i] > 0]
 
 
-@pytest.mark.parametrize("name", ["wrist", "pendulum", "arm", "tendon_arm", "standing", "slider"])
+@pytest.mark.parametrize("name", sorted(p.stem for p in mjmodels.path("wrist").parent.glob("*.xml")))
 def test_check_lists_every_state_and_control_of_every_shipped_model(name, capsys):
     path = mjmodels.path(name)
     assert main(["check", str(path)]) == 0
@@ -221,6 +221,15 @@ def test_check_warns_of_the_muscle_clamp_and_a_grid_the_timestep_does_not_divide
     assert "clamps a muscle's ctrl" in text and "whole number" in text
     assert main(["check", str(mjmodels.path("tendon_arm")), "--duration", "0.5", "--nodes", "50"]) == 0
     assert "whole number" not in capsys.readouterr().out
+
+
+def test_check_warns_of_a_replay_timestep_near_the_activation_time_constants(capsys):
+    """MuJoCo's muscle activates with 0.5 τ_act = 5 ms at rest (mju_muscleDynamics): a 2 ms Euler
+    step is 0.4 of it, a 0.5 ms step 0.1."""
+    assert main(["check", str(mjmodels.path("six_muscle_arm"))]) == 0
+    assert "warning: timestep 0.002 s" in capsys.readouterr().out
+    assert main(["check", str(mjmodels.path("tendon_arm"))]) == 0
+    assert "warning: timestep" not in capsys.readouterr().out
 
 
 def test_check_exits_2_on_an_unusable_model(tmp_path, capsys):
@@ -384,3 +393,27 @@ def test_a_site_target_is_met_by_the_inverse_kinematics_of_the_joints():
     model = mj.MjModel.from_xml_path(str(mjmodels.path("tendon_arm")))
     assert np.allclose([spec.target[0], spec.target[1]], model.key("reach_end").qpos, atol=1e-7)
     assert spec.target[2] == 0.0 and spec.target[3] == 0.0
+
+
+def test_the_solvers_tausmooth_smooths_the_solvers_muscles_and_the_replay_keeps_the_model():
+    """[solver] tausmooth = 0.2 (studies/six_muscle_reach.toml): the problem's drift ȧ is MuJoCo's
+    muscle activation with dynprm (0.01, 0.04, 0.2), compared with mju_muscleDynamics (an independent
+    path); the replay's model keeps the file's tausmooth 0, whose ȧ is the switched one."""
+    spec = read(Path(__file__).parents[1] / "studies" / "six_muscle_reach.toml")
+    solver_system, replay_system = spec.problem(0.5).dynamics.system, spec.plant().system
+    n = replay_system.nu
+    x = np.concatenate([spec.m0[:4], np.full(n, 0.3)])[None]
+    u = np.full((1, n), 0.33)  # inside the blend |u − a| < 0.1, activating
+    for system, tausmooth in ((solver_system, 0.2), (replay_system, 0.0)):
+        f, _ = system.evaluate(np.zeros(1), x, u, np.zeros((1, system.nxi)))
+        expected = mujoco.mju_muscleDynamics(0.33, 0.3, np.array([0.01, 0.04, tausmooth]))
+        np.testing.assert_allclose(f[0, 4:], expected, rtol=1e-12)
+    smooth = mujoco.mju_muscleDynamics(0.33, 0.3, np.array([0.01, 0.04, 0.2]))
+    assert abs(smooth / mujoco.mju_muscleDynamics(0.33, 0.3, np.array([0.01, 0.04, 0.0])) - 1) > 0.1
+
+
+def test_tausmooth_on_a_model_without_a_switching_muscle_is_an_error(slider):
+    text = slider.read_text() + '\n[solver]\ntausmooth = 0.2\n'
+    slider.write_text(text)
+    with pytest.raises(StudyFileError, match=r"solver\.tausmooth.*no <muscle>"):
+        read(slider)

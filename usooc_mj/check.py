@@ -14,7 +14,7 @@ from typing import List, Optional
 import mujoco
 
 from .errors import ModelError
-from .mjsystem import MjSystem
+from .mjsystem import MjSystem, unsmoothed_muscles
 
 TYPICAL_INTERVAL = 0.010  # s: the collocation interval of the shipped studies (h = 10 ms)
 LENGTHRANGE_FIX = ("MuJoCo's lengthrange computation did not converge. The usual fix: give the actuator its "
@@ -126,9 +126,16 @@ def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
         warn(f"MuJoCo clamps a muscle's ctrl to [0, 1] inside its activation dynamics "
              f"({', '.join(system.control_names[i] for i in muscles)}): the replay adds control noise to the "
              "activation (G dW, Euler–Maruyama on the solver's SDE), never to the clamped ctrl")
-    fast = {}
+    switching = unsmoothed_muscles(m)
+    if switching:
+        warn(f"tausmooth 0 on {', '.join(system.control_names[i] for i in switching)}: MuJoCo switches the "
+             "activation time constant at ctrl = act, a kink in u on which Newton-type solves stall; give the "
+             "solver a smooth blend in the study file ([solver] tausmooth = 0.2: the solver's model only, the "
+             "replay keeps yours) or set tausmooth on each <muscle> (MuJoCo rejects it in <default>)")
+    fast, fastest = {}, float("inf")
     for i in range(m.nu):
         times = _activation_times(m, i)
+        fastest = min(fastest, times[0]) if times is not None else fastest
         if times is not None and times[0] < TYPICAL_INTERVAL:
             fast.setdefault(round(1e3 * times[0], 3), []).append(system.control_names[i])
     for ms, names in fast.items():
@@ -143,10 +150,11 @@ def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
     else:
         warn(f"the replay needs a grid step h = T/N that is a whole number of timesteps ({m.opt.timestep:g} s); "
              "give --duration and --nodes to check a grid")
-    if m.opt.timestep > 0.002:
+    if m.opt.timestep > 0.002 or m.opt.timestep > 1.01 * fastest / 10:  # 1 %: a step of exactly a tenth passes
         warn(f"timestep {m.opt.timestep:g} s: the Monte Carlo replay integrates at this step, while the solver's "
-             "moments are exact in time up to the grid; above ~2 ms the replay's own error can dominate the "
-             "comparison of predicted and sampled moments")
+             "moments are exact in time up to the grid; above ~2 ms, or above a tenth of the fastest activation "
+             f"time constant ({1e3 * fastest:g} ms), the replay's own error can dominate the comparison of "
+             "predicted and sampled moments (replay on a finer timestep to see: usooc validate --model)")
     data = mujoco.MjData(m)
     for key in [None, *range(m.nkey)]:
         if key is not None:

@@ -56,6 +56,13 @@ def use_threads(n: int) -> None:
     BATCH_THREADS = int(n)
 
 
+def unsmoothed_muscles(model: mujoco.MjModel) -> list:
+    """Indices of the actuators with MuJoCo's muscle activation whose tausmooth (dynprm[2]) is 0:
+    their activation time constant switches at ctrl = act."""
+    return [i for i in range(model.nu) if model.actuator_dyntype[i] == mujoco.mjtDyn.mjDYN_MUSCLE
+            and model.actuator_dynprm[i, 2] == 0]
+
+
 class MjSystem:
     """A loaded, checked MJCF model with its ξ actions and time-varying parameters.
 
@@ -64,15 +71,23 @@ class MjSystem:
     """
 
     def __init__(self, model_path, disturbances: Sequence = (), reference: Optional[AffineGainReference] = None,
-                 outputs: Sequence[SiteOutput] = ()):
+                 outputs: Sequence[SiteOutput] = (), tausmooth: Optional[float] = None):
         """disturbances: one usooc_mj.disturbances kind per component of ξ; outputs: the
-        SiteOutputs y(x, u) that costs may use (evaluated with the drift)."""
+        SiteOutputs y(x, u) that costs may use (evaluated with the drift). tausmooth: MuJoCo's
+        `tausmooth` (in ctrl units) given to every <muscle> whose own is 0, which blends its
+        activation and deactivation time constants smoothly over |u − a| < tausmooth/2 instead of
+        switching at u = a, a kink in u that Newton-type solves stall on; None: the model as written."""
         self.model_path = Path(model_path)
         if not self.model_path.is_file():
             raise ModelError(f"MJCF file not found: {self.model_path}")
         self.disturbances, self.outputs = tuple(disturbances), tuple(outputs)
         self.model = self._compile()
         m = self.model
+        if tausmooth is not None:
+            switching = unsmoothed_muscles(m)
+            if not switching:
+                raise ModelError(f"tausmooth: {self.model_path} has no <muscle> actuator whose tausmooth is 0")
+            m.actuator_dynprm[switching, 2] = tausmooth
         self._check_layout()
         self.nq, self.nv, self.na, self.nu = m.nq, m.nv, m.na, m.nu
         self.nx = m.nq + m.nv + m.na

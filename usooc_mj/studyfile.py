@@ -12,6 +12,7 @@ Problem from it on the MuJoCo backend. States are named by group: `qpos` and `qv
 
 import tomllib
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any, Dict, Mapping, Optional, Tuple
 
@@ -22,7 +23,7 @@ from . import build, profiles
 from .errors import ModelError
 from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, SiteVelocityField
 from .feedback import ChanceConstraint, Feedback, SdBound
-from .mjsystem import AffineGainReference, MjSystem, SiteOutput
+from .mjsystem import AffineGainReference, MjSystem, SiteOutput, unsmoothed_muscles
 from .noise import MotorNoise
 from .plant import MujocoPlant
 from .problem import DISTRIBUTIONS, Problem, QuadraticCost
@@ -128,12 +129,15 @@ class StudySpec:
     reference: Optional[AffineGainReference] = None
     feedback: Optional[Feedback] = None
     constraints: Tuple[Any, ...] = ()
+    tausmooth: Optional[float] = None  # [solver] tausmooth: the solver's muscles only (MjSystem)
 
-    def system(self, model_path=None) -> MjSystem:
+    def system(self, model_path=None, solver: bool = False) -> MjSystem:
         """The MJCF model (`model_path` instead of the file's, e.g. `usooc study --model`) with ξ's
-        actions, the moving rest point and the outputs of the cost, the feedback and the constraints."""
+        actions, the moving rest point and the outputs of the cost, the feedback and the constraints;
+        solver: as the solver sees it, its muscles smoothed by the file's `tausmooth` (the replay
+        keeps the model as written)."""
         return MjSystem(model_path or self.model, disturbances=self.disturbances, reference=self.reference,
-                        outputs=self.outputs)
+                        outputs=self.outputs, tausmooth=self.tausmooth if solver else None)
 
     def problem(self, alpha: float, backend: str = "mujoco", model_path=None, nodes: Optional[int] = None,
                 noise_free: bool = False) -> Problem:
@@ -147,7 +151,8 @@ class StudySpec:
         r = np.zeros(nx)
         for i, value in self.target.items():
             r[i] = value
-        dyn = build.dynamics(backend, self.noise, noise_free, system=self.system, model_path=model_path)
+        dyn = build.dynamics(backend, self.noise, noise_free, system=partial(self.system, solver=True),
+                             model_path=model_path)
         cost = QuadraticCost(R=np.diag(self.effort), Qf=self.terminal, r=r,
                              Q=np.diag(self.running) if self.running.any() else None,
                              Wy=np.diag(self.output_weights) if any(self.output_weights) else None)
@@ -669,6 +674,9 @@ def read(path) -> StudySpec:
             ("ipopt", dict, None, "")):
         if key in solver_table:
             solver[key] = solver_table.take(key, kinds, check=check, what=what)
+    tausmooth = solver_table.number("tausmooth", None, low=0.0, high=1.0, strict_low=True)
+    if tausmooth is not None and not unsmoothed_muscles(system.model):
+        raise solver_table.error("tausmooth", f"{model.name} has no <muscle> actuator whose tausmooth is 0")
     solver_table.done()
     top.done()
 
@@ -678,4 +686,4 @@ def read(path) -> StudySpec:
                      m0=m0, initial_sd=sd, target=target, effort=effort, terminal=terminal, running=running,
                      outputs=outputs, output_weights=output_weights,
                      antagonists=tuple(tuple(p) for p in pairs), outcome=outcome, solver=solver,
-                     reference=reference, feedback=feedback, constraints=tuple(constraints))
+                     reference=reference, feedback=feedback, constraints=tuple(constraints), tausmooth=tausmooth)
