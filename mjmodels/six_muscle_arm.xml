@@ -2,7 +2,7 @@
   Two-link planar arm with six <muscle> actuators, written the way MuJoCo's own gallery
   (model/tendon_arm/arm26.xml) and MyoSuite write musculoskeletal models: MuJoCo's default muscle
   (activation dynamics and force curves untouched), spatial tendons from site to site wrapping a
-  cylinder at the shoulder and a cylinder and a sphere at the elbow, sidesites for the extensors,
+  cylinder at the shoulder and a cylinder and a sphere at the elbow, with sidesites,
   a 2 ms timestep, no keyframes. It is the model of issue 13 section 4: a user's model that a study
   file alone must drive (studies/six_muscle_reach.toml). Units: SI (m, kg, s, rad, N, N·m).
 
