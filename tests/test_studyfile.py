@@ -417,3 +417,26 @@ def test_tausmooth_on_a_model_without_a_switching_muscle_is_an_error(slider):
     slider.write_text(text)
     with pytest.raises(StudyFileError, match=r"solver\.tausmooth.*no <muscle>"):
         read(slider)
+
+
+def test_sensed_sites_become_the_feedbacks_outputs(slider):
+    """[feedback] sites = [{ site = "cart", quantity = "position", axes = ["x"] }]: the model's one
+    output, the cart site's world x, which is the slide's qpos (the site sits on the cart's origin
+    axis; the joint's axis is x), and the feedback senses it as output 0. The shipped slider.xml:
+    the issue's MJCF with a site."""
+    (slider.parent / "slider.xml").write_text(mjmodels.path("slider").read_text())
+    slider.write_text(slider.read_text() + '\n[feedback]\nsites = [{ site = "cart", quantity = "position", '
+                      'axes = ["x"] }]\nnoise = 1e-6\n')
+    spec = read(slider)
+    assert spec.feedback.outputs == (0,) and spec.feedback.states == ()
+    system = spec.problem(0.2).dynamics.system
+    x = np.array([[0.03, 0.0, 0.1, 0.1]])
+    _, y = system.evaluate(np.zeros(1), x, np.zeros((1, 2)), np.zeros((1, 1)))
+    np.testing.assert_allclose(y, [[0.03]], atol=1e-12)
+
+
+def test_effort_defaults_to_one_on_every_actuator(slider):
+    """The README's [cost] row: `effort` is R's diagonal, 1 when the file leaves it out."""
+    slider.write_text(slider.read_text().replace("effort = 1.0\n", "").replace("effort = 1.0", ""))
+    assert "effort =" not in slider.read_text()
+    np.testing.assert_array_equal(read(slider).problem(0.2).cost.R, np.eye(2))

@@ -584,11 +584,12 @@ def read(path) -> StudySpec:
     outputs, output_weights = _outputs(cost_table)
     feedback_table = top.table("feedback")
     sensed = _site_signals(feedback_table, "sites")
+    n_sensed = sum(len(o.axes) for o in sensed)
     constraint_tables = [_Table(c, file, f"constraint[{n}]") for n, c in enumerate(
         top.take("constraint", list, [], lambda v: all(isinstance(c, dict) for c in v), "a list of tables"))]
     constrained = [_site_signals(c, "site", single=True) for c in constraint_tables]
     first_sensed = len(output_weights)
-    all_outputs = outputs + sum(sensed, ()) + sum(constrained, ())
+    all_outputs = outputs + sensed + sum(constrained, ())
     output_weights = output_weights + (0.0,) * (sum(len(o.axes) for o in all_outputs) - len(output_weights))
     reference = _rest_point(top.table("rest_point"), duration)
     try:
@@ -619,7 +620,7 @@ def read(path) -> StudySpec:
         effort = np.array([sub.number(n, 0.0, low=0.0) for n in system.control_names])
         sub.done()
     else:
-        effort = np.full(system.nu, cost_table.number("effort", low=0.0))
+        effort = np.full(system.nu, cost_table.number("effort", 1.0, low=0.0))  # README: R = I by default
     if not effort.any():
         raise cost_table.error("effort", "some actuator needs an effort weight > 0 (R ≠ 0)")
     terminal, running = np.zeros((system.nx, system.nx)), np.zeros(system.nx)
@@ -654,8 +655,8 @@ def read(path) -> StudySpec:
             if n not in system.control_names:
                 raise top.error("antagonists", f"the model has no actuator named {n!r}; actuators are {system.control_names}")
 
-    feedback = _feedback(feedback_table, system, first_sensed, sum(len(o.axes) for o in sum(sensed, ())))
-    constraints, next_output = [], first_sensed + sum(len(o.axes) for o in sum(sensed, ()))
+    feedback = _feedback(feedback_table, system, first_sensed, n_sensed)
+    constraints, next_output = [], first_sensed + n_sensed
     for table, site in zip(constraint_tables, constrained):
         constraints.append(_constraint(table, system, next_output if site else None, duration))
         next_output += sum(len(o.axes) for o in site)
