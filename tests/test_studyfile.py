@@ -227,7 +227,10 @@ def test_check_warns_of_a_replay_timestep_near_the_activation_time_constants(cap
     """MuJoCo's muscle activates with 0.5 τ_act = 5 ms at rest (mju_muscleDynamics): a 2 ms Euler
     step is 0.4 of it, a 0.5 ms step 0.1."""
     assert main(["check", str(mjmodels.path("six_muscle_arm"))]) == 0
-    assert "warning: timestep 0.002 s" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "warning: timestep 0.002 s" in text
+    # the floor with each arm capsule; the capsules with each other are child and parent, which MuJoCo filters
+    assert "contacts: 2 pairs" in text
     assert main(["check", str(mjmodels.path("tendon_arm"))]) == 0
     assert "warning: timestep" not in capsys.readouterr().out
 

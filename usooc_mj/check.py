@@ -135,8 +135,10 @@ def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
     fast, fastest = {}, float("inf")
     for i in range(m.nu):
         times = _activation_times(m, i)
-        fastest = min(fastest, times[0]) if times is not None else fastest
-        if times is not None and times[0] < TYPICAL_INTERVAL:
+        if times is None:
+            continue
+        fastest = min(fastest, times[0])
+        if times[0] < TYPICAL_INTERVAL:
             fast.setdefault(round(1e3 * times[0], 3), []).append(system.control_names[i])
     for ms, names in fast.items():
         warn(f"activation time constants down to {ms:g} ms ({', '.join(names)}), shorter than a typical "
@@ -165,9 +167,17 @@ def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
             warn(f"{data.ncon} contact(s) at {where}: a contact switching on or off between finite-difference "
                  "points makes the derivatives wrong there; the engine assumes smooth, contact-free dynamics")
             break
-    ctype, caff, body = m.geom_contype, m.geom_conaffinity, m.geom_bodyid
-    pairs = int(sum(1 for i in range(m.ngeom) for j in range(i + 1, m.ngeom)
-                    if body[i] != body[j] and ((ctype[i] & caff[j]) or (ctype[j] & caff[i]))))
+    ctype, caff, body, parent = m.geom_contype, m.geom_conaffinity, m.geom_bodyid, m.body_parentid
+    filter_parent = not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FILTERPARENT
+
+    def collide(i, j):
+        """MuJoCo's rule: other bodies, contype/conaffinity compatible, not a child with its parent
+        (unless the parent is the world) while the parent filter is on."""
+        a, b = body[i], body[j]
+        family = (parent[a] == b and b != 0) or (parent[b] == a and a != 0)
+        return a != b and bool((ctype[i] & caff[j]) or (ctype[j] & caff[i])) and not (filter_parent and family)
+
+    pairs = sum(collide(i, j) for i in range(m.ngeom) for j in range(i + 1, m.ngeom))
     if pairs and not (m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT):
-        report.lines.append(f"contacts: {pairs} pairs of geoms on different bodies can collide (contype/conaffinity); "
+        report.lines.append(f"contacts: {pairs} pairs of geoms can collide (contype/conaffinity, parent filter); "
                             "the engine does not model contact: check that none touch during the movement")

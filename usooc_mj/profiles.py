@@ -148,4 +148,3 @@ class MinimumJerkPath:
 
     def __call__(self, t):
         return minimum_jerk(t, self.T, self.q0, self.q1)
-
