@@ -11,7 +11,7 @@ from typing import Callable, Optional
 import casadi as ca
 import numpy as np
 
-from . import interrupt, moments
+from . import gains, interrupt, moments
 from .dynamics import check_hessian
 from .problem import Problem, StationaryProblem
 from .solution import Solution, resample
@@ -162,15 +162,27 @@ def _coarse_start(solver, problem, coarse_nodes, warm_start, guess, **options):
 
 def _open_loop_start(problem, warm_start, **options):
     """(open-loop solution or None, warm start): for a problem with feedback and no warm start, the
-    open-loop problem (no feedback, no chance constraints) solved first, and its solution (K = 0
-    there) as the start, if it converged. From the open-loop optimum the closed loop's moments and
-    the gains' gradient are those of a plan that works; from a constant-command guess they are not
-    (measured on the wrist at α = 0: 2819 iterations without convergence, against 142 from the
-    open-loop optimum). Gains held at 0 (gain_limit 0) make the problem the open-loop one: solved as such."""
+    open-loop problem (no feedback, no chance constraints) solved first and, if it converged, its
+    plan as the start. From the open-loop optimum the closed loop's moments and the gains' gradient
+    are those of a plan that works; from a constant-command guess they are not (measured on the
+    wrist at α = 0: 2819 iterations without convergence, against 142 from the open-loop optimum).
+    Gains start at K = 0 (the open loop), except for a problem with bounds on standard deviations
+    of a state or an output (`gains.bounds_spread`) and gains per node: there K = 0 breaks the bounds,
+    and the start has the gains of the least regulation along the plan that keeps them and the
+    closed-loop P, D those gains give (`gains.regulated_start`). Measured:
+    the six-muscle arm's circle reach converges from the regulator's gains (175 iterations) and did
+    not from K = 0; the wrist sensing its fingertip, without bounds, converges from K = 0 and not
+    from the regulator's gains (3000 iterations; its first step left the defects at 88).
+    Gains held at 0 (gain_limit 0) make the problem the open-loop one: solved as such."""
     if problem.feedback is None or warm_start is not None or problem.feedback.gain_limit == 0:
         return None, warm_start
     open_loop = solve(dataclasses.replace(problem, feedback=None, constraints=()), **options)
-    return open_loop, open_loop if open_loop.converged else None
+    if not open_loop.converged:
+        return open_loop, None
+    if problem.feedback.constant or not gains.bounds_spread(problem.constraints):
+        return open_loop, open_loop
+    K, P, D, _ = gains.regulated_start(problem, open_loop)
+    return open_loop, dataclasses.replace(open_loop, P=P, D=D, K=K)
 
 
 def _count_start(name, start, timing, iterations, elapsed):
