@@ -2,7 +2,8 @@
 `usooc_mj.study.register` in the module beside this file. `usooc study NAME` runs get(NAME).
 
 Not a sweep over α, so not registered: standing_balance (a stationary problem),
-`python -m usooc_mj.studies.standing_balance`.
+`python -m usooc_mj.studies.standing_balance`; reaching (paper 001's reaching tasks),
+`python -m usooc_mj.studies.reaching`.
 """
 
 import pkgutil

@@ -1,0 +1,52 @@
+"""python -m usooc_mj.studies.reaching [--task NAME ...] [--rollouts N] [--seed S] [--out FOLDER]:
+solve and replay paper 001's reaching tasks; writes FOLDER/summary.json (a record per task, with
+its inputs and versions) and FOLDER/<task>.solution.npz, and prints a table row per task."""
+
+import argparse
+import json
+from pathlib import Path
+
+import casadi
+import mujoco
+import numpy as np
+
+from usooc_mj.studies import reaching
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m usooc_mj.studies.reaching", description=__doc__)
+    parser.add_argument("--task", action="append", choices=sorted(reaching.TASKS),
+                        help=f"a task to run (repeat for several; default: {', '.join(reaching.DEFAULT_TASKS)})")
+    parser.add_argument("--rollouts", type=int, default=reaching.ROLLOUTS)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path("results/reaching"))
+    args = parser.parse_args(argv)
+    if args.rollouts < 0 or args.seed < 0:
+        parser.error("--rollouts and --seed must be ≥ 0")
+    args.out.mkdir(parents=True, exist_ok=True)
+    summary = args.out / "summary.json"
+    records = json.loads(summary.read_text()) if summary.is_file() else {}
+    for task in args.task or reaching.DEFAULT_TASKS:
+        record, solution = reaching.run(task, args.rollouts, args.seed)
+        record["versions"] = {"mujoco": mujoco.__version__, "casadi": casadi.__version__, "numpy": np.__version__}
+        solution.save(args.out / f"{task}.solution.npz")
+        records[task] = record
+        summary.write_text(json.dumps(records, indent=2))
+        print(row(record), flush=True)
+
+
+def row(r):
+    """One Markdown row of the README's table."""
+    done = "✓" if r["converged"] else f"✗ {r['status']}"
+    mc = r.get("montecarlo")
+    sd = lambda v: f"{v[0]:.2f}, {v[1]:.2f}"  # noqa: E731
+    cc = r["mean_cocontraction"]
+    return (f"| {r['task']} | {done} {r['iterations']} | {r['solve_time_s']:.0f} | {r['J_ff']:.5f} | {r['J_fb']:.5f} | "
+            f"{sd(r['predicted']['hand_T_sd_mm'])} | {sd(mc['hand_T_sd_mm']) if mc else '—'} | "
+            f"{r['predicted']['hand_x_sd_after_obstacle_mm']:.2f} / "
+            f"{mc['hand_x_sd_after_obstacle_mm'] if mc else float('nan'):.2f} | "
+            f"{cc['shoulder']:.4f}, {cc['elbow']:.4f}, {cc['biarticular']:.4f} | {max(r['gain_norm']):.1f} |")
+
+
+if __name__ == "__main__":
+    main()
