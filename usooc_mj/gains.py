@@ -60,7 +60,7 @@ def _row(bound, lin, k):
     return None
 
 
-def _allowed_sd(bound, lin, m, u, k):
+def _allowed_sd(bound, lin, m, k):
     """The sd a bound allows its quantity at node k: sd_max for an SdBound; for a ChanceConstraint
     the distance of the plan's mean to the nearer bound over γ (None where γ = 0, the mean is outside,
     or the quantity is a control)."""
@@ -75,7 +75,7 @@ def _allowed_sd(bound, lin, m, u, k):
     return gap / bound.gamma if gap > 0 else None
 
 
-def _weights(problem, lin, m, u, weight):
+def _weights(problem, lin, m, weight):
     """(Q (K, nx, nx), Qf (nx, nx)): the state weights of the regulator at each node (per second)
     and at T (module docstring), the bounds' multiplied by `weight`."""
     nx, t = problem.dynamics.nx, problem.t
@@ -90,9 +90,11 @@ def _weights(problem, lin, m, u, weight):
         if not isinstance(bound, BOUNDS):
             continue
         nodes = np.flatnonzero(window_mask(t, bound.t_from, bound.t_to))
+        if nodes.size == 0:
+            continue
         duration = t[nodes[-1]] - t[nodes[0]]
         for k in nodes:
-            row, sd = _row(bound, lin, k), _allowed_sd(bound, lin, m, u, k)
+            row, sd = _row(bound, lin, k), _allowed_sd(bound, lin, m, k)
             if row is None or sd is None:
                 continue
             if duration == 0:  # a bound at one instant (T, for the reaching tasks' end point)
@@ -115,7 +117,7 @@ def regulator_gains(problem, plan, weight: float = 1.0, lin=None) -> np.ndarray:
     clipped to the feedback's gain_limit. lin: the `linearisation` along the plan, if at hand."""
     dyn, fb, t = problem.dynamics, problem.feedback, problem.t
     lin = linearisation(problem, plan) if lin is None else lin
-    Q, S_T = _weights(problem, lin, plan.m, plan.u, weight)
+    Q, S_T = _weights(problem, lin, plan.m, weight)
     R = np.asarray(problem.cost.R, float)
     nx, nu = dyn.nx, dyn.nu
     Kx = np.zeros((len(t), nu, nx))
@@ -181,7 +183,7 @@ def bounds_hold(problem, plan, P, D, lin) -> bool:
         if not isinstance(bound, BOUNDS) or bound.quantity == "control":
             continue
         for k in np.flatnonzero(window_mask(problem.t, bound.t_from, bound.t_to)):
-            sd = _allowed_sd(bound, lin, plan.m, plan.u, k)
+            sd = _allowed_sd(bound, lin, plan.m, k)
             if sd is None:
                 continue
             if bound.quantity == "state":
@@ -201,8 +203,9 @@ def regulated_start(problem, plan, weights=2.0 ** -np.arange(12)):
     (`closed_loop_moments`); the largest weight's where none does. Bryson's rule weighs each bound
     as if the whole spread were to be removed; the task only asks that it stay inside, and a start
     that regulates more than that begins at a higher effort, far from the optimum (measured on the
-    arm's circle reach: from Bryson's weights, no convergence in 170 iterations; README of
-    studies/reaching)."""
+    arm's circle reach, with each interval's gain on the node that starts it: from Bryson's weights
+    the start's effort was 1.34 against the optimum's 0.0012, and no convergence in 170 iterations;
+    studies/reaching/README.md)."""
     lin = linearisation(problem, plan)
     found = None
     for weight in weights:

@@ -169,10 +169,10 @@ def _open_loop_start(problem, warm_start, **options):
     Gains start at K = 0 (the open loop), except for a problem with bounds on standard deviations
     of a state or an output (`gains.bounds_spread`) and gains per node: there K = 0 breaks the bounds,
     and the start has the gains of the least regulation along the plan that keeps them and the
-    closed-loop P, D those gains give (`gains.regulated_start`). Measured:
-    the six-muscle arm's circle reach converges from the regulator's gains (175 iterations) and did
-    not from K = 0; the wrist sensing its fingertip, without bounds, converges from K = 0 and not
-    from the regulator's gains (3000 iterations; its first step left the defects at 88).
+    closed-loop P, D those gains give (`gains.regulated_start`). Measured (benchmarks/bench_reaching.py):
+    the six-muscle arm's circle reach converges from that start in 51 iterations and not from K = 0
+    (300); the wrist sensing its fingertip, without bounds, converges from K = 0 and not from
+    regulator gains (3000 iterations; its first step left the defects at 88).
     Gains held at 0 (gain_limit 0) make the problem the open-loop one: solved as such."""
     if problem.feedback is None or warm_start is not None or problem.feedback.gain_limit == 0:
         return None, warm_start
