@@ -172,7 +172,8 @@ def _open_loop_start(problem, warm_start, **options):
     closed-loop P, D those gains give (`gains.regulated_start`). Measured (benchmarks/bench_reaching.py):
     the six-muscle arm's circle reach converges from that start in 51 iterations and not from K = 0
     (300); the wrist sensing its fingertip, without bounds, converges from K = 0 and not from
-    regulator gains (3000 iterations; its first step left the defects at 88).
+    regulator gains (3000 iterations, its first step leaving the defects at 88; measured with the
+    cost's own weights and each interval's gain on the node that starts it, `gains`, "Which node").
     Gains held at 0 (gain_limit 0) make the problem the open-loop one: solved as such."""
     if problem.feedback is None or warm_start is not None or problem.feedback.gain_limit == 0:
         return None, warm_start
