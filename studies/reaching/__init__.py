@@ -23,7 +23,7 @@ from typing import Dict, Tuple
 
 import numpy as np
 
-from usooc_mj import metrics, mjmodels
+from usooc_mj import gains, metrics, mjmodels
 from usooc_mj.disturbances import SiteVelocityField
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.feedback import Feedback, SdBound
@@ -102,8 +102,7 @@ def measures(sys_: MjSystem, prob: Problem, solution) -> Dict:
     OBSTACLE_FROM; J_ff and J_fb (`metrics.feedback_efforts`); the time mean of the co-contraction
     min(a_f, a_e) per joint pair; the gains' Frobenius norm at each node."""
     t = solution.t
-    lin = prob.dynamics.derivatives(t, solution.m, solution.u, np.zeros((len(t), 1)))
-    S = lin.Cy[:, :4]
+    S, _ = gains.sensed_jacobians(gains.linearisation(prob, solution), prob.feedback)
     J_ff, J_fb = metrics.feedback_efforts(solution, prob.feedback, S, np.eye(sys_.nu))
     late = np.flatnonzero(t >= OBSTACLE_FROM - 1e-9)
     names = ("shoulder", "elbow", "biarticular")
