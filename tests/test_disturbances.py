@@ -237,6 +237,21 @@ def test_a_discrete_xi_is_solved_exactly_by_the_ensemble(slider_file):
     assert np.allclose(ensemble.P[-1], moments.P[-1], atol=1e-8)
 
 
+def test_a_restoring_position_field_is_a_stiffer_joint(slider_file):
+    """A study file's position_field F_x = −20·ξ·x at the cart's site (on the slide's axis, x = q)
+    is the slide joint's stiffness raised by 20 N/m at ξ = 1 (ModelParameter, a second way to the
+    same dynamics); a divergent one (+20) lowers it."""
+    for stiffness in (-20.0, 20.0):
+        path = slider_file("alphas = [1.0]", f'position_field = {{ site = "cart", stiffness = {stiffness}, '
+                                             'force = "x", position = "x" }')
+        system = read(path).problem(1.0).dynamics.system
+        stiffer = MjSystem(mjmodels.path("slider"), [ModelParameter("slide", "stiffness", -stiffness)])
+        t, x, u = _points(system)
+        xi = np.ones((len(t), 1))
+        assert np.allclose(system.drift(t, x, u, xi), stiffer.drift(t, x, u, xi), atol=1e-10)
+        assert not np.allclose(system.drift(t, x, u, xi), system.drift(t, x, u, 0 * xi))
+
+
 @pytest.mark.parametrize("sweep, disturbance, word", [
     ("alphas = [0.5]", 'distribution = "gaussian"\njoint_force = { joint = "slide", amplitude = 1.0 }', "sds"),
     ("sds = [-1.0]", 'distribution = "gaussian"\njoint_force = { joint = "slide", amplitude = 1.0 }', "sds"),
@@ -250,6 +265,8 @@ def test_a_discrete_xi_is_solved_exactly_by_the_ensemble(slider_file):
      "disturbance.site_force.direction"),
     ("alphas = [0.5]", 'joint_force = { joint = "slide", amplitude = 1.0 }\n'
                        'velocity_field = { site = "s", gain = 1.0, force = "x", velocity = "y" }', "disturbance"),
+    ("alphas = [0.5]", 'position_field = { site = "cart", stiffness = 1.0, force = "x", position = "w" }',
+     "disturbance.position_field.position"),
 ])
 def test_bad_disturbances_are_refused_naming_the_key(slider_file, sweep, disturbance, word):
     with pytest.raises(StudyFileError, match=word):

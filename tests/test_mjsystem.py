@@ -8,7 +8,7 @@ import pytest
 from usooc_mj import mjmodels
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.errors import ModelError
-from usooc_mj.disturbances import SiteVelocityField
+from usooc_mj.disturbances import SitePositionField, SiteVelocityField
 from usooc_mj.mjsystem import MjSystem, SiteOutput
 
 GAIN = 1.5  # N·s/m, the field F_x = 1.5·ξ·ẏ of Fig 3A
@@ -71,6 +71,50 @@ def test_site_outputs_are_position_and_acceleration(arm, rng):
         mujoco.mj_jacSite(m, d2, jac2, None, m.site("hand").id)
         acc = (jac2 @ d2.qvel - jac @ x[k, m.nq:m.nq + m.nv]) / dt
         np.testing.assert_allclose(y[k, :2], acc[:2], rtol=1e-4, atol=1e-4)
+
+
+STIFFNESS = 200.0  # N/m, paper 001's divergent field (Methods, "Goal-directed reaching", task 4)
+
+
+def divergent_reference(m, x, u, xi):
+    """qacc by plain mj_forward with F_x = 200·ξ·p_x at the hand written through mj_jacSite by hand."""
+    d = mujoco.MjData(m)
+    site = m.site("hand").id
+    d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = x[:m.nq], x[m.nq:m.nq + m.nv], x[m.nq + m.nv:], u
+    mujoco.mj_forward(m, d)
+    jac = np.zeros((3, m.nv))
+    mujoco.mj_jacSite(m, d, jac, None, site)
+    d.qfrc_applied[:] = jac.T @ np.array([STIFFNESS * xi * d.site_xpos[site][0], 0, 0])
+    mujoco.mj_forward(m, d)
+    return d.qacc.copy()
+
+
+def test_position_field_force_and_its_derivatives(rng):
+    """The divergent field's qacc against Jᵀ F written by hand, and its A and C against central
+    differences of that hand-written reference (a second implementation of the same dynamics)."""
+    arm = MjSystem(mjmodels.path("arm"), [SitePositionField("hand", STIFFNESS, force_axis=0, position_axis=0)])
+    m = arm.model
+    x = random_states(rng, m, 6)
+    u = rng.uniform(0, 1, (6, m.nu))
+    xi = np.ones((6, 1))
+    f, _ = arm.evaluate(np.zeros(6), x, u, xi)
+    lin = FiniteDifferenceDynamics(arm).derivatives(np.zeros(6), x, u, xi)
+    h = 1e-6
+    for k in range(6):
+        np.testing.assert_allclose(f[k, m.nq:m.nq + m.nv], divergent_reference(m, x[k], u[k], 1.0), rtol=1e-9, atol=1e-9)
+        dq = np.column_stack([(divergent_reference(m, x[k] + h * e, u[k], 1.0)
+                               - divergent_reference(m, x[k] - h * e, u[k], 1.0)) / (2 * h)
+                              for e in np.eye(m.nq + m.nv + m.na)[:m.nq]])
+        np.testing.assert_allclose(lin.A[k, m.nq:m.nq + m.nv, :m.nq], dq, rtol=1e-4, atol=1e-4)
+        C = (divergent_reference(m, x[k], u[k], 1.0) - divergent_reference(m, x[k], u[k], 0.0))
+        np.testing.assert_allclose(lin.C[k, m.nq:m.nq + m.nv, 0], C, rtol=1e-6, atol=1e-8)
+    # the field is felt: at these states it moves qacc by rad/s² per unit ξ
+    assert np.abs(lin.C[:, m.nq:m.nq + m.nv, 0]).max() > 1.0
+
+
+def test_position_field_axis_is_checked():
+    with pytest.raises(ValueError, match="position_axis must be 0, 1 or 2"):
+        MjSystem(mjmodels.path("arm"), [SitePositionField("hand", STIFFNESS, force_axis=0, position_axis=3)])
 
 
 def test_unknown_site_is_named(rng):

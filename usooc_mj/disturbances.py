@@ -4,6 +4,8 @@ owning its hooks, referred to by MJCF name.
 - `JointTorque`: a torque (N·m; N on a slide) profile(t)·ξ_i on one joint's dof;
 - `SiteForce`: a force profile(t)·ξ_i (N) along a world direction at a site;
 - `SiteVelocityField`: a force gain·ξ_i·v_b along world axis a at a site (a velocity field);
+- `SitePositionField`: a force stiffness·ξ_i·(p_b − origin) along world axis a at a site (a
+  position field: divergent for stiffness > 0, as paper 001's Fig 3, restoring for < 0);
 - `ModelParameter`: a model field changed by ξ_i·delta (a body's mass, a joint's stiffness or
   damping, an actuator's gain), so that ξ is an uncertain parameter of the model itself.
 
@@ -143,6 +145,41 @@ class SiteVelocityField:
         def apply(b, rows, t, xi, kinematics):
             force = np.zeros((rows, 3))
             force[:, self.force_axis] = self.gain * xi * kinematics[0][:, adr + self.velocity_axis]
+            _site_force(b, rows, kinematics, body, site, force)
+
+        return Action(apply, needs_kinematics=True, xfrc=True)
+
+
+@dataclass(frozen=True)
+class SitePositionField:
+    """ξ_i acts as the force F = stiffness·ξ_i·(p_b − origin) along world axis a at a site, p_b the
+    site's world position along axis b (axes 0, 1, 2 = x, y, z; stiffness in N/m, origin in m). A
+    state-dependent disturbance like `SiteVelocityField`: ∂f/∂ξ and ∂f/∂x are taken through it.
+    Example: paper 001's divergent field of 200 N/m across a forward reach along x = 0 (Methods,
+    "Goal-directed reaching", task 4) is SitePositionField("hand", 200, force_axis=0,
+    position_axis=0) with ξ = 1."""
+
+    site: str
+    stiffness: float
+    force_axis: int
+    position_axis: int
+    origin: float = 0.0
+
+    def sensors(self, i: int) -> Sequence:
+        return ()
+
+    def bind(self, model: mujoco.MjModel, i: int) -> Action:
+        """The force is taken at the sims' current qpos, from the velocity-stage pass that precedes
+        the forward pass (see `SiteVelocityField.bind`)."""
+        site = element_id(model, mujoco.mjtObj.mjOBJ_SITE, "site", self.site)
+        for name in ("force_axis", "position_axis"):
+            if getattr(self, name) not in (0, 1, 2):
+                raise ValueError(f"SitePositionField.{name} must be 0, 1 or 2 (x, y, z), got {getattr(self, name)!r}")
+        body = model.site_bodyid[site]
+
+        def apply(b, rows, t, xi, kinematics):
+            force = np.zeros((rows, 3))
+            force[:, self.force_axis] = self.stiffness * xi * (kinematics[1][:, site, self.position_axis] - self.origin)
             _site_force(b, rows, kinematics, body, site, force)
 
         return Action(apply, needs_kinematics=True, xfrc=True)

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import build, profiles
 from .errors import ModelError
-from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, SiteVelocityField
+from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, SitePositionField, SiteVelocityField
 from .feedback import ChanceConstraint, Feedback, SdBound
 from .mjsystem import AffineGainReference, MjSystem, SiteOutput, unsmoothed_muscles
 from .noise import MotorNoise
@@ -32,7 +32,7 @@ from .study import IMPEDANCE_PANELS, Outcome, Panel, Study, check_values
 GROUPS = ("qpos", "qvel", "act")  # how a study file names the parts of x = (qpos, qvel, act)
 AXES = {"x": 0, "y": 1, "z": 2}
 PROFILES = ("step", "ramp", "sigmoid", "minimum_jerk", "samples")
-ACTIONS = ("joint_force", "site_force", "velocity_field", "parameter")
+ACTIONS = ("joint_force", "site_force", "velocity_field", "position_field", "parameter")
 # the key of the swept values for each distribution of ξ, and the Study.variable it is
 SWEEPS = {"bernoulli": ("alphas", "alpha"), "gaussian": ("sds", "sd"), "discrete": ("scales", "scale")}
 COVARIANCES = ("direct", "cholesky")
@@ -364,6 +364,9 @@ def _one_action(table: _Table, duration: float):
         action = SiteForce(site, tuple(float(c) for c in direction), profile)
     elif kinds[0] == "velocity_field":
         action = SiteVelocityField(sub.take("site", str), sub.number("gain"), _axis(sub, "force"), _axis(sub, "velocity"))
+    elif kinds[0] == "position_field":
+        action = SitePositionField(sub.take("site", str), sub.number("stiffness"), _axis(sub, "force"),
+                                   _axis(sub, "position"), sub.number("origin", 0.0))
     else:
         attribute = sub.take("attribute", str, check=lambda v: v in PARAMETERS, what=f"one of {list(PARAMETERS)}")
         kind = PARAMETERS[attribute][0]
