@@ -124,3 +124,21 @@ def test_the_start_regulates_least_among_the_weights_that_keep_the_bound():
     assert np.sqrt(P_half[-1, 0, 0]) > 0.05
     P_bryson, _ = gains.closed_loop_moments(p, x, gains.regulator_gains(p, x, 1.0))
     assert weight < 1 and np.sqrt(P_bryson[-1, 0, 0]) < np.sqrt(P[-1, 0, 0])
+
+
+def test_without_bounds_the_start_is_the_regulator_of_the_cost():
+    """A problem that bounds no spread starts (gain_start="regulated") from the regulator of its
+    cost's own weights: a terminal weight on the position gives gains, none gives K = 0. Bad
+    gain_start values are refused before anything is solved."""
+    from usooc_mj.solver import solve
+
+    weighted = dataclasses.replace(problem(), cost=QuadraticCost(R=[[1.0]], Qf=np.diag([1e3, 0.0]), r=np.zeros(2)))
+    K, _, _, weight = gains.regulated_start(weighted, plan(weighted))
+    assert weight == 1.0 and np.all(K[:, 0, 0] < 0)  # pushes the position back
+    K0, _, _, _ = gains.regulated_start(problem(), plan(problem()))
+    np.testing.assert_allclose(K0, 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="gain_start must be one of"):
+        solve(weighted, gain_start="lqr")
+    constant = dataclasses.replace(weighted, feedback=Feedback(states=(0, 1), noise=SENSORY, constant=True))
+    with pytest.raises(ValueError, match="needs gains per node"):
+        solve(constant, gain_start="regulated")

@@ -205,8 +205,11 @@ def regulated_start(problem, plan, weights=2.0 ** -np.arange(12)):
     that regulates more than that begins at a higher effort, far from the optimum (measured on the
     arm's circle reach, with each interval's gain on the node that starts it: from Bryson's weights
     the start's effort was 1.34 against the optimum's 0.0012, and no convergence in 170 iterations;
-    studies/reaching/README.md)."""
+    studies/reaching/README.md). A problem without such bounds gets the regulator of its cost's
+    own weights (weight 1: the weight scales the bounds only)."""
     lin = linearisation(problem, plan)
+    if not bounds_spread(problem.constraints):
+        weights = (1.0,)
     found = None
     for weight in weights:
         K = regulator_gains(problem, plan, weight, lin)

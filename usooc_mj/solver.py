@@ -160,7 +160,10 @@ def _coarse_start(solver, problem, coarse_nodes, warm_start, guess, **options):
     return coarse, coarse.resampled(problem.t) if coarse.converged else None
 
 
-def _open_loop_start(problem, warm_start, **options):
+GAIN_STARTS = ("regulated", "zero")  # solve's gain_start: where a feedback problem's gains start
+
+
+def _open_loop_start(problem, warm_start, gain_start=None, **options):
     """(open-loop solution or None, warm start): for a problem with feedback and no warm start, the
     open-loop problem (no feedback, no chance constraints) solved first and, if it converged, its
     plan as the start. From the open-loop optimum the closed loop's moments and the gains' gradient
@@ -174,13 +177,21 @@ def _open_loop_start(problem, warm_start, **options):
     (300); the wrist sensing its fingertip, without bounds, converges from K = 0 and not from
     regulator gains (3000 iterations, its first step leaving the defects at 88; measured with the
     cost's own weights and each interval's gain on the node that starts it, `gains`, "Which node").
-    Gains held at 0 (gain_limit 0) make the problem the open-loop one: solved as such."""
+    Gains held at 0 (gain_limit 0) make the problem the open-loop one: solved as such. gain_start
+    "regulated" or "zero" overrides the rule (the six-muscle arm's study with feedback, which bounds
+    no spread, converges from the regulator of its own cost's weights: studies/arm_feedback)."""
+    if gain_start not in (None, *GAIN_STARTS):
+        raise ValueError(f"gain_start must be one of {list(GAIN_STARTS)} or None, got {gain_start!r}")
     if problem.feedback is None or warm_start is not None or problem.feedback.gain_limit == 0:
         return None, warm_start
+    if gain_start == "regulated" and problem.feedback.constant:
+        raise ValueError("gain_start='regulated' needs gains per node; this problem's gains are constant")
     open_loop = solve(dataclasses.replace(problem, feedback=None, constraints=()), **options)
     if not open_loop.converged:
         return open_loop, None
-    if problem.feedback.constant or not gains.bounds_spread(problem.constraints):
+    regulate = (gain_start == "regulated" if gain_start is not None
+                else not problem.feedback.constant and gains.bounds_spread(problem.constraints))
+    if not regulate:
         return open_loop, open_loop
     K, P, D, _ = gains.regulated_start(problem, open_loop)
     return open_loop, dataclasses.replace(open_loop, P=P, D=D, K=K)
@@ -199,7 +210,7 @@ def _count_start(name, start, timing, iterations, elapsed):
 def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
           tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False, info=None,
           ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None, covariance: str = "direct",
-          on_iterate=None, monitor: Optional[Monitor] = None) -> Solution:
+          on_iterate=None, monitor: Optional[Monitor] = None, gain_start: Optional[str] = None) -> Solution:
     """Transcribe Problem 1 (USOOC moments) and solve it.
 
     The start is `warm_start` (a Solution of the same grid) if given, else `initial_guess` along
@@ -215,16 +226,18 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     resampled onto it) and start from that solution resampled onto the problem's grid; if the
     coarse solve fails, the problem is solved from `guess` as without it. With feedback and without
     a warm start, the open-loop problem is solved first (`_open_loop_start`) and the feedback
-    problem from its optimum. The returned iterations and solve time include those of these
-    starting solves, and stats["coarse"], stats["open_loop"] describe them. covariance: the
-    variable that holds P, "direct" (vech P; a covariance wherever the defects hold) or "cholesky"
-    (its lower-triangular factor; a covariance at every iterate), `transcription.Transcription`.
+    problem from its optimum, its gains from zero or from a regulator (gain_start "regulated" or
+    "zero" chooses; None leaves it to the problem's bounds). The returned iterations and solve time
+    include those of these starting solves, and stats["coarse"], stats["open_loop"] describe them.
+    covariance: the variable that holds P, "direct" (vech P; a covariance wherever the defects
+    hold) or "cholesky" (its lower-triangular factor; a covariance at every iterate),
+    `transcription.Transcription`.
     on_iterate(m, P, D, u): called with every iterate Ipopt accepts on the problem's grid. monitor:
     where the Ipopt log goes and who hears of each iteration (`Monitor`; the starting solves too).
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
-    open_loop, warm_start = _open_loop_start(problem, warm_start, guess=guess, max_iter=max_iter, tol=tol,
+    open_loop, warm_start = _open_loop_start(problem, warm_start, gain_start, guess=guess, max_iter=max_iter, tol=tol,
                                              hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
                                              coarse_nodes=coarse_nodes, covariance=covariance, monitor=monitor)
     coarse, warm_start = _coarse_start(solve, problem, coarse_nodes, warm_start, guess, max_iter=max_iter, tol=tol,

@@ -116,6 +116,9 @@ class Study:
     # a solve that is not warm-started first solves on this many intervals and starts from that
     # (solver.solve's `coarse_nodes`); None: straight from `guess`
     coarse_nodes: Optional[int] = None
+    # where a feedback problem's gains start (solver.solve's `gain_start`): "regulated", "zero", or
+    # None, the solver's rule (regulated where the problem bounds a spread)
+    gain_start: Optional[str] = None
     # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
     # "direct" or "cholesky"; a warm-started solve always holds P directly
     cold_covariance: str = "direct"
@@ -138,6 +141,10 @@ class Study:
     def __post_init__(self):
         if self.variable not in VARIABLES:
             raise ValueError(f"Study.variable must be one of {list(VARIABLES)}, got {self.variable!r}")
+        from .solver import GAIN_STARTS
+
+        if self.gain_start not in (None, *GAIN_STARTS):
+            raise ValueError(f"Study.gain_start must be one of {list(GAIN_STARTS)} or None, got {self.gain_start!r}")
 
 
 _REGISTRY: Dict[str, Study] = {}

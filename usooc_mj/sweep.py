@@ -161,7 +161,8 @@ def solve_alpha(study: Study, alpha: float, settings: Settings, seed: int, warm:
             guess=study.guess(problem) if study.guess and warm is None else None,
             info={"study": study.name, "alpha": alpha}, hessian=settings.hessian, ipopt=dict(study.solver_options),
             coarse_nodes=study.coarse_nodes, monitor=Monitor(log=Path(log_path), on_iteration=reporter.iteration),
-            **({"covariance": study.cold_covariance} if usooc and warm is None else {}))
+            **({"covariance": study.cold_covariance} if usooc and warm is None else {}),
+            **({"gain_start": study.gain_start} if usooc and study.gain_start is not None else {}))
         text = None if log is not None else Path(log_path).read_text()
     if fallback is not None:
         reporter.message(f"    the solve failed ({fallback[0]['status']}); fallback: "
@@ -273,6 +274,7 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
               "outcome": vars(study.outcome), "noise": described_fields(noise), "disturbance_onset_s": study.disturbance_onset,
               "solver_options": dict(study.solver_options), "hessian": hessian, "coarse_nodes": study.coarse_nodes,
               "cold_covariance": study.cold_covariance,
+              **({"gain_start": study.gain_start} if study.gain_start is not None else {}),
               "problem_sha256": problem_fingerprint(first), "plant_sha256": plant_fingerprint(plant, first.t)}
     settings = Settings(backend=backend, transcription=transcription, noise_free=noise_free, nodes=nodes,
                         rollouts=rollouts, max_iter=max_iter, hessian=hessian, model_path=model_path,
