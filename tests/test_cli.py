@@ -208,3 +208,20 @@ def test_compare_names_the_measures_a_sweep_records(tmp_path, capsys):
 def test_compare_needs_two_names(tmp_path, capsys):
     code = main(["compare", str(tmp_path), str(tmp_path), "--names", "only"])
     assert code == 2 and "two comma-separated names" in capsys.readouterr().err
+
+
+def test_compare_takes_the_alphas_both_sweeps_solved(tmp_path, capsys):
+    """A sweep over a subset of the other's α (arm_feedback's against the arm's) compares on those;
+    sweeps with no α in common are refused with both lists named."""
+    one, two = tmp_path / "one", tmp_path / "two"
+    assert run(capsys, "--alpha", "0,0.5", "--out", str(one), *FAST)[0] == 0
+    assert run(capsys, "--alpha", "0.5", "--out", str(two), *FAST)[0] == 0
+    capsys.readouterr()
+    assert main(["compare", str(one), str(two)]) == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| 0.")]
+    assert len(rows) == 1 and rows[0].startswith("| 0.5000 ")
+    three = tmp_path / "three"
+    assert run(capsys, "--alpha", "1", "--out", str(three), *FAST)[0] == 0
+    capsys.readouterr()
+    assert main(["compare", str(one), str(three)]) == 2
+    assert "share no α" in capsys.readouterr().err

@@ -146,7 +146,7 @@ def cmd_check(args):
 
 
 def cmd_compare(args):
-    """Print, as a Markdown table, sweep A against sweep B per α of A (results.compare_sweeps)."""
+    """Print, as a Markdown table, sweep A against sweep B per α that both solved (results.compare_sweeps)."""
     from .results import compare_sweeps
 
     names = tuple(n.strip() for n in args.names.split(","))

@@ -56,7 +56,8 @@ class StudyResults:
 
 
 def compare_sweeps(folder_a, folder_b, names=("a", "b"), measures=("mean_stiffness", "mean_cocontraction")):
-    """Rows per α of sweep a (its α) against sweep b, read from their output folders: for each
+    """Rows per α that both sweeps solved (a's order; ValueError when they share none), sweep a
+    against sweep b, read from their output folders: for each
     name, `<name>_converged`, `<name>_status`, `<name>_cost` and `<name>_<measure>` for each of
     `measures` (record keys, e.g. mean stiffness in N·m/rad; None where not converged), and
     relative_cost_difference = (J_a − J_b)/J_b and `<measure>_difference` = a − b (None unless both
@@ -73,8 +74,11 @@ def compare_sweeps(folder_a, folder_b, names=("a", "b"), measures=("mean_stiffne
         missing = [key for key in measures if done and key not in known]
         if missing:
             raise ValueError(f"{results.folder} records no measure {missing}; its measures are {sorted(known)}")
+    common = [alpha for alpha in a.alphas if any(abs(alpha - other) <= 5e-5 for other in b.alphas)]
+    if not common:
+        raise ValueError(f"{a.folder} and {b.folder} share no α: they have {a.alphas} and {b.alphas}")
     rows = []
-    for alpha in a.alphas:
+    for alpha in common:
         ra, rb = a.record(alpha), b.record(alpha)
         row = {"alpha": alpha}
         for name, r in zip(names, (ra, rb)):
