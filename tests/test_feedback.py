@@ -187,6 +187,21 @@ def test_zero_gains_reproduce_the_wrist_study(backend):
     assert held.cost == pytest.approx(open_loop.cost, rel=1e-8)
 
 
+@pytest.mark.slow
+def test_zero_gains_reproduce_the_arm_study():
+    """The six-muscle arm at α = 0.2061 (the arm benchmark's α) on its coarse grid (N = 25) with
+    feedback of its joint angles and velocities held at K ≡ 0 is today's USOOC arm: the same cost to
+    1e-8."""
+    from usooc_mj.studies import arm
+
+    problem = arm.problem(0.2061, nodes=arm.COARSE_N)
+    start = arm.guess(problem)
+    held = solve(dataclasses.replace(problem, feedback=Feedback(states=(0, 1, 2, 3), gain_limit=0.0)), guess=start)
+    open_loop = solve(problem, guess=start)
+    assert held.converged and open_loop.converged
+    assert held.cost == pytest.approx(open_loop.cost, rel=1e-8)
+
+
 def test_wrist_feedback_in_mujoco_matches_its_prediction():
     """The MuJoCo wrist at α = 0.5 with feedback of θ, θ' (sensory noise 1e-5 rad²·s, 1e-3 (rad/s)²·s):
     the gains halve the sd at T, and 2000 replayed trials under the control law (MuJoCo steps of

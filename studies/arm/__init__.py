@@ -45,11 +45,14 @@ W_ENDPOINT = 5.6
 ALPHAS = chebyshev_extrema(30)
 
 
-def system(model_path: Optional[Path] = None) -> MjSystem:
-    """The MJCF arm with ξ as the lateral field at the hand and the hand's (x, y) acceleration as output."""
+def system(model_path: Optional[Path] = None, sensed: bool = False) -> MjSystem:
+    """The MJCF arm with ξ as the lateral field at the hand and the hand's (x, y) acceleration as
+    outputs 0-1; sensed: also the hand's (x, y) position and velocity as outputs 2-5 (for feedback,
+    studies/arm_feedback)."""
+    sensed_outputs = [SiteOutput(HAND, "position", axes=(0, 1)), SiteOutput(HAND, "velocity", axes=(0, 1))]
     return MjSystem(model_path or mjmodels.path("arm"),
                     disturbances=[SiteVelocityField(HAND, FIELD_GAIN, force_axis=0, velocity_axis=1)],
-                    outputs=[SiteOutput(HAND, "acceleration", axes=(0, 1))])
+                    outputs=[SiteOutput(HAND, "acceleration", axes=(0, 1)), *(sensed_outputs if sensed else [])])
 
 
 def keyframe(system: MjSystem, name: str) -> np.ndarray:
@@ -86,7 +89,7 @@ def reach_problem(sys_: MjSystem, alpha: float, T: float, nodes: int, noise: Mot
     J = E[w_e ‖J_h (q(T) − q_T)‖² + ∫ uᵀu + w_a ‖p̈_hand‖² dt] with E[q(T)] = q_T, E[q̇(T)] = 0:
     with the mean pinned to the target, the terminal term is the endpoint variance tr(J_h P_qq J_hᵀ)
     of the hand (m²) to first order, J_h the hand Jacobian at the target; w_a weighs ∫‖p̈‖² dt
-    ((m/s²)²·s), the outputs of `sys_`. noise_free: x0 = m0 exactly (P0 = 0) and `noise` should
+    ((m/s²)²·s), outputs 0-1 of `sys_` (any further outputs are not in the cost). noise_free: x0 = m0 exactly (P0 = 0) and `noise` should
     be MotorNoise(), for the exact-ensemble comparison.
     """
     dyn = FiniteDifferenceDynamics(sys_, noise)
@@ -96,7 +99,9 @@ def reach_problem(sys_: MjSystem, alpha: float, T: float, nodes: int, noise: Mot
     Qf = np.zeros((nx, nx))
     Qf[:nq, :nq] = w_endpoint * J.T @ J
     r = np.concatenate([qT, np.zeros(nx - nq)])
-    cost = QuadraticCost(R=np.eye(sys_.nu), Qf=Qf, r=r, Wy=w_acceleration * np.eye(sys_.ny))
+    Wy = np.zeros((sys_.ny, sys_.ny))
+    Wy[:2, :2] = w_acceleration * np.eye(2)
+    cost = QuadraticCost(R=np.eye(sys_.nu), Qf=Qf, r=r, Wy=Wy)
     m0 = np.concatenate([q0, np.zeros(sys_.nv), np.full(sys_.na, ACT0)])
     P0 = np.zeros((nx, nx)) if noise_free else P0_SCALE * np.eye(nx)
     terminal = {i: float(qT[i]) for i in range(nq)} | {nq + i: 0.0 for i in range(sys_.nv)}
