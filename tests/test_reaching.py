@@ -1,6 +1,8 @@
-"""Paper 001's reaching tasks (usooc_mj.studies.reaching): the problem as the paper states it, and,
-behind the `slow` marker, the circle reach solved and replayed."""
+"""Paper 001's reaching tasks (usooc_mj.studies.reaching): the problem as the paper states it, the
+divergent field against Jᵀ F written by hand, and, behind the `slow` marker, the circle reach solved
+and replayed, unperturbed and perturbed."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -23,6 +25,39 @@ def test_the_problem_is_paper_001s():
     assert prob.constraints == (SdBound("output", 0, 0.004, t_from=0.25), SdBound("output", 1, 0.004, t_from=0.8))
     with pytest.raises(ValueError, match="unknown reaching task 'spiral'"):
         reaching.problem("spiral")
+    # the continuations end at the task itself: the lateral bound from 0.25 s, the field at 200 N/m
+    _, steps = reaching.continuation("obstacle")
+    assert steps[-1][1].constraints == prob.constraints and steps[0][1].constraints[0].t_from == 0.7
+    _, steps = reaching.continuation("divergent")
+    assert steps[-1][1].dynamics.system.disturbances[0].stiffness == 200.0
+    assert reaching.continuation("circle") == (None, [])
+
+
+def test_the_divergent_field_is_certain_and_pushes_the_hand_away():
+    """Task 4: the circle's bounds in a 200 N/m field across the reach, ξ = 1 with certainty; at the
+    start (hand on the line x = 0) the field is zero, and a hand 1 cm off the line is pushed 2 N
+    further off: the qacc the model gets equals M⁻¹ Jᵀ F with F = (2 N, 0)."""
+    sys_ = reaching.system("divergent")
+    prob = reaching.problem("divergent", sys_=sys_)
+    assert prob.xi.mean == pytest.approx([1.0]) and np.all(prob.xi.cov == 0)
+    assert prob.constraints == reaching.TASKS["circle"]
+    m = sys_.model
+    x = prob.m0.copy()
+    f0, _ = sys_.evaluate(np.zeros(2), np.stack([x, x]), np.zeros((2, sys_.nu)), np.array([[0.0], [1.0]]))
+    np.testing.assert_allclose(f0[1], f0[0], atol=1e-6)  # on the line (x = −5e-10 m): no force
+    # move the hand 1 cm to +x (a small joint step along the Jacobian's pseudo-inverse)
+    _, (J,) = reaching.hand_kinematics(sys_, x[:sys_.nq])
+    x[:sys_.nq] += np.linalg.pinv(J) @ np.array([0.01, 0.0])
+    p, (J,) = reaching.hand_kinematics(sys_, x[:sys_.nq])
+    f, _ = sys_.evaluate(np.zeros(2), np.stack([x, x]), np.zeros((2, sys_.nu)), np.array([[0.0], [1.0]]))
+    d = mujoco.MjData(m)
+    d.qpos[:] = x[:sys_.nq]
+    mujoco.mj_forward(m, d)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)
+    expected = np.linalg.solve(M, J.T @ np.array([200.0 * p[0, 0], 0.0]))
+    assert p[0, 0] == pytest.approx(0.01, rel=1e-2)
+    np.testing.assert_allclose((f[1] - f[0])[sys_.nq:2 * sys_.nq], expected, rtol=1e-6)
 
 
 @pytest.mark.slow
@@ -30,8 +65,19 @@ def test_circle_reach_holds_its_bound_and_the_replay_agrees():
     """The circle: converged; the bound is active (predicted hand sd at T = 0.4 cm on both axes, to
     Ipopt's tolerance); 1000 trials find each sd within 10 % (issue 12's bar); feedback carries part
     of the effort."""
-    record, _ = reaching.run("circle", rollouts=1000, seed=0)
+    record, _, _ = reaching.run("circle", rollouts=1000, seed=0)
     assert record["converged"], record["status"]
     np.testing.assert_allclose(record["predicted"]["hand_T_sd_mm"], [4.0, 4.0], rtol=1e-3)
     np.testing.assert_allclose(record["montecarlo"]["hand_T_sd_mm"], record["predicted"]["hand_T_sd_mm"], rtol=0.10)
     assert record["J_fb"] > 0
+    # the perturbed reach (100 trials): the mean hand's lateral excursion against its first-order
+    # prediction from the plan's closed-loop D (14 % apart, measured), and the corrections oppose the
+    # extension: the shoulder and elbow flexors (anterior deltoid, brachialis: 001 Fig 2D) rise,
+    # their extensors fall
+    perturbed = record["perturbed"]
+    assert perturbed["max_lateral_deviation_mm"] == pytest.approx(perturbed["predicted_max_lateral_deviation_mm"],
+                                                                  rel=0.2)
+    assert perturbed["max_lateral_deviation_mm"] > 10
+    peak = perturbed["peak_correction"]
+    assert peak["shoulder_flexor"] > 0 and peak["elbow_flexor"] > 0
+    assert peak["shoulder_extensor"] < 0 and peak["elbow_extensor"] < 0

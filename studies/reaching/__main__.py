@@ -1,6 +1,8 @@
-"""python -m usooc_mj.studies.reaching [--task NAME ...] [--rollouts N] [--seed S] [--out FOLDER]:
-solve and replay paper 001's reaching tasks; writes FOLDER/summary.json (a record per task, with
-its inputs and versions) and FOLDER/<task>.solution.npz, and prints a table row per task."""
+"""python -m usooc_mj.studies.reaching [--task NAME ...] [--rollouts N] [--perturbed N] [--seed S]
+[--out FOLDER]: solve and replay paper 001's reaching tasks, unperturbed and perturbed; writes
+FOLDER/summary.json (a record per task, with its inputs and versions), FOLDER/<task>.solution.npz
+and FOLDER/<task>.perturbed.npz (the perturbed reach's corrective activations and mean hand paths),
+and prints a table row per task."""
 
 import argparse
 import json
@@ -10,6 +12,7 @@ import casadi
 import mujoco
 import numpy as np
 
+from usooc_mj.solution import save_npz
 from usooc_mj.studies import reaching
 
 
@@ -18,18 +21,22 @@ def main(argv=None):
     parser.add_argument("--task", action="append", choices=sorted(reaching.TASKS),
                         help=f"a task to run (repeat for several; default: {', '.join(reaching.DEFAULT_TASKS)})")
     parser.add_argument("--rollouts", type=int, default=reaching.ROLLOUTS)
+    parser.add_argument("--perturbed", type=int, default=reaching.PERTURBED_TRIALS,
+                        help="perturbed trials per task (0: none)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("results/reaching"))
     args = parser.parse_args(argv)
-    if args.rollouts < 0 or args.seed < 0:
-        parser.error("--rollouts and --seed must be ≥ 0")
+    if min(args.rollouts, args.perturbed, args.seed) < 0:
+        parser.error("--rollouts, --perturbed and --seed must be ≥ 0")
     args.out.mkdir(parents=True, exist_ok=True)
     summary = args.out / "summary.json"
     records = json.loads(summary.read_text()) if summary.is_file() else {}
     for task in args.task or reaching.DEFAULT_TASKS:
-        record, solution = reaching.run(task, args.rollouts, args.seed)
+        record, solution, corrections = reaching.run(task, args.rollouts, args.seed, args.perturbed)
         record["versions"] = {"mujoco": mujoco.__version__, "casadi": casadi.__version__, "numpy": np.__version__}
         solution.save(args.out / f"{task}.solution.npz")
+        if corrections is not None:
+            save_npz(args.out / f"{task}.perturbed.npz", **corrections)
         records[task] = record
         summary.write_text(json.dumps(records, indent=2))
         print(row(record), flush=True)
