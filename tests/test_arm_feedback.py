@@ -1,6 +1,6 @@
 """The arm study with hand feedback (usooc_mj.studies.arm_feedback): the problem is the arm study's
-with the hand sensed, and, behind the `slow` marker, the trade Berret et al. expect on a reduced
-grid: feedback lowers co-contraction under the random field."""
+with the hand sensed, and, behind the `slow` marker, the trade Berret et al. expect at one α:
+feedback lowers co-contraction under the random field."""
 
 import numpy as np
 import pytest
@@ -33,14 +33,15 @@ def test_the_problem_is_the_arm_study_with_the_hand_sensed():
 
 @pytest.mark.slow
 def test_feedback_lowers_the_arms_cocontraction():
-    """α = 0.5 on the coarse grid (N = 25): the plan with feedback converges and co-contracts less
-    than half as much as the open-loop plan (12-31× less measured at N = 75, README), at a lower
-    expected cost."""
-    alpha, nodes = 0.5, arm.COARSE_N
-    options = {"ipopt": dict(arm.STUDY.solver_options), "max_iter": 600}
-    prob = arm_feedback.problem(alpha, nodes=nodes)
+    """α = 0.5 on the study's grid (N = 75, from the N = 25 optimum, as the study solves it): the
+    plan with feedback converges and co-contracts less than half as much as the open-loop plan
+    (31× less measured, README), at a lower expected cost. (On the coarse grid alone, N = 25, the
+    feedback solve did not converge.)"""
+    alpha = 0.5
+    options = {"ipopt": dict(arm.STUDY.solver_options), "max_iter": 600, "coarse_nodes": arm.COARSE_N}
+    prob = arm_feedback.problem(alpha)
     with_feedback = solve(prob, guess=arm.guess(prob), gain_start="regulated", **options)
-    open_loop = solve(arm.problem(alpha, nodes=nodes), guess=arm.guess(prob), **options)
+    open_loop = solve(arm.problem(alpha), guess=arm.guess(prob), **options)
     assert with_feedback.converged and open_loop.converged
     cocontraction = [metrics.time_mean(s.t, metrics.cocontraction(prob.dynamics.system, s, arm.PAIRS))
                      for s in (with_feedback, open_loop)]
