@@ -25,16 +25,22 @@ def random_states(rng, m, n):
     return np.concatenate([q, rng.uniform(-2, 2, (n, m.nv)), rng.uniform(0, 1, (n, m.na))], axis=1)
 
 
-def reference(m, x, u, xi):
-    """qacc by plain mj_forward with the field's force written through mj_jacSite by hand."""
+def _forward_with_hand_force(m, x, u, force):
+    """(MjData after mj_forward with force(d, jac) (3,) N at the hand written through mj_jacSite by
+    hand, jac): the hand's force from the state, applied as the joint torque Jᵀ F."""
     d = mujoco.MjData(m)
-    site = m.site("hand").id
     d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = x[:m.nq], x[m.nq:m.nq + m.nv], x[m.nq + m.nv:], u
     mujoco.mj_forward(m, d)
     jac = np.zeros((3, m.nv))
-    mujoco.mj_jacSite(m, d, jac, None, site)
-    d.qfrc_applied[:] = jac.T @ np.array([GAIN * xi * (jac @ d.qvel)[1], 0, 0])
+    mujoco.mj_jacSite(m, d, jac, None, m.site("hand").id)
+    d.qfrc_applied[:] = jac.T @ force(d, jac)
     mujoco.mj_forward(m, d)
+    return d, jac
+
+
+def reference(m, x, u, xi):
+    """qacc by plain mj_forward with the field's force written through mj_jacSite by hand."""
+    d, jac = _forward_with_hand_force(m, x, u, lambda d, jac: np.array([GAIN * xi * (jac @ d.qvel)[1], 0, 0]))
     M = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, M)
     return d.qacc.copy(), np.linalg.solve(M, jac.T @ np.array([GAIN * (jac @ d.qvel)[1], 0, 0])), d, jac
@@ -78,14 +84,8 @@ STIFFNESS = 200.0  # N/m, paper 001's divergent field (Methods, "Goal-directed r
 
 def divergent_reference(m, x, u, xi):
     """qacc by plain mj_forward with F_x = 200·ξ·p_x at the hand written through mj_jacSite by hand."""
-    d = mujoco.MjData(m)
     site = m.site("hand").id
-    d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = x[:m.nq], x[m.nq:m.nq + m.nv], x[m.nq + m.nv:], u
-    mujoco.mj_forward(m, d)
-    jac = np.zeros((3, m.nv))
-    mujoco.mj_jacSite(m, d, jac, None, site)
-    d.qfrc_applied[:] = jac.T @ np.array([STIFFNESS * xi * d.site_xpos[site][0], 0, 0])
-    mujoco.mj_forward(m, d)
+    d, _ = _forward_with_hand_force(m, x, u, lambda d, jac: np.array([STIFFNESS * xi * d.site_xpos[site][0], 0, 0]))
     return d.qacc.copy()
 
 
