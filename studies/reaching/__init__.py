@@ -13,7 +13,8 @@ expected effort E[∫ Σ e² dt] (Eq. 18) is minimised subject to the task's bou
   line from start to target), ξ = 1 (`SitePositionField`).
 
 The obstacle and the divergent field are solved by continuation from the circle's optimum
-(`solve_task`). The mean hand ends on the target at rest. Every parameter and its source is in README.md beside this file.
+(`solve_task`). The mean hand ends on the target at rest. Every parameter and its source is in
+README.md beside this file.
 
     python -m usooc_mj.studies.reaching                 # the four tasks: 1000 trials each, 100 perturbed
     python -m usooc_mj.studies.reaching --task circle   # one of them
@@ -30,10 +31,10 @@ from usooc_mj.disturbances import JointTorque, SitePositionField, SiteVelocityFi
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.feedback import Feedback, SdBound
 from usooc_mj.mjsystem import MjSystem, SiteOutput
-from usooc_mj.profiles import Samples
 from usooc_mj.montecarlo import MonteCarlo, replay_mujoco
 from usooc_mj.noise import MotorNoise
 from usooc_mj.problem import Bernoulli, Discrete, Gaussian, Problem, QuadraticCost
+from usooc_mj.profiles import Samples
 from usooc_mj.solution import Solution
 from usooc_mj.solver import solve
 from usooc_mj.studies.arm import FIELD_GAIN, HAND, PAIRS, guess, hand_kinematics, keyframe
@@ -63,6 +64,7 @@ PERTURBATION_ONSET = 0.1     # s
 PERTURBATION_LENGTH = 0.1    # s at full torque
 PERTURBATION_RAMP = 0.005    # s
 X, Y = 0, 1              # the outputs: hand position x (lateral), y (forward); then velocity x, y
+
 
 def _obstacle_bounds(t_from: float) -> Tuple[SdBound, SdBound]:
     """The obstacle's bounds with its lateral one from `t_from` s on."""
@@ -207,9 +209,10 @@ def perturbed(task: str, prob: Problem, solution, unperturbed: MonteCarlo, n: in
     activation over the perturbed trials minus its mean over the unperturbed ones (`unperturbed`).
     Returns (record, arrays): the record has the hand's mean offset from the target and its sd at T
     (mm, [x, y]), the largest lateral distance between the perturbed and unperturbed mean paths (mm)
-    and its first-order prediction (`predicted_deviation`), and each muscle's peak mean correction (activation, signed) and its time (s); the arrays (for
-    `<task>.perturbed.npz`) t (K,) s, correction and correction_sd (K, muscles), hand_mean,
-    hand_unperturbed_mean and hand_predicted_deviation (K, 2) m."""
+    and its first-order prediction (`predicted_deviation`), and each muscle's peak mean correction
+    (activation, signed) and its time (s); the arrays (for `<task>.perturbed.npz`) t (K,) s,
+    correction and correction_sd (K, muscles), hand_mean, hand_unperturbed_mean and
+    hand_predicted_deviation (K, 2) m."""
     sys_ = system(task, extra=perturbations())
     xi = Discrete(1.0, [[environment(task)[1], 1.0, 1.0]], [1.0])  # the task's environment, both pulses
     mc = replay_mujoco(sys_, prob.dynamics.noise, solution, xi, prob.m0, prob.P0, n, seed, feedback=prob.feedback)
