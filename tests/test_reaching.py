@@ -2,11 +2,14 @@
 divergent field against Jᵀ F written by hand, and, behind the `slow` marker, the circle reach solved
 and replayed, unperturbed and perturbed."""
 
+import json
+
 import mujoco
 import numpy as np
 import pytest
 
 from usooc_mj.feedback import SdBound
+from usooc_mj.solution import Solution
 from usooc_mj.studies import reaching
 
 
@@ -81,3 +84,34 @@ def test_circle_reach_holds_its_bound_and_the_replay_agrees():
     peak = perturbed["peak_correction"]
     assert peak["shoulder_flexor"] > 0 and peak["elbow_flexor"] > 0
     assert peak["shoulder_extensor"] < 0 and peak["elbow_extensor"] < 0
+
+
+def test_a_failed_solve_does_not_replace_a_converged_one(tmp_path, monkeypatch):
+    """`python -m usooc_mj.studies.reaching`: a task whose solve fails now, where a converged plan
+    is already saved, keeps that plan and its record and writes the failure beside them."""
+    from usooc_mj.studies.reaching.__main__ import main
+
+    def plan(converged):
+        t = np.linspace(0.0, 0.8, 3)
+        return Solution(t=t, m=np.zeros((3, 2)), P=np.zeros((3, 2, 2)), D=np.zeros((3, 2, 1)), u=np.zeros((3, 1)),
+                        cost=1.0, converged=converged, solver_status="Solve_Succeeded" if converged else "Failed",
+                        iterations=1, solve_time_s=0.0, backend="mujoco", state_names=["a", "b"], control_names=["u"])
+
+    def record(converged):
+        return {"task": "circle", "converged": converged, "status": "x", "iterations": 1, "solve_time_s": 0.0,
+                "J_ff": 0.0, "J_fb": 0.0, "predicted": {"hand_T_sd_mm": [4.0, 4.0], "hand_x_sd_after_obstacle_mm": 4.0},
+                "mean_cocontraction": {"shoulder": 0.0, "elbow": 0.0, "biarticular": 0.0}, "gain_norm": [0.0]}
+
+    outcomes = iter([True, False])  # the first run converges, the second fails
+
+    def run(task, *args):
+        converged = next(outcomes)
+        return record(converged), plan(converged), None
+
+    monkeypatch.setattr(reaching, "run", run)
+    for _ in range(2):
+        main(["--task", "circle", "--out", str(tmp_path)])
+    assert Solution.load(tmp_path / "circle.solution.npz").converged
+    assert not Solution.load(tmp_path / "circle.failed.solution.npz").converged
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["circle"]["converged"] and not summary["circle.failed"]["converged"]

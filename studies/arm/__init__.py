@@ -89,8 +89,8 @@ def reach_problem(sys_: MjSystem, alpha: float, T: float, nodes: int, noise: Mot
     J = E[w_e ‖J_h (q(T) − q_T)‖² + ∫ uᵀu + w_a ‖p̈_hand‖² dt] with E[q(T)] = q_T, E[q̇(T)] = 0:
     with the mean pinned to the target, the terminal term is the endpoint variance tr(J_h P_qq J_hᵀ)
     of the hand (m²) to first order, J_h the hand Jacobian at the target; w_a weighs ∫‖p̈‖² dt
-    ((m/s²)²·s), outputs 0-1 of `sys_` (any further outputs are not in the cost). noise_free: x0 = m0 exactly (P0 = 0) and `noise` should
-    be MotorNoise(), for the exact-ensemble comparison.
+    ((m/s²)²·s), outputs 0-1 of `sys_` (any further outputs are not in the cost). noise_free:
+    x0 = m0 exactly (P0 = 0) and `noise` should be MotorNoise(), for the exact-ensemble comparison.
     """
     dyn = FiniteDifferenceDynamics(sys_, noise)
     nq, nx = sys_.nq, sys_.nx

@@ -2,7 +2,8 @@
 [--out FOLDER]: solve and replay paper 001's reaching tasks, unperturbed and perturbed; writes
 FOLDER/summary.json (a record per task, with its inputs and versions), FOLDER/<task>.solution.npz
 and FOLDER/<task>.perturbed.npz (the perturbed reach's corrective activations and mean hand paths),
-and prints a table row per task."""
+and prints a table row per task. A failed solve does not replace a converged one already there: it
+goes to <task>.failed.solution.npz and the record "<task>.failed"."""
 
 import argparse
 import json
@@ -12,7 +13,7 @@ import casadi
 import mujoco
 import numpy as np
 
-from usooc_mj.solution import save_npz
+from usooc_mj.solution import Solution, save_npz
 from usooc_mj.studies import reaching
 
 
@@ -34,12 +35,26 @@ def main(argv=None):
     for task in args.task or reaching.DEFAULT_TASKS:
         record, solution, corrections = reaching.run(task, args.rollouts, args.seed, args.perturbed)
         record["versions"] = {"mujoco": mujoco.__version__, "casadi": casadi.__version__, "numpy": np.__version__}
-        solution.save(args.out / f"{task}.solution.npz")
+        name = task if solution.converged or not _converged(args.out / f"{task}.solution.npz") else f"{task}.failed"
+        solution.save(args.out / f"{name}.solution.npz")
         if corrections is not None:
-            save_npz(args.out / f"{task}.perturbed.npz", **corrections)
-        records[task] = record
-        summary.write_text(json.dumps(records, indent=2))
+            save_npz(args.out / f"{name}.perturbed.npz", **corrections)
+        records[name] = record
+        _write_atomically(summary, json.dumps(records, indent=2))
         print(row(record), flush=True)
+
+
+def _converged(path: Path) -> bool:
+    """Whether `path` holds a converged solution: a failed solve does not replace it (it is saved
+    as <task>.failed.solution.npz, its record under "<task>.failed")."""
+    return path.is_file() and Solution.load(path).converged
+
+
+def _write_atomically(path: Path, text: str):
+    """Write beside `path` and rename, so that a crash leaves the old summary or the new one."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
 
 
 def row(r):
