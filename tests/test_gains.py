@@ -13,7 +13,7 @@ from usooc_mj import gains
 from usooc_mj.dynamics.symbolic import SymbolicDynamics
 from usooc_mj.feedback import ChanceConstraint, Feedback, SdBound
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
-from usooc_mj.solver import initial_guess
+from usooc_mj.solver import initial_guess, solve
 from usooc_mj.solution import Solution
 from usooc_mj.transcription import transcribe
 
@@ -130,8 +130,6 @@ def test_without_bounds_the_start_is_the_regulator_of_the_cost():
     """A problem that bounds no spread starts (gain_start="regulated") from the regulator of its
     cost's own weights: a terminal weight on the position gives gains, none gives K = 0. Bad
     gain_start values are refused before anything is solved."""
-    from usooc_mj.solver import solve
-
     weighted = dataclasses.replace(problem(), cost=QuadraticCost(R=[[1.0]], Qf=np.diag([1e3, 0.0]), r=np.zeros(2)))
     K, _, _, weight = gains.regulated_start(weighted, plan(weighted))
     assert weight == 1.0 and np.all(K[:, 0, 0] < 0)  # pushes the position back
