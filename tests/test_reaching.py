@@ -30,7 +30,7 @@ def test_the_problem_is_paper_001s():
         reaching.problem("spiral")
     # the continuations end at the task itself: the lateral bound from 0.25 s, the field at 200 N/m
     _, steps = reaching.continuation("obstacle")
-    assert steps[-1][1].constraints == prob.constraints and steps[0][1].constraints[0].t_from == 0.7
+    assert steps[-1][1].constraints == prob.constraints
     _, steps = reaching.continuation("divergent")
     assert steps[-1][1].dynamics.system.disturbances[0].stiffness == 200.0
     assert reaching.continuation("circle") == (None, [])

@@ -12,8 +12,8 @@ expected effort E[∫ Σ e² dt] (Eq. 18) is minimised subject to the task's bou
 - divergent: as the circle, in a divergent field F_x = 200 N/m · x at the hand (x = 0 the straight
   line from start to target), ξ = 1 (`SitePositionField`).
 
-The obstacle and the divergent field are solved by continuation from the circle's optimum
-(`solve_task`). The mean hand ends on the target at rest. Every parameter and its source is in
+The obstacle and the divergent field are solved from the circle's optimum, the field by
+continuation in its stiffness (`solve_task`). The mean hand ends on the target at rest. Every parameter and its source is in
 README.md beside this file.
 
     python -m usooc_mj.studies.reaching                 # the four tasks: 1000 trials each, 100 perturbed
@@ -78,14 +78,15 @@ TASKS = {
     "divergent": (SdBound("output", X, SD_MAX, t_from=T), SdBound("output", Y, SD_MAX, t_from=T)),
 }
 
-# The obstacle and the divergent field are solved by continuation from the circle's optimum, each
-# step from the optimum of the step before, under a monotone barrier (README, "Continuation"): the
-# obstacle in where its lateral bound starts (s), the field in its stiffness (N/m). From the circle's
-# optimum straight at the obstacle Ipopt ran 170 iterations at a dual infeasibility of 1e14, straight
-# at 50 N/m 400 without converging (cost 4.6 against 0.0018); with Ipopt's adaptive barrier the
-# obstacle's step from 0.7 to 0.65 s failed and the field's from 100 to 115 N/m (μ raised from the
-# warm start's 1e-6 to 40, the dual infeasibility at 1e15); with a monotone one both converged
-OBSTACLE_STEPS = (0.7, 0.6, 0.5, 0.4, 0.3, OBSTACLE_FROM)
+# The obstacle and the divergent field are solved from the circle's optimum, under a monotone
+# barrier (README, "Continuation"): the obstacle in one step, the field by continuation in its
+# stiffness (N/m), each step from the optimum of the step before. From the circle's optimum with
+# Ipopt's adaptive barrier the obstacle ran 170 iterations at a dual infeasibility of 1e14, the field
+# at 50 N/m 400 without converging (cost 4.6 against 0.0018), and the field's step from 100 to 115
+# N/m failed (μ raised from the warm start's 1e-6 to 40, the dual infeasibility at 1e15); with a
+# monotone one they converged. The obstacle through six steps of its window's start (0.7 … 0.25 s)
+# reached a worse optimum (cost 0.0023685 against 0.0023485) in 323 iterations against one step's 97
+OBSTACLE_STEPS = (OBSTACLE_FROM,)
 FIELD_STEPS = (10.0, 20.0, 35.0, 50.0, 75.0, 100.0, 115.0, 150.0, DIVERGENT_STIFFNESS)
 CONTINUATION_IPOPT = {"mu_strategy": "monotone"}
 
@@ -255,10 +256,10 @@ def continuation(task: str):
 def solve_task(task: str) -> Tuple[Solution, Optional[Dict]]:
     """The task's plan and its continuation. A task solves from the minimum-jerk guess (the solver
     solves the open-loop reach first and starts the gains from the regulator along it:
-    `solver._open_loop_start`). The obstacle and the divergent field continue from the circle's
-    optimum through their `continuation`, each step's start the last optimum with the closed-loop P
-    and D that its gains give in the step's problem (`gains.closed_loop_moments`), under
-    CONTINUATION_IPOPT; it stops at the first step that fails. Returns (solution, continuation):
+    `solver._open_loop_start`). The obstacle and the divergent field start from the circle's
+    optimum and go through their `continuation` (the obstacle's is one step), each step's start the
+    last optimum with the closed-loop P and D that its gains give in the step's problem
+    (`gains.closed_loop_moments`), under CONTINUATION_IPOPT; it stops at the first step that fails. Returns (solution, continuation):
     {"parameter": its name, "steps": a record per step (value, converged, status, iterations, solve
     time, cost, J_ff, J_fb, co-contraction)}, or None; the solution's iterations and solve time
     count every step and the circle's solve."""
