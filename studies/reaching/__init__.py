@@ -190,13 +190,14 @@ def _hand_paths(sys_: MjSystem, mc: MonteCarlo) -> np.ndarray:
     return hand_kinematics(sys_, mc.qpos.reshape(n * K, nq).astype(float))[0].reshape(n, K, 2)
 
 
-def predicted_deviation(task: str, prob: Problem, solution) -> np.ndarray:
+def predicted_deviation(task: str, prob: Problem, solution, sys_: MjSystem = None) -> np.ndarray:
     """The perturbed reach's mean hand deviation from the unperturbed mean path, (K, 2) m, to first
     order: the pulses made a ξ of unit variance (`Gaussian`, mean 0) beside the task's environment,
     their cross-covariance D with the state under the plan's gains (`gains.closed_loop_moments`)
     is the response to one unit of each, and the hand moves by J (D₁ + D₂) (J = ∂p/∂q at the mean).
-    A prediction from the linearisation, independent of the MuJoCo replay it is compared with."""
-    sys_ = system(task, extra=perturbations())
+    A prediction from the linearisation, independent of the MuJoCo replay it is compared with.
+    sys_: the perturbed system (`system(task, extra=perturbations())`), if at hand."""
+    sys_ = sys_ or system(task, extra=perturbations())
     xi = Gaussian(1.0, mu=(environment(task)[1], 0.0, 0.0), shape=np.diag([0.0, 1.0, 1.0]))
     linear = dataclasses.replace(prob, dynamics=FiniteDifferenceDynamics(sys_, prob.dynamics.noise), xi=xi)
     _, D = gains.closed_loop_moments(linear, solution, solution.K)
@@ -221,7 +222,7 @@ def perturbed(task: str, prob: Problem, solution, unperturbed: MonteCarlo, n: in
     correction = mc.mean[:, acts] - unperturbed.mean[:, acts]
     correction_sd = np.sqrt(np.diagonal(mc.cov, axis1=1, axis2=2)[:, acts])
     hand, hand_unperturbed = _hand_paths(sys_, mc).mean(axis=0), _hand_paths(sys_, unperturbed).mean(axis=0)
-    predicted = predicted_deviation(task, prob, solution)
+    predicted = predicted_deviation(task, prob, solution, sys_)
     target, _ = hand_kinematics(sys_, keyframe(sys_, "reach_end"))
     p_T = hand_kinematics(sys_, mc.final[:, :sys_.nq])[0]
     peak = np.argmax(np.abs(correction), axis=0)
