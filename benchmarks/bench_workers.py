@@ -34,7 +34,7 @@ def main():
     parser.add_argument("--studies", default="wrist,pendulum")
     parser.add_argument("--rollouts", type=int, help="Monte Carlo trials per α (default: each study's)")
     args = parser.parse_args()
-    print(f"| study | α | 1 worker (s) | 2 workers (s) | speed-up | costs agree |")
+    print("| study | α | 1 worker (s) | 2 workers (s) | speed-up | costs agree |")
     print("|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as folder:
         for name in args.studies.split(","):

@@ -182,7 +182,7 @@ def transcribe_implicit(problem, probe):
     nq, nv, na, nu = m.nq, m.nv, m.na, m.nu
     model = InverseDynamics(sys_, alpha)
     nw, ng = model.nw, model.ng
-    N, K, h = problem.N, problem.N + 1, problem.T / problem.N
+    K, h = problem.N + 1, problem.T / problem.N
     names = [("q", nq), ("v", nv), ("act", na), ("a", nv), ("u", nu)]
     s, start = {}, 0
     for name, size in names:
