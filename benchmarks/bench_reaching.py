@@ -8,8 +8,8 @@ feedback solve from the regulator's gains (the solver's start for a problem with
 `usooc_mj.gains`: iterations, s, s per iteration, status) and, with --zero-start-iter > 0, the same
 solve from K = 0 along the same open-loop plan (the start before the regulator), stopped after that
 many iterations. Per task solved by continuation from the circle's optimum (obstacle, divergent:
-`reaching.solve_task`): the whole solve (the circle's included) and each step's iterations and s.
-The default is every task (about 35 minutes on two cores).
+`reaching.solve_task`): the whole solve (the circle's included) and each step's grid, iterations
+and s. The default is every task (about 12 minutes on two cores).
 """
 
 import argparse
@@ -30,7 +30,8 @@ def main():
     for task in args.task.split(","):
         if reaching.continuation(task)[1]:
             sol, continued = reaching.solve_task(task)
-            steps = ", ".join(f"{s['value']:g}: {s['iterations']} it {s['solve_time_s']:.0f} s" for s in continued["steps"])
+            steps = ", ".join(f"{s['value']:g} on N = {s['nodes']}: {s['iterations']} it {s['solve_time_s']:.0f} s"
+                              for s in continued["steps"])
             print(f"{task:>9} | continuation in {continued['parameter']} from the circle: {sol.iterations} it "
                   f"{sol.solve_time_s:.1f} s {sol.solver_status} ({steps})", flush=True)
             continue

@@ -28,11 +28,13 @@ def test_the_problem_is_paper_001s():
     assert prob.constraints == (SdBound("output", 0, 0.004, t_from=0.25), SdBound("output", 1, 0.004, t_from=0.8))
     with pytest.raises(ValueError, match="unknown reaching task 'spiral'"):
         reaching.problem("spiral")
-    # the continuations end at the task itself: the lateral bound from 0.25 s, the field at 200 N/m
-    _, steps = reaching.continuation("obstacle")
-    assert steps[-1][1].constraints == prob.constraints
-    _, steps = reaching.continuation("divergent")
-    assert steps[-1][1].dynamics.system.disturbances[0].stiffness == 200.0
+    # the continuations' steps run on the coarse grid and end at the task (the lateral bound from
+    # 0.25 s, the field at 200 N/m), which is then solved on its own 10 ms grid
+    for task, last in (("obstacle", lambda p: p.constraints == prob.constraints),
+                       ("divergent", lambda p: p.dynamics.system.disturbances[0].stiffness == 200.0)):
+        _, steps = reaching.continuation(task)
+        assert [p.N for _, p in steps] == [reaching.CONTINUATION_NODES] * (len(steps) - 1) + [reaching.N]
+        assert last(steps[-2][1]) and last(steps[-1][1]) and steps[-1][0] == steps[-2][0]
     assert reaching.continuation("circle") == (None, [])
 
 
@@ -84,6 +86,27 @@ def test_circle_reach_holds_its_bound_and_the_replay_agrees():
     peak = perturbed["peak_correction"]
     assert peak["shoulder_flexor"] > 0 and peak["elbow_flexor"] > 0
     assert peak["shoulder_extensor"] < 0 and peak["elbow_extensor"] < 0
+
+
+@pytest.mark.slow
+def test_the_divergent_field_raises_feedback_not_cocontraction():
+    """Task 4 through its coarse continuation: converged on the 10 ms grid, the bound active and the
+    replay's sd within 10 % (issue 12's bar); against the circle, paper 001's finding: feedback
+    effort up (×10.3 measured; at least ×5 asserted) and no joint's co-contraction up by more than a
+    quarter (+9 % shoulder, +20 % elbow measured: 001 "without increasing co-contraction", with "a
+    small increase … around the elbow")."""
+    record, sol, _ = reaching.run("divergent", rollouts=1000, seed=0, perturbed_trials=0)
+    assert record["converged"], record["status"]
+    assert sol.t.size - 1 == reaching.N
+    assert [s["nodes"] for s in record["continuation"]["steps"]][-2:] == [reaching.CONTINUATION_NODES, reaching.N]
+    np.testing.assert_allclose(record["predicted"]["hand_T_sd_mm"], [4.0, 4.0], rtol=1e-3)
+    np.testing.assert_allclose(record["montecarlo"]["hand_T_sd_mm"], record["predicted"]["hand_T_sd_mm"], rtol=0.10)
+    circle_problem = reaching.problem("circle")
+    circle = reaching.measures(circle_problem.dynamics.system, circle_problem, reaching.solve_task("circle")[0])
+    assert circle["converged"]
+    assert record["J_fb"] > 5 * circle["J_fb"]
+    for pair in ("shoulder", "elbow"):
+        assert record["mean_cocontraction"][pair] < 1.25 * circle["mean_cocontraction"][pair]
 
 
 def test_a_failed_solve_does_not_replace_a_converged_one(tmp_path, monkeypatch):

@@ -89,6 +89,11 @@ TASKS = {
 OBSTACLE_STEPS = (OBSTACLE_FROM,)
 FIELD_STEPS = (10.0, 20.0, 35.0, 50.0, 75.0, 100.0, 115.0, 150.0, DIVERGENT_STIFFNESS)
 CONTINUATION_IPOPT = {"mu_strategy": "monotone"}
+# The circle and the steps are solved on a coarse grid (h = 32 ms, the arm study's coarse start),
+# and only the task itself on its own, from the last step's optimum resampled (README,
+# "Continuation"): at N = 80 throughout the field took 1769 iterations (25 min, its 35 N/m step
+# 1011); through N = 25 it took 404 (144 s) to the same optimum (cost to 3e-9), its last solve 21
+CONTINUATION_NODES = 25
 
 
 def environment(task: str, stiffness: float = DIVERGENT_STIFFNESS) -> Tuple[object, float]:
@@ -243,29 +248,34 @@ def perturbed(task: str, prob: Problem, solution, unperturbed: MonteCarlo, n: in
 
 def continuation(task: str):
     """(the parameter's name, [(its value, the step's Problem), …]) of the task's continuation from
-    the circle's optimum, the last step the task itself; (None, []) for a task solved directly."""
+    the circle's optimum: its steps on CONTINUATION_NODES intervals, the last of them the task, then
+    the task itself on its own grid; (None, []) for a task solved directly."""
     if task == "obstacle":
         sys_ = system(task)
-        return "lateral_bound_from_s", [(t_from, dataclasses.replace(problem(task, sys_=sys_),
-                                                                     constraints=_obstacle_bounds(t_from)))
-                                        for t_from in OBSTACLE_STEPS]
-    if task == "divergent":
-        return "stiffness_N_per_m", [(k, problem(task, sys_=system(task, stiffness=k))) for k in FIELD_STEPS]
-    return None, []
+        name, steps = "lateral_bound_from_s", [
+            (t_from, dataclasses.replace(problem(task, CONTINUATION_NODES, sys_), constraints=_obstacle_bounds(t_from)))
+            for t_from in OBSTACLE_STEPS]
+    elif task == "divergent":
+        name, steps = "stiffness_N_per_m", [(k, problem(task, CONTINUATION_NODES, system(task, stiffness=k)))
+                                            for k in FIELD_STEPS]
+    else:
+        return None, []
+    return name, steps + [(steps[-1][0], problem(task, sys_=steps[-1][1].dynamics.system))]
 
 
 def solve_task(task: str) -> Tuple[Solution, Optional[Dict]]:
     """The task's plan and its continuation. A task solves from the minimum-jerk guess (the solver
     solves the open-loop reach first and starts the gains from the regulator along it:
     `solver._open_loop_start`). The obstacle and the divergent field start from the circle's
-    optimum and go through their `continuation` (the obstacle's is one step), each step's start the
-    last optimum with the closed-loop P and D that its gains give in the step's problem
-    (`gains.closed_loop_moments`), under CONTINUATION_IPOPT; it stops at the first step that fails. Returns (solution, continuation):
-    {"parameter": its name, "steps": a record per step (value, converged, status, iterations, solve
-    time, cost, J_ff, J_fb, co-contraction)}, or None; the solution's iterations and solve time
-    count every step and the circle's solve."""
+    optimum on CONTINUATION_NODES intervals and go through their `continuation` (the obstacle's is
+    one step before its own grid), each step's start the last optimum (resampled onto the step's
+    grid) with the closed-loop P and D that its gains give in the step's problem
+    (`gains.closed_loop_moments`), under CONTINUATION_IPOPT; it stops at the first step that fails.
+    Returns (solution, continuation): {"parameter": its name, "steps": a record per step (value,
+    nodes, converged, status, iterations, solve time, cost, J_ff, J_fb, co-contraction)}, or None;
+    the solution's iterations and solve time count every step and the circle's solve."""
     parameter, steps = continuation(_known(task))
-    first = problem("circle") if steps else problem(task)
+    first = problem("circle", CONTINUATION_NODES) if steps else problem(task)
     sol = solve(first, guess=guess(first))
     if not steps:
         return sol, None
@@ -273,11 +283,12 @@ def solve_task(task: str) -> Tuple[Solution, Optional[Dict]]:
     for value, prob in steps:
         if not sol.converged:
             break
-        P, D = gains.closed_loop_moments(prob, sol, sol.K)
-        sol = solve(prob, warm_start=dataclasses.replace(sol, P=P, D=D), ipopt=CONTINUATION_IPOPT)
+        start = sol if prob.N == sol.t.size - 1 else sol.resampled(prob.t)
+        P, D = gains.closed_loop_moments(prob, start, start.K)
+        sol = solve(prob, warm_start=dataclasses.replace(start, P=P, D=D), ipopt=CONTINUATION_IPOPT)
         iterations, seconds = iterations + sol.iterations, seconds + sol.solve_time_s
         m = measures(prob.dynamics.system, prob, sol)
-        records.append({"value": value, **{k: m[k] for k in (
+        records.append({"value": value, "nodes": prob.N, **{k: m[k] for k in (
             "converged", "status", "iterations", "solve_time_s", "cost", "J_ff", "J_fb", "mean_cocontraction")}})
     solution = dataclasses.replace(sol, iterations=iterations, solve_time_s=seconds)
     return solution, {"parameter": parameter, "steps": records}
