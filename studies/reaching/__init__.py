@@ -92,7 +92,7 @@ CONTINUATION_IPOPT = {"mu_strategy": "monotone"}
 # The circle and the steps are solved on a coarse grid (h = 32 ms, the arm study's coarse start),
 # and only the task itself on its own, from the last step's optimum resampled (README,
 # "Continuation"): at N = 80 throughout the field took 1769 iterations (25 min, its 35 N/m step
-# 1011); through N = 25 it took 404 (144 s) to the same optimum (cost to 3e-9), its last solve 21
+# 1011); through N = 25 it took 404 (107 s) to the same optimum (cost to 3e-9), its last solve 21
 CONTINUATION_NODES = 25
 
 
