@@ -347,9 +347,10 @@ STUDY = register(Study(
     solver_options={"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2},
     # a failed α (α = 0.9755: the Gauss–Newton steps cycle near the optimum under the monotone
     # barrier) is solved at tol 1e-6 from the same start, then from there at the study's 1e-8 with
-    # Ipopt's adaptive barrier: README, "Results"
-    # (the last step with 3000 iterations: the adaptive barrier creeps there)
-    fallback=({"tol": 1e-6}, {"ipopt": {"mu_strategy": "adaptive"}, "max_iter": 3000}),
+    # Ipopt's adaptive barrier: README, "Results". Each step within the study's 600 iterations: the
+    # adaptive step converged in 296 and 327 where it converged at all, and ran out its 3000 (20 min)
+    # in both sweeps where it did not
+    fallback=({"tol": 1e-6}, {"ipopt": {"mu_strategy": "adaptive"}}),
     # every α converges within 500 iterations but α = 0.9755, whose first solve then fails in 600
     # rather than 3000 (README, "Results")
     max_iter=600,
