@@ -1,4 +1,4 @@
-"""The installed package holds every shipped study and model: a non-editable install
+"""The installed package holds every shipped study: a non-editable install
 (`pip install .`) ships only the packages pyproject.toml lists, so a study directory missing
 from the list works from a checkout and fails after a wheel install."""
 
