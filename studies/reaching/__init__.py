@@ -12,8 +12,8 @@ expected effort E[∫ Σ e² dt] (Eq. 18) is minimised subject to the task's bou
 - divergent: as the circle, in a divergent field F_x = 200 N/m · x at the hand (x = 0 the straight
   line from start to target), ξ = 1 (`SitePositionField`).
 
-The obstacle and the divergent field are solved from the circle's optimum, the field by
-continuation in its stiffness (`solve_task`). The mean hand ends on the target at rest. Every parameter and its source is in
+The obstacle and the divergent field are solved from the circle's optimum on a coarse grid, the
+field by continuation in its stiffness, and then on their own grid (`solve_task`). The mean hand ends on the target at rest. Every parameter and its source is in
 README.md beside this file.
 
     python -m usooc_mj.studies.reaching                 # the four tasks: 1000 trials each, 100 perturbed
