@@ -33,6 +33,14 @@ def save_npz(path, **arrays):
     tmp.replace(path)
 
 
+def save_text(path, text: str):
+    """Write `text` to `path` atomically, as `save_npz` does: beside it, then renamed."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
 @dataclass
 class Solution:
     t: np.ndarray

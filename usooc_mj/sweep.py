@@ -36,7 +36,7 @@ from .fingerprint import described_fields, file_sha256, plant_fingerprint, probl
 from .montecarlo import MonteCarlo
 from .plant import replay_chunked
 from .progress import Reporter
-from .solution import Solution
+from .solution import Solution, save_text
 from .solver import Monitor, solve, solve_ensemble
 from .study import Study, check_values
 
@@ -188,7 +188,7 @@ def _write(study, out: Path, alpha: float, result: AlphaResult, plant, fingerpri
     tag = alpha_tag(alpha)
     sol = result.solution
     if result.log_text is not None:
-        _atomic_text(out / f"{tag}.ipopt.log", result.log_text)
+        save_text(out / f"{tag}.ipopt.log", result.log_text)
     files = {"solution": f"{tag}.solution.npz"}
     sol.save(out / files["solution"])
     if result.montecarlo is not None:
@@ -202,7 +202,7 @@ def _write(study, out: Path, alpha: float, result: AlphaResult, plant, fingerpri
         rec["fallback"], rec["fallback_steps"] = result.fallback, list(map(dict, study.fallback))
     rec["wall_time_s"] = result.wall_time_s  # solve, replay and measures
     rec["inputs"] = fingerprint
-    _atomic_text(out / f"{tag}.json", json.dumps(rec, indent=2))
+    save_text(out / f"{tag}.json", json.dumps(rec, indent=2))
     return rec
 
 
@@ -215,14 +215,8 @@ def _reuse(study, out: Path, alpha: float, old: dict, plant, fingerprint):
     rec["wall_time_s"], rec["inputs"] = old.get("wall_time_s"), fingerprint
     if old.get("fallback") is not None:
         rec["fallback"], rec["fallback_steps"] = old["fallback"], old["fallback_steps"]
-    _atomic_text(out / f"{alpha_tag(alpha)}.json", json.dumps(rec, indent=2))
+    save_text(out / f"{alpha_tag(alpha)}.json", json.dumps(rec, indent=2))
     return rec, sol
-
-
-def _atomic_text(path: Path, text: str):
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 def _check_writable(out: Path):
@@ -372,5 +366,5 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
     records = [done[a] for a in alphas]
     summary = {"study": study.name, "source": study.source, "inputs": inputs, "versions": versions(),
                "wall_time_s": time.perf_counter() - start, "records": records}
-    _atomic_text(out / "summary.json", json.dumps(summary, indent=2))
+    save_text(out / "summary.json", json.dumps(summary, indent=2))
     return records

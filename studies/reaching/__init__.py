@@ -271,8 +271,9 @@ def solve_task(task: str) -> Tuple[Solution, Optional[Dict]]:
     one step before its own grid), each step's start the last optimum (resampled onto the step's
     grid) with the closed-loop P and D that its gains give in the step's problem
     (`gains.closed_loop_moments`), under CONTINUATION_IPOPT; it stops at the first step that fails.
-    Returns (solution, continuation): {"parameter": its name, "steps": a record per step (value,
-    nodes, converged, status, iterations, solve time, cost, J_ff, J_fb, co-contraction)}, or None;
+    Returns (solution, continuation): {"parameter": its name, "ipopt": CONTINUATION_IPOPT, "steps":
+    a record per step (value, nodes, converged, status, iterations, solve time, cost, J_ff, J_fb,
+    co-contraction)}, or None;
     the solution's iterations and solve time count every step and the circle's solve."""
     parameter, steps = continuation(_known(task))
     first = problem("circle", CONTINUATION_NODES) if steps else problem(task)
@@ -291,7 +292,7 @@ def solve_task(task: str) -> Tuple[Solution, Optional[Dict]]:
         records.append({"value": value, "nodes": prob.N, **{k: m[k] for k in (
             "converged", "status", "iterations", "solve_time_s", "cost", "J_ff", "J_fb", "mean_cocontraction")}})
     solution = dataclasses.replace(sol, iterations=iterations, solve_time_s=seconds)
-    return solution, {"parameter": parameter, "steps": records}
+    return solution, {"parameter": parameter, "ipopt": dict(CONTINUATION_IPOPT), "steps": records}
 
 
 def run(task: str, rollouts: int = ROLLOUTS, seed: int = 0,

@@ -13,7 +13,7 @@ import casadi
 import mujoco
 import numpy as np
 
-from usooc_mj.solution import Solution, save_npz
+from usooc_mj.solution import Solution, save_npz, save_text
 from usooc_mj.studies import reaching
 
 
@@ -40,7 +40,7 @@ def main(argv=None):
         if corrections is not None:
             save_npz(args.out / f"{name}.perturbed.npz", **corrections)
         records[name] = record
-        _write_atomically(summary, json.dumps(records, indent=2))
+        save_text(summary, json.dumps(records, indent=2))
         print(row(record), flush=True)
 
 
@@ -48,13 +48,6 @@ def _converged(path: Path) -> bool:
     """Whether `path` holds a converged solution: a failed solve does not replace it (it is saved
     as <task>.failed.solution.npz, its record under "<task>.failed")."""
     return path.is_file() and Solution.load(path).converged
-
-
-def _write_atomically(path: Path, text: str):
-    """Write beside `path` and rename, so that a crash leaves the old summary or the new one."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 def row(r):
