@@ -1,0 +1,66 @@
+"""Where the first-order moments part from the replay: the hand of a trial in which the field acts.
+
+    python -m usooc_mj.studies.arm.triggered RESULTS_FOLDER
+
+For every converged interior α of an arm sweep, replays its plan in MuJoCo without noise from m0
+with ξ = 1 and with ξ = 0, and prints the difference of the two hands at T (mm) beside Problem 1's
+first-order one, J_h D(T) / (α(1 − α)) (the conditional mean m + D Σ⁻¹ (ξ − μ) at ξ = 1 minus that
+at ξ = 0), and the ratio of the Monte Carlo sd of the hand at T to the predicted one, with a 90 %
+bootstrap interval of the lateral ratio (400 resamples of the sweep's trials, seed 0). For small α
+the lateral sd is about √(α(1 − α)) times the triggered displacement, so the sd ratio follows the
+ratio of the MuJoCo displacement to the first-order one; near α = 0.5 the linearisation sits
+halfway between ξ = 0 and 1 and the two agree (README, "Results").
+"""
+
+import argparse
+
+import numpy as np
+
+from usooc_mj.montecarlo import replay_mujoco
+from usooc_mj.noise import MotorNoise
+from usooc_mj.problem import Bernoulli
+from usooc_mj.results import StudyResults
+from usooc_mj.studies import arm
+
+BOOTSTRAP = 400
+
+
+def triggered_displacement(system, solution):
+    """Hand at T with ξ = 1 minus with ξ = 0, noise-free from m(0), replayed in MuJoCo (m, (2,))."""
+    nq, zero = system.nq, np.zeros((system.nx, system.nx))
+    hands = [arm.hand_kinematics(system, replay_mujoco(system, MotorNoise(), solution, Bernoulli(xi),
+                                                       solution.m[0], zero, 2, 0).final[:1, :nq])[0][0]
+             for xi in (1.0, 0.0)]
+    return hands[0] - hands[1]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("folder", help="an arm sweep's results folder (usooc study arm --out FOLDER)")
+    args = parser.parse_args(argv)
+    results = StudyResults(args.folder)
+    system = arm.system(results.model_path if results.model_path.is_file() else None)
+    nq = system.nq
+    rng = np.random.default_rng(0)
+    print("| α | ξ = 1 minus ξ = 0, hand at T, MuJoCo: x, y (mm) | first order J_h D / α(1 − α) (mm) "
+          "| MC / predicted sd x, y | 90 % bootstrap, x |")
+    print("|---|---|---|---|---|")
+    for alpha in results.alphas:
+        if not 0 < alpha < 1 or not results.record(alpha)["converged"]:
+            continue
+        sol = results.solution(alpha)
+        (_,), (J,) = arm.hand_kinematics(system, sol.m[-1, :nq])
+        first_order = J @ sol.D[-1, :nq, 0] / (alpha * (1 - alpha))
+        mujoco_ = triggered_displacement(system, sol)
+        hands = arm.hand_kinematics(system, results.montecarlo(alpha).final[:, :nq])[0]
+        sd_predicted = np.sqrt(np.diag(J @ sol.P[-1, :nq, :nq] @ J.T))
+        ratio = hands.std(axis=0, ddof=1) / sd_predicted
+        boot = [hands[rng.integers(0, len(hands), len(hands)), 0].std(ddof=1) / sd_predicted[0]
+                for _ in range(BOOTSTRAP)]
+        lo, hi = np.percentile(boot, [5, 95])
+        print(f"| {alpha:.4f} | {1e3 * mujoco_[0]:.0f}, {1e3 * mujoco_[1]:.0f} | {1e3 * first_order[0]:.0f}, "
+              f"{1e3 * first_order[1]:.0f} | {ratio[0]:.2f}, {ratio[1]:.2f} | {lo:.2f}-{hi:.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
