@@ -130,21 +130,45 @@ def test_reduced_sweep_writes_the_study_outputs(reduced):
 
 @pytest.fixture(scope="module")
 def full_sweep(tmp_path_factory):
-    """The default study: 31 α, N = 75, warm-started, 1000 trials each (about 18 min on two cores)."""
+    """The default study: 31 α, N = 75, warm-started, 1000 trials each (about 35 min on two cores)."""
     return run(arm.STUDY, tmp_path_factory.mktemp("arm_full"), progress=lambda msg: None)
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "measured not to hold at the issue-11 weights: α = 0.9755 does not converge, and the mean hand "
-    "lands up to 14 mm from the prediction (studies/arm/README.md, Results)"))
-def test_full_sweep_converges_and_lands_where_predicted(full_sweep):
-    """Every α converges; the replayed mean hand lands within 5 mm of the predicted one (measured
-    at the former weights: at most 4.67 mm at N = 75)."""
+    "measured not to hold: α = 0.9755 (0.97552826) does not converge at tol 1e-8, its Gauss–Newton "
+    "steps cycling between two iterates at the optimum (studies/arm/README.md, Not done yet)"))
+def test_full_sweep_converges_at_every_alpha(full_sweep):
+    """Every α converges at the study's tolerance and is replayed 1000 times."""
     for r in full_sweep:
         assert r["converged"], (r["alpha"], r["solver_status"])
         assert r["montecarlo"]["n"] >= 1000
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "measured not to hold at the issue-11 weights: the mean hand lands up to 14 mm from the "
+    "prediction (studies/arm/README.md, Results)"))
+def test_full_sweep_lands_where_predicted(full_sweep):
+    """The replayed mean hand lands within 5 mm of the predicted one at every α (measured at the
+    former weights: at most 4.67 mm at N = 75)."""
+    for r in (r for r in full_sweep if r["converged"]):
         assert r["montecarlo"]["hand_T_error_mm"] < 5, r["alpha"]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "measured not to hold: the lateral sd is up to 35 % above the prediction at small α and 26 % below "
+    "it near α = 1, the first-order moments' own error for a field that moves the hand 16-24 cm "
+    "(studies/arm/README.md, Results; python -m usooc_mj.studies.arm.triggered)"))
+def test_full_sweep_spread_of_the_hand_matches_the_prediction(full_sweep):
+    """Issue 11: the Monte Carlo sd of the hand at T within 10 % of the predicted, both axes, at
+    every α where fewer than 1 % of the trials cross a joint limit."""
+    for r in (r for r in full_sweep if r["converged"]):
+        mc = r["montecarlo"]
+        if mc["trials_beyond_joint_limits"] < 0.01:
+            for pred, sampled in zip(mc["hand_T_sd_predicted_mm"], mc["hand_T_sd_mm"]):
+                assert sampled == pytest.approx(pred, rel=0.1), r["alpha"]
 
 
 @pytest.mark.slow
@@ -210,3 +234,29 @@ def test_the_study_is_registered_for_the_command_line():
 
     assert studies.get("arm") is arm.STUDY
     assert arm.STUDY.alphas == chebyshev_extrema(30) and arm.STUDY.rollouts >= 1000
+
+
+def test_the_first_order_moments_move_a_triggered_trial_as_mujoco_does_only_where_the_field_is_weak(monkeypatch):
+    """Problem 1 moves a trial in which the field acts by D Σ⁻¹ (ξ − μ), linear in ξ; MuJoCo's own
+    trial, replayed noise-free with ξ = 1 against ξ = 0 (`triggered.triggered_displacement`), is an
+    independent measure of the same displacement of the hand at T. With a tenth of the paper's field
+    (19 mm) the dynamics are nearly linear in ξ and the two agree (measured 2.5 % of the
+    displacement; allowed 5 %); with the paper's field (203 mm) they part (measured 15 %; at N = 75
+    up to 27 %: README, Results), the reason the replayed spread leaves the predicted one."""
+    from usooc_mj.solver import solve
+    from usooc_mj.studies.arm import triggered
+
+    alpha = 0.2
+    apart = {}
+    for factor in (0.1, 1.0):
+        monkeypatch.setattr(arm, "FIELD_GAIN", factor * 1.5)  # N·s/m, Fig 3A caption
+        p = arm.problem(alpha, nodes=REDUCED_N)
+        sol = solve(p, guess=arm.guess(p), ipopt=dict(arm.STUDY.solver_options))
+        assert sol.converged
+        sys_ = arm.system()
+        (_,), (J,) = arm.hand_kinematics(sys_, sol.m[-1, :sys_.nq])
+        first_order = J @ sol.D[-1, :sys_.nq, 0] / (alpha * (1 - alpha))
+        mujoco_ = triggered.triggered_displacement(sys_, sol)
+        assert np.linalg.norm(mujoco_) > 5e-3  # the field moves the hand by more than 5 mm
+        apart[factor] = np.linalg.norm(first_order - mujoco_) / np.linalg.norm(mujoco_)
+    assert apart[0.1] < 0.05 and apart[1.0] > 0.1, apart

@@ -59,23 +59,6 @@ def test_a_record_made_by_the_fallback_is_reused_only_under_the_same_steps(tmp_p
     assert [(a, s) for a, s, _ in calls] == [(0.5, 0), (0.5, 1), (0.5, 2)]  # α = 0.3 needed no fallback
 
 
-
-def test_a_step_that_names_the_covariance_variable_holds_p_by_it_from_a_warm_start():
-    """A warm-started solve holds P directly, but a fallback step may name the variable (the arm's
-    α = 0.9755 converges with P held by its Cholesky factor and cycles with it held directly)."""
-    calls = []
-
-    def solve(problem, **kwargs):
-        calls.append(kwargs.get("covariance"))
-        return solver.solve(problem, **{**kwargs, "max_iter": 2 if len(calls) == 1 else 3000})
-
-    problem = toy.STUDY.problem(0.5, nodes=10)
-    warm = solver.solve(problem)
-    sol, steps = sweep.solve_with_fallback(solve, problem, ({"tol": 1e-6}, {"covariance": "cholesky"}),
-                                           warm_start=warm)
-    assert calls == [None, None, "cholesky"]  # the step that names it, and only that one
-    assert sol.converged and [s["status"] for s in steps[1:]] == ["Solve_Succeeded", "Solve_Succeeded"]
-
 @pytest.mark.parametrize("fallback", [(), FALLBACK])
 def test_without_a_failure_the_fallback_does_nothing(fallback, tmp_path):
     records = sweep.run(replace(TOY, fallback=fallback), tmp_path, progress=lambda msg: None)

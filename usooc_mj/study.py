@@ -120,12 +120,11 @@ class Study:
     # None, the solver's rule (regulated where the problem bounds a spread)
     gain_start: Optional[str] = None
     # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
-    # "direct" or "cholesky"; a warm-started solve holds P directly (unless a fallback step says)
+    # "direct" or "cholesky"; a warm-started solve always holds P directly
     cold_covariance: str = "direct"
     # what to do when an α's solve fails: steps of solver.solve keyword overrides (tol, ipopt,
-    # max_iter, hessian, covariance), each started from the step before it (the first from the
-    # failed solve's start); the α counts as converged when the last step converges
-    # (`solve_with_fallback`).
+    # max_iter, hessian), each started from the step before it (the first from the failed solve's
+    # start); the α counts as converged when the last step converges (`solve_with_fallback`).
     # Empty: a failed solve stays failed.
     fallback: Sequence[Mapping[str, Any]] = ()
     # Ipopt's iteration limit for this study's solves (run's `max_iter` overrides it); None: 3000

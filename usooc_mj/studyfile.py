@@ -532,8 +532,7 @@ def _fallback_step(step) -> bool:
     """Whether `step` is one step of Study.fallback: solver.solve overrides of these keys only."""
     checks = {"tol": lambda v: isinstance(v, float) and 0 < v < 1,
               "max_iter": lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 1,
-              "hessian": lambda v: v in ("gauss-newton", "lbfgs"), "ipopt": lambda v: isinstance(v, dict),
-              "covariance": lambda v: v in COVARIANCES}
+              "hessian": lambda v: v in ("gauss-newton", "lbfgs"), "ipopt": lambda v: isinstance(v, dict)}
     return isinstance(step, dict) and bool(step) and all(k in checks and checks[k](v) for k, v in step.items())
 
 
@@ -675,7 +674,7 @@ def read(path) -> StudySpec:
             ("covariance", str, lambda v: v in COVARIANCES, f"one of {list(COVARIANCES)}"),
             ("guess", str, lambda v: v in GUESSES, f"one of {list(GUESSES)}"),
             ("fallback", list, lambda v: all(_fallback_step(step) for step in v),
-             "a list of tables of tol, max_iter, hessian (gauss-newton or lbfgs), covariance and ipopt"),
+             "a list of tables of tol, max_iter, hessian (gauss-newton or lbfgs) and ipopt"),
             ("ipopt", dict, None, "")):
         if key in solver_table:
             solver[key] = solver_table.take(key, kinds, check=check, what=what)

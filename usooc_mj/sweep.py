@@ -95,8 +95,7 @@ def solve_with_fallback(solve, problem, fallback, warm_start=None, **options):
             merged["ipopt"] = {**(options.get("ipopt") or {}), **step["ipopt"]}
         if start is not None:
             merged.pop("guess", None)
-            if "covariance" not in step:  # a warm-started solve holds P directly unless the step says
-                merged.pop("covariance", None)
+            merged.pop("covariance", None)  # a warm-started solve holds P directly
         sol = solve(problem, warm_start=start, **merged)
         steps.append({"options": dict(step), "status": sol.solver_status,
                       "iterations": sol.iterations, "solve_time_s": sol.solve_time_s})

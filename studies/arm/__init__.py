@@ -345,13 +345,12 @@ STUDY = register(Study(
     # convergence at N = 25); at N = 25, α = 0.2061 monotone from 0.1 took 229 iterations, from 0.01
     # 274, with the power 1.2 146 (1.1: 145, 1.3: 158); README, "Start of the solver"
     solver_options={"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2},
-    # a failed α (α = 0.9755: the Gauss–Newton steps with P held directly cycle near the optimum) is
-    # solved again from the same start with P held by its Cholesky factor and Ipopt's adaptive
-    # barrier: from α = 0.9568's optimum it converged in 139 iterations, from α = 0.9891's in 106, to
-    # the same cost (with the monotone barrier, 600 iterations without convergence; README,
-    # "Results"). The former steps (tol 1e-6, then the adaptive barrier, P held directly) did not
-    # converge in either sweep
-    fallback=({"covariance": "cholesky", "ipopt": {"mu_strategy": "adaptive"}},),
+    # a failed α (α = 0.9755: the Gauss–Newton steps cycle near the optimum under the monotone
+    # barrier) is solved at tol 1e-6 from the same start, then from there at the study's 1e-8 with
+    # Ipopt's adaptive barrier: README, "Results". Each step within the study's 600 iterations: the
+    # adaptive step converged in 296 and 327 where it converged at all, and ran out its 3000 (20 min)
+    # in both sweeps where it did not
+    fallback=({"tol": 1e-6}, {"ipopt": {"mu_strategy": "adaptive"}}),
     # every α converges within 500 iterations but α = 0.9755, whose first solve then fails in 600
     # rather than 3000 (README, "Results")
     max_iter=600,
