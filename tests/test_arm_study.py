@@ -254,9 +254,8 @@ def test_the_first_order_moments_move_a_triggered_trial_as_mujoco_does_only_wher
         sol = solve(p, guess=arm.guess(p), ipopt=dict(arm.STUDY.solver_options))
         assert sol.converged
         sys_ = arm.system()
-        (_,), (J,) = arm.hand_kinematics(sys_, sol.m[-1, :sys_.nq])
-        first_order = J @ sol.D[-1, :sys_.nq, 0] / (alpha * (1 - alpha))
-        mujoco_ = triggered.triggered_displacement(sys_, sol)
-        assert np.linalg.norm(mujoco_) > 5e-3  # the field moves the hand by more than 5 mm
-        apart[factor] = np.linalg.norm(first_order - mujoco_) / np.linalg.norm(mujoco_)
+        first_order = triggered.first_order_displacement(sys_, sol, alpha)
+        replayed = triggered.triggered_displacement(sys_, sol)
+        assert np.linalg.norm(replayed) > 5e-3  # the field moves the hand by more than 5 mm
+        apart[factor] = np.linalg.norm(first_order - replayed) / np.linalg.norm(replayed)
     assert apart[0.1] < 0.05 and apart[1.0] > 0.1, apart

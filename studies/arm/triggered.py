@@ -25,6 +25,14 @@ from usooc_mj.studies import arm
 BOOTSTRAP = 400
 
 
+def first_order_displacement(system, solution, alpha: float):
+    """Problem 1's hand at T with ξ = 1 minus with ξ = 0: J_h D(T) Σ⁻¹, Σ = α(1 − α), J_h the hand
+    Jacobian at m(T) (m, (2,)); 0 < α < 1."""
+    nq = system.nq
+    (_,), (J,) = arm.hand_kinematics(system, solution.m[-1, :nq])
+    return J @ solution.D[-1, :nq, 0] / (alpha * (1 - alpha))
+
+
 def triggered_displacement(system, solution):
     """Hand at T with ξ = 1 minus with ξ = 0, noise-free from m(0), replayed in MuJoCo (m, (2,))."""
     nq, zero = system.nq, np.zeros((system.nx, system.nx))
@@ -40,25 +48,23 @@ def main(argv=None):
     args = parser.parse_args(argv)
     results = StudyResults(args.folder)
     system = arm.system(results.model_path if results.model_path.is_file() else None)
-    nq = system.nq
     rng = np.random.default_rng(0)
     print("| α | ξ = 1 minus ξ = 0, hand at T, MuJoCo: x, y (mm) | first order J_h D / α(1 − α) (mm) "
           "| MC / predicted sd x, y | 90 % bootstrap, x |")
     print("|---|---|---|---|---|")
     for alpha in results.alphas:
-        if not 0 < alpha < 1 or not results.record(alpha)["converged"]:
+        record = results.record(alpha)
+        if not 0 < alpha < 1 or not record["converged"]:
             continue
         sol = results.solution(alpha)
-        (_,), (J,) = arm.hand_kinematics(system, sol.m[-1, :nq])
-        first_order = J @ sol.D[-1, :nq, 0] / (alpha * (1 - alpha))
-        mujoco_ = triggered_displacement(system, sol)
-        hands = arm.hand_kinematics(system, results.montecarlo(alpha).final[:, :nq])[0]
-        sd_predicted = np.sqrt(np.diag(J @ sol.P[-1, :nq, :nq] @ J.T))
+        first_order, replayed = first_order_displacement(system, sol, alpha), triggered_displacement(system, sol)
+        hands = arm.hand_kinematics(system, results.montecarlo(alpha).final[:, :system.nq])[0]
+        sd_predicted = 1e-3 * np.array(record["montecarlo"]["hand_T_sd_predicted_mm"])  # `arm.replay_check`
         ratio = hands.std(axis=0, ddof=1) / sd_predicted
         boot = [hands[rng.integers(0, len(hands), len(hands)), 0].std(ddof=1) / sd_predicted[0]
                 for _ in range(BOOTSTRAP)]
         lo, hi = np.percentile(boot, [5, 95])
-        print(f"| {alpha:.4f} | {1e3 * mujoco_[0]:.0f}, {1e3 * mujoco_[1]:.0f} | {1e3 * first_order[0]:.0f}, "
+        print(f"| {alpha:.4f} | {1e3 * replayed[0]:.0f}, {1e3 * replayed[1]:.0f} | {1e3 * first_order[0]:.0f}, "
               f"{1e3 * first_order[1]:.0f} | {ratio[0]:.2f}, {ratio[1]:.2f} | {lo:.2f}-{hi:.2f} |", flush=True)
 
 
