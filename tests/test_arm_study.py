@@ -246,10 +246,10 @@ def test_the_first_order_moments_move_a_triggered_trial_as_mujoco_does_only_wher
     from usooc_mj.solver import solve
     from usooc_mj.studies.arm import triggered
 
-    alpha = 0.2
+    alpha, paper_gain = 0.2, arm.FIELD_GAIN
     apart = {}
     for factor in (0.1, 1.0):
-        monkeypatch.setattr(arm, "FIELD_GAIN", factor * 1.5)  # N·s/m, Fig 3A caption
+        monkeypatch.setattr(arm, "FIELD_GAIN", factor * paper_gain)
         p = arm.problem(alpha, nodes=REDUCED_N)
         sol = solve(p, guess=arm.guess(p), ipopt=dict(arm.STUDY.solver_options))
         assert sol.converged
