@@ -1,34 +1,47 @@
-"""What dropping the third derivatives costs: each Hessian mode on models whose expressions give
-all of them exactly (the symbolic wrist and pendulum), side by side in one run.
+"""What the third derivatives are worth: each Hessian mode side by side in one run, on both backends.
 
-    python benchmarks/bench_hessians.py [--alpha 0,0.5,1]
+    python benchmarks/bench_hessians.py [--alpha 0,0.5,1] [--arm]
 
-Prints per model and α the Ipopt iterations, solve seconds and cost of "exact", "gauss-newton"
-(the MuJoCo backend's Hessian, with exact numbers) and "lbfgs".
+Prints per model, backend and α the Ipopt iterations, solve seconds and cost of "exact" (symbolic:
+the expressions' own second derivatives; MuJoCo: the Gauss–Newton Hessian plus third differences),
+"gauss-newton" (third derivatives dropped) and "lbfgs". The wrist's A is affine in x, so it has no
+third derivatives to drop; the pendulum's (m g lc sin θ) does. --arm adds the arm at α = 0.2061
+(issue 10's benchmark α) on the MuJoCo backend with the study's options and coarse start, exact
+against Gauss–Newton (L-BFGS takes hours there: README).
 """
 
 import argparse
 
 from usooc_mj.solver import solve
-from usooc_mj.studies import pendulum, wrist
+from usooc_mj.studies import arm, pendulum, wrist
 
 MODES = ("exact", "gauss-newton", "lbfgs")
+ARM_ALPHA = 0.2061
+
+
+def cell(solution):
+    status = "" if solution.converged else "*"
+    return f"{solution.iterations:>11}{status:1} {solution.solve_time_s:7.2f} {solution.cost:12.8g}"
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--alpha", default="0,0.5,1")
+    parser.add_argument("--arm", action="store_true", help="also the arm at α = 0.2061 (a few minutes)")
     args = parser.parse_args()
     alphas = [float(a) for a in args.alpha.split(",")]
-    print(f"{'model':>9} {'α':>5} | " + " | ".join(f"{m:>12} it {'s':>6} {'cost':>12}" for m in MODES))
+    print(f"{'model':>9} {'backend':>8} {'α':>6} | " + " | ".join(f"{m:>12} it {'s':>7} {'cost':>12}" for m in MODES))
     for name, study in (("wrist", wrist), ("pendulum", pendulum)):
-        for a in alphas:
-            cells = []
-            for mode in MODES:
-                s = solve(study.problem(a, "symbolic"), hessian=mode)
-                status = "" if s.converged else "*"
-                cells.append(f"{s.iterations:>11}{status:1} {s.solve_time_s:6.2f} {s.cost:12.8g}")
-            print(f"{name:>9} {a:5.2f} | " + " | ".join(cells))
+        for backend in ("symbolic", "mujoco"):
+            for a in alphas:
+                cells = [cell(solve(study.problem(a, backend), hessian=mode)) for mode in MODES]
+                print(f"{name:>9} {backend:>8} {a:6.4f} | " + " | ".join(cells))
+    if args.arm:
+        study = arm.STUDY
+        problem = study.problem(ARM_ALPHA, "mujoco", None, arm.N, False)
+        cells = [cell(solve(problem, guess=study.guess(problem), hessian=mode, ipopt=dict(study.solver_options),
+                            coarse_nodes=study.coarse_nodes, max_iter=600)) for mode in MODES[:2]]
+        print(f"{'arm':>9} {'mujoco':>8} {ARM_ALPHA:6.4f} | " + " | ".join(cells) + " | " + f"{'—':>35}")
     print("* did not converge")
 
 

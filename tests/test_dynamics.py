@@ -1,4 +1,6 @@
-"""The MJCF wrist (MuJoCo + finite differences) against Eq. 27-29 written as CasADi expressions."""
+"""The MJCF wrist (MuJoCo + finite differences) against Eq. 27-29 written as CasADi expressions; for
+the third derivatives the wrist does not have (its A is affine in x), the MJCF pendulum against its
+own equations."""
 
 import numpy as np
 import pytest
@@ -96,6 +98,37 @@ def test_mujoco_nlp_derivatives_equal_the_symbolic_nlp():
     for name, a, b, tol in zip(("f", "g", "∇f", "∂g/∂w", "∇²L"), out["mujoco"], out["symbolic"],
                                (1e-10, 1e-10, 1e-10, 1e-9, 1e-8)):
         assert rel_err(a, b) <= tol, name
+
+
+def _nlp_hessians(study, modes, nodes=10):
+    """The Lagrangian's Hessian of `study`'s NLP at α = 0.5 for each (backend, hessian) in modes,
+    at one perturbed guess with one set of random multipliers (dense arrays, by mode)."""
+    from usooc_mj.solver import initial_guess
+    from usooc_mj.transcription import transcribe
+
+    out = {}
+    for backend, hessian in modes:
+        problem = study.problem(0.5, backend, nodes=nodes)
+        m, P, D, u = initial_guess(problem)
+        tr = transcribe(problem, hessian, probe=(m, u))
+        w = tr.pack(m, P, D, u) + 1e-2 * np.random.default_rng(0).standard_normal(tr.nlp.n_var)
+        lam = np.random.default_rng(1).standard_normal(tr.nlp.n_con)
+        out[backend, hessian] = np.array(tr.nlp.lagrangian_hessian(w, 1.0, lam).full())
+    return out
+
+
+def test_mujoco_exact_hessian_holds_the_third_derivatives_the_gauss_newton_one_drops():
+    """The pendulum's A holds m g lc cos θ / I, so its covariance defects have third derivatives of f
+    (times P and their multipliers): MuJoCo's "exact" Hessian, which adds them by differences of the
+    second differences, is CasADi's exact Hessian of the same equations; the "gauss-newton" one is
+    not (the check could fail both ways)."""
+    from usooc_mj.studies import pendulum
+
+    H = _nlp_hessians(pendulum, (("mujoco", "exact"), ("mujoco", "gauss-newton"), ("symbolic", "exact")))
+    exact = H["symbolic", "exact"]
+    # measured: 2.0e-5 (one-sided third differences at eps3 = 1e-3) and 0.10
+    assert rel_err(H["mujoco", "exact"], exact) <= 1e-4
+    assert rel_err(H["mujoco", "gauss-newton"], exact) >= 1e-2
 
 
 def test_joint_stiffness_is_ks_times_total_activation(rng):

@@ -83,6 +83,10 @@ CHANGES = {  # name → (backend, function (problem, tmp_path, monkeypatch) → 
         p.dynamics.system, MotorNoise(act_additive=2e-4, ctrl_multiplicative=3e-2)))),
     "finite-difference step": ("mujoco", lambda p, *_: replace(p, dynamics=FiniteDifferenceDynamics(
         p.dynamics.system, p.dynamics.noise, eps=2e-5))),
+    "second-difference step": ("mujoco", lambda p, *_: replace(p, dynamics=FiniteDifferenceDynamics(
+        p.dynamics.system, p.dynamics.noise, eps2=5e-5))),
+    "third-difference step": ("mujoco", lambda p, *_: replace(p, dynamics=FiniteDifferenceDynamics(
+        p.dynamics.system, p.dynamics.noise, eps3=2e-3))),
     "disturbance profile": ("mujoco", lambda p, *_: _dynamics(p, profile=lambda t: 1.01 * wrist.disturbance_torque(t))),
     "reference profile": ("mujoco", lambda p, *_: _dynamics(p, reference=lambda t: (wrist.reference(t)[0] + 1e-3,
                                                                                     wrist.reference(t)[1]))),

@@ -189,9 +189,10 @@ def main(argv=None):
     p.add_argument("--warm-start", action=argparse.BooleanOptionalAction,
                    help="start each α from the solution of the α solved before it (default: the study's choice)")
     p.add_argument("--hessian", choices=HESSIANS,
-                   help="what Ipopt gets as the Lagrangian's Hessian: 'exact' (symbolic backend), 'gauss-newton' "
-                        "(the MuJoCo backend's default: the curvature of f and y, not of A, C, G) or 'lbfgs' "
-                        "(quasi-Newton); default: the backend's first")
+                   help="what Ipopt gets as the Lagrangian's Hessian: 'exact' (every second derivative: the symbolic "
+                        "backend's default; on MuJoCo's, third differences added, several times the time an "
+                        "iteration), 'gauss-newton' (the MuJoCo backend's default: the curvature of f and y, not "
+                        "of A, C, G) or 'lbfgs' (quasi-Newton); default: the backend's first")
     p.add_argument("--workers", type=int, default=1,
                    help="solve on a local Dask cluster of this many worker processes, the α in contiguous chains "
                         "(default 1: here, one α after another)")

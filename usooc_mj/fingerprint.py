@@ -169,7 +169,8 @@ def describe_dynamics(dynamics, t) -> dict:
     this module does not know."""
     if isinstance(dynamics, FiniteDifferenceDynamics):
         return {"type": "FiniteDifferenceDynamics", "eps": canonical(dynamics.eps), "eps2": canonical(dynamics.eps2),
-                "noise": canonical(dynamics.noise), "system": describe_system(dynamics.system, t)}
+                "eps3": canonical(dynamics.eps3), "noise": canonical(dynamics.noise),
+                "system": describe_system(dynamics.system, t)}
     if isinstance(dynamics, SymbolicDynamics):
         return describe_symbolic(dynamics, t)
     raise TypeError(f"cannot fingerprint the dynamics {type(dynamics).__name__}")

@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from . import build, profiles
+from .dynamics import HESSIANS
 from .errors import ModelError
 from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, SitePositionField, SiteVelocityField
 from .feedback import ChanceConstraint, Feedback, SdBound
@@ -532,7 +533,7 @@ def _fallback_step(step) -> bool:
     """Whether `step` is one step of Study.fallback: solver.solve overrides of these keys only."""
     checks = {"tol": lambda v: isinstance(v, float) and 0 < v < 1,
               "max_iter": lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 1,
-              "hessian": lambda v: v in ("gauss-newton", "lbfgs"), "ipopt": lambda v: isinstance(v, dict)}
+              "hessian": lambda v: v in HESSIANS, "ipopt": lambda v: isinstance(v, dict)}
     return isinstance(step, dict) and bool(step) and all(k in checks and checks[k](v) for k, v in step.items())
 
 
@@ -674,7 +675,7 @@ def read(path) -> StudySpec:
             ("covariance", str, lambda v: v in COVARIANCES, f"one of {list(COVARIANCES)}"),
             ("guess", str, lambda v: v in GUESSES, f"one of {list(GUESSES)}"),
             ("fallback", list, lambda v: all(_fallback_step(step) for step in v),
-             "a list of tables of tol, max_iter, hessian (gauss-newton or lbfgs) and ipopt"),
+             f"a list of tables of tol, max_iter, hessian (one of {list(HESSIANS)}) and ipopt"),
             ("ipopt", dict, None, "")):
         if key in solver_table:
             solver[key] = solver_table.take(key, kinds, check=check, what=what)

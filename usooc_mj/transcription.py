@@ -334,11 +334,22 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
     path = path_constraints(problem, node_model, s, covariance, p)
     nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h, covariance, fb),
                          _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], covariance, p),
-                         None, parameters, quadrature_weights(problem), path=None if path is None else path[0])
+                         None, parameters, quadrature_weights(problem), path=None if path is None else path[0],
+                         curvature=_third_order(node_model, s))
     lbg, ubg = np.zeros(nlp.nd * N), np.zeros(nlp.nd * N)
     if path is not None:
         lbg, ubg = np.concatenate([lbg, path[1].ravel()]), np.concatenate([ubg, path[2].ravel()])
     return Transcription(nlp, lo.ravel(), hi.ravel(), lbg, ubg, s, problem, p=p, covariance=covariance)
+
+
+def _third_order(node_model, slices):
+    """The `CollocationNLP` curvature of a node model whose parameters carry curvature of their own
+    (`NodeModel.third_order`: MuJoCo's "exact" Hessian), in a node's (m, u); None otherwise."""
+    if not node_model.third_order:
+        return None
+    m, u = slices["m"], slices["u"]
+    index = np.r_[np.arange(m.start, m.stop), np.arange(u.start, u.stop)]
+    return (lambda Z, W: node_model.third_order_curvature(Z[m].T, Z[u].T, W)), index
 
 
 def _check_sensed_outputs(dyn, problem, probe):
@@ -391,7 +402,8 @@ def transcribe_stationary(problem: StationaryProblem, hessian=None, probe=None) 
     path = path_constraints(as_problem, node_model, s, "cholesky", 0)
     nlp = CollocationNLP(interval, _node_cost(as_problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])],
                                               "cholesky", 0),
-                         None, parameters, quadrature_weights(as_problem), path=None if path is None else path[0])
+                         None, parameters, quadrature_weights(as_problem), path=None if path is None else path[0],
+                         curvature=_third_order(node_model, s))
     lbg, ubg = np.zeros(nlp.nd), np.zeros(nlp.nd)
     if path is not None:
         lbg, ubg = np.concatenate([lbg, path[1].ravel()]), np.concatenate([ubg, path[2].ravel()])

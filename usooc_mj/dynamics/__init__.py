@@ -11,7 +11,8 @@ from typing import Any, NamedTuple, Protocol, Sequence, runtime_checkable
 import numpy as np
 
 # Hessians of the Lagrangian a backend can give Ipopt (solver.solve's `hessian`):
-#   "exact"        every second derivative, third derivatives of f included (symbolic backend);
+#   "exact"        every second derivative, third derivatives of f included (symbolic backend: the
+#                  expressions' own; MuJoCo: the Gauss–Newton one plus third differences);
 #   "gauss-newton" the curvature of f and y exact, that of A, C, G, Cy dropped (taylor.py);
 #   "lbfgs"        none: Ipopt's limited-memory quasi-Newton update.
 HESSIANS = ("exact", "gauss-newton", "lbfgs")
@@ -47,14 +48,21 @@ class NodeModel(Protocol):
     covariance defects hold A) and its values do not — and
     `expressions(x, u, p)` gives the Linearization of one node as CasADi SX expressions of its
     symbols x, u and its parameters p (size): exact where the NLP evaluates, and with the first and
-    second derivatives in (x, u) that the Hessian mode promises.
+    second derivatives in (x, u) that the Hessian mode promises. Where the expressions' second
+    derivatives leave out the curvature of the parameters themselves (`third_order`: a Taylor
+    model's J = ∂g/∂z is linear in δ, so its third derivatives are missing),
+    `third_order_curvature(x, u, W)` gives it for weights W (K, size) on the parameters (the
+    Lagrangian's derivative in them): Σ_j W_j ∂²p_j/∂(x, u)², (K, nx + nu, nx + nu).
     """
 
     size: int
+    third_order: bool
 
     def parameters(self, x: np.ndarray, u: np.ndarray, second_order: bool) -> np.ndarray: ...
 
     def expressions(self, x, u, p) -> Linearization: ...
+
+    def third_order_curvature(self, x: np.ndarray, u: np.ndarray, W: np.ndarray) -> np.ndarray: ...
 
 
 @runtime_checkable

@@ -17,6 +17,11 @@ by a constant summing matrix, inside one compiled function per matrix. No deriva
 the MuJoCo evaluations is gone, and Ipopt gets ∇f, ∂g/∂w and, unless the mode is L-BFGS, the Hessian
 of the Lagrangian σ∇²f + Σ λ_i ∇²g_i.
 
+Where p carries derivatives whose own curvature the expressions lack (a Taylor model's J, linear in
+δ: `NodeModel.third_order`), the Hessian also gets, per node, Σ_j W_j ∂²p_j/∂z² with W = ∂L/∂p the
+Lagrangian's derivative in that node's parameters (taken symbolically, like the rest), computed by
+the caller's `curvature` (MuJoCo: third differences): the exact Hessian, not the Gauss–Newton one.
+
 Variables are scaled: Ipopt sees w̃ = w / s.
 """
 
@@ -80,10 +85,13 @@ class CollocationNLP:
     second_order) → (K, npar); second_order=False where only values are needed (Ipopt's trial
     points), True for every derivative (the derivatives of d involve those of A, i.e. second
     derivatives of f). weights: q (K,). The constraint vector is (d_0, …, d_{N−1}, r_0, …, r_N, t).
+    curvature: None, or (curve, index) with curve(Z (n, K), W (K, npar)) → (K, m, m) the curvature of
+    the parameters themselves weighted by W (module docstring) in the node variables `index` (m,
+    ascending).
     """
 
-    def __init__(self, interval, node_cost, terminal, parameters, weights, path=None):
-        self.terminal, self.parameters, self.path = terminal, parameters, path
+    def __init__(self, interval, node_cost, terminal, parameters, weights, path=None, curvature=None):
+        self.terminal, self.parameters, self.path, self.curvature = terminal, parameters, path, curvature
         self.q = np.asarray(weights, float)
         self.K = K = len(self.q)
         self.N = N = K - 1
@@ -130,6 +138,18 @@ class CollocationNLP:
             jac_cols += [jrc + k * n for k in range(K)]
             hess_rows += [hrr + k * n for k in range(K)]
             hess_cols += [hrc + k * n for k in range(K)]
+        if curvature is not None:  # ∂L/∂p of each node: its intervals', its cost's and its path rows' parts
+            index = np.asarray(curvature[1], int)
+            if np.any(np.diff(index) <= 0):
+                raise ValueError("the curvature's node variables must be ascending")
+            self._tri = np.triu_indices(len(index))
+            self._wd = ca.Function("interval_parameter_weights", ins + [lam],
+                                   [ca.gradient(ca.dot(lam, d), ca.vertcat(p0, p1))]).map(N)
+            self._wc = ca.Function("node_parameter_weights", [z, p, q, e, sigma], [ca.gradient(sigma * c, p)]).map(K)
+            if path is not None:
+                self._wr = ca.Function("path_parameter_weights", [z, p, lr], [ca.gradient(ca.dot(lr, r), p)]).map(K)
+            hess_rows += [index[self._tri[0]] + k * n for k in range(K)]
+            hess_cols += [index[self._tri[1]] + k * n for k in range(K)]
         if terminal is not None:
             t = terminal(z)
             jt, jtr, jtc = _sx_nonzeros(ca.jacobian(t, z))
@@ -150,19 +170,22 @@ class CollocationNLP:
         Z, P = ca.MX.sym("Z", n, K), ca.MX.sym("P", p.shape[0], K)
         L, LT, sig, S = ca.MX.sym("lam", nd, N), ca.MX.sym("lam_t", nt), ca.MX.sym("sigma"), ca.MX.sym("s", self.n_var)
         LR = ca.MX.sym("lam_r", nr, K)
+        CV = ca.MX.sym("curvature", len(self._tri[0]) if curvature is not None else 0, K)
         args = (Z[:, :-1], Z[:, 1:], P[:, :-1], P[:, 1:])
         jac_local = [ca.vec(self._jd(*args))]
         hess_local = [ca.vec(self._hd(*args, L)), ca.vec(self._hc(Z, P, ca.DM(self.q).T, ca.DM(self.e).T, sig))]
         if path is not None:
             jac_local.append(ca.vec(self._jr(Z, P)))
             hess_local.append(ca.vec(self._hr(Z, P, LR)))
+        if curvature is not None:
+            hess_local.append(ca.vec(CV))
         if terminal is not None:
             jac_local.append(self._jt(Z[:, -1]))
             hess_local.append(self._ht(Z[:, -1], LT))
         ones = ca.DM.ones(self.n_con)
         self._jacobian = ca.Function("constraint_jacobian", [Z, P, S],
                                      [self.jacobian.assemble(ca.vertcat(*jac_local), ones, S)])
-        self._hessian = ca.Function("lagrangian_hessian", [Z, P, L, LR, LT, sig, S],
+        self._hessian = ca.Function("lagrangian_hessian", [Z, P, L, LR, LT, sig, CV, S],
                                     [self.hessian.assemble(ca.vertcat(*hess_local), S, S)])
 
     # -- evaluation at a point (unscaled w) ------------------------------------------------------------
@@ -221,13 +244,32 @@ class CollocationNLP:
         multiplied by scale_i·scale_j if `scale` is given."""
         Z, P, _ = self._point(w, True)
         scale = np.ones(self.n_var) if scale is None else scale
-        start = time.perf_counter()
         n_defects, n_path = self.nd * self.N, self.nr * self.K
-        H = self._hessian(Z, P, lam[:n_defects].reshape(self.N, self.nd).T,
-                          lam[n_defects:n_defects + n_path].reshape(self.K, self.nr).T, lam[n_defects + n_path:],
-                          sigma, scale)
+        L = lam[:n_defects].reshape(self.N, self.nd).T
+        LR = lam[n_defects:n_defects + n_path].reshape(self.K, self.nr).T
+        curvature = ca.DM(0, self.K)
+        if self.curvature is not None:
+            start = time.perf_counter()
+            W = self._parameter_weights(Z, P, L, LR, sigma)
+            blocks = self.curvature[0](Z, W)
+            self.timings.parameters += time.perf_counter() - start
+            curvature = ca.DM(blocks[:, self._tri[0], self._tri[1]].T)
+        start = time.perf_counter()
+        H = self._hessian(Z, P, L, LR, lam[n_defects + n_path:], sigma, curvature, scale)
         self.timings.assembly += time.perf_counter() - start
         return H
+
+    def _parameter_weights(self, Z, P, L, LR, sigma):
+        """∂L/∂p_k of every node (K, npar): the Lagrangian's derivative in the node's parameters, for
+        multipliers L (nd, N) of the defects, LR (nr, K) of the path rows and σ of the cost."""
+        npar = P.shape[0]
+        wd = np.array(self._wd(*self._interval_args(Z, P), L))
+        W = np.array(self._wc(Z, P, self.q[None], self.e[None], sigma))
+        W[:, :-1] += wd[:npar]
+        W[:, 1:] += wd[npar:]
+        if self.path is not None:
+            W += np.array(self._wr(Z, P, LR))
+        return W.T
 
     # -- Ipopt -----------------------------------------------------------------------------------------
     def ipopt(self, options, on_iterate=None, on_values=None):

@@ -5,11 +5,24 @@ many nodes at once, and the second derivatives of f and y that the Hessian of th
 (`taylor`): every perturbed evaluation of every node goes to MuJoCo in one `mujoco.batch` call.
 
 First derivatives are centred differences with step eps·max(1, |z|) (eps = 1e-5 ≈ ∛(machine ε), the
-step that balances truncation and round-off); second derivatives use eps2 = 1e-4 ≈ ∜ε on the
-stencil (g(+a) − 2 g(c) + g(−a))/h_a² for a diagonal entry and, for a mixed one, the seven-point
+step that balances truncation and round-off); second derivatives use eps2 (by default 1e-4 ≈ ∜ε,
+the step that balances them for a smooth g) on the stencil (g(+a) − 2 g(c) + g(−a))/h_a² for a
+diagonal entry and, for a mixed one, the seven-point
 (g(+a+b) − g(+a) − g(+b) + 2 g(c) − g(−a) − g(−b) + g(−a−b))/(2 h_a h_b), which reuses the axis
 points and costs two evaluations per pair. Only the pairs that are non-zero for the model are
 differenced: they are detected once per problem by differencing every pair at probe points.
+
+A model may need another eps2, and which one is measured, not derived: the arm's solve at
+α = 0.97552826 cycles between two iterates at its optimum at 1e-4 and converges at 5e-5 to 1e-5,
+while the pendulum's stop at Solved_To_Acceptable_Level at 5e-5 and 3e-5 (round-off, ε·|g|/h², keeps
+the dual infeasibility above 1e-8) and converge at 7e-5 and 1e-4; the arm study uses 3e-5
+(studies/arm/README.md). Against the wrist's exact Hessian the round-off is 5.7e-8 of its largest
+entry at 1e-4, 1.5e-7 at 5e-5, 6.0e-7 at 3e-5, 1.0e-6 at 2e-5, 6.1e-6 at 1e-5.
+
+The "exact" Hessian adds what the Gauss–Newton one drops, the third derivatives of g weighted by the
+Lagrangian's derivative in J (`jacobian_curvature`): differences of the second differences along each
+column of J that carries weight, at eps3 = 1e-3 (one-sided, the smaller of the two: a junction
+between the points would give a centred difference of the jump).
 
 A control at or near its ctrlrange bound, and a state at or near the edge of the model's smooth
 range (a joint limit, a muscle activation at 0 or 1: `MjSystem.smooth_state_range`), is differenced
@@ -29,6 +42,9 @@ from . import Linearization
 from .taylor import CurvaturePattern, TaylorLayout, TaylorNodeModel, full_pattern
 from ..mjsystem import MjSystem
 from ..noise import MotorNoise
+
+
+EPS2 = 1e-4  # the default second-difference step (module docstring)
 
 
 def _stencil(z, lo, hi, eps):
@@ -73,6 +89,32 @@ def _second_stencil(z, lo, hi, eps, pairs):
     return pts, h, axis, mixed
 
 
+def _second_differences(g2, h, pairs, axis):
+    """∂²g/∂z_a∂z_b (K, npairs, ng) for `pairs` from g at the points of `_second_stencil` (K, S, ng)
+    with steps h (K, d) and axis coordinates `axis`."""
+    K, n_axis = len(g2), len(axis)
+    gc = g2[:, 0]
+    plus, minus = g2[:, 1:1 + 2 * n_axis:2], g2[:, 2:2 + 2 * n_axis:2]  # (K, n_axis, ng)
+    at = {a: i for i, a in enumerate(axis)}
+    Hpair = np.empty((K, len(pairs), g2.shape[2]))
+    diag = pairs[:, 0] == pairs[:, 1]
+    ia = np.array([at[a] for a in pairs[:, 0]])
+    ib = np.array([at[b] for b in pairs[:, 1]])
+    ha, hb = h[:, pairs[:, 0]], h[:, pairs[:, 1]]
+    Hpair[:, diag] = (plus[:, ia[diag]] - 2 * gc[:, None] + minus[:, ia[diag]]) / ha[:, diag, None] ** 2
+    base = 1 + 2 * n_axis
+    pp, mm = g2[:, base::2], g2[:, base + 1::2]  # (K, n_mixed, ng), in the order of the mixed pairs
+    off = ~diag
+    Hpair[:, off] = (pp - plus[:, ia[off]] - plus[:, ib[off]] + 2 * gc[:, None] - minus[:, ia[off]]
+                     - minus[:, ib[off]] + mm) / (2 * ha[:, off, None] * hb[:, off, None])
+    return Hpair
+
+
+def _minmod(a, b):
+    """The one of a, b smaller in magnitude where they share a sign, else 0 (elementwise)."""
+    return np.where(a * b > 0, np.where(np.abs(a) < np.abs(b), a, b), 0.0)
+
+
 class FiniteDifferenceDynamics:
     """f, A, B, C, G of an `MjSystem` with `MotorNoise`, evaluated by batched finite differences.
 
@@ -85,10 +127,10 @@ class FiniteDifferenceDynamics:
     # gradient is accurate to ~1e-10 relative (centred first differences); on the wrist this
     # reaches the symbolic path's optimum to 1e-10 in cost (benchmarks/bench_wrist.py)
     tolerance = 1e-8
-    hessians = ("gauss-newton", "lbfgs")  # no third derivatives by differences: taylor.py
+    hessians = ("gauss-newton", "exact", "lbfgs")  # "exact": third derivatives by differences of H
 
-    def __init__(self, system: MjSystem, noise: MotorNoise = MotorNoise(), eps=1e-5, eps2=1e-4):
-        self.system, self.noise, self.eps, self.eps2 = system, noise, eps, eps2
+    def __init__(self, system: MjSystem, noise: MotorNoise = MotorNoise(), eps=1e-5, eps2=EPS2, eps3=1e-3):
+        self.system, self.noise, self.eps, self.eps2, self.eps3 = system, noise, eps, eps2, eps3
         self.nx, self.nu, self.nxi, self.ny = system.nx, system.nu, system.nxi, system.ny
         self.ntau = noise.joint_dofs(system.nv)
         self.nw = 2 * system.nu + self.ntau
@@ -146,22 +188,48 @@ class FiniteDifferenceDynamics:
             g0, J = first
         if not second:
             return g0, J, np.zeros((K, 0 if pattern is None else pattern.size))
-        g2 = g[:, S1:]
-        gc, n_axis = g2[:, 0], len(axis)
-        plus, minus = g2[:, 1:1 + 2 * n_axis:2], g2[:, 2:2 + 2 * n_axis:2]  # (K, n_axis, ng)
-        at = {a: i for i, a in enumerate(axis)}
-        Hpair = np.empty((K, len(pairs), g0.shape[1]))
-        diag = pairs[:, 0] == pairs[:, 1]
-        ia = np.array([at[a] for a in pairs[:, 0]])
-        ib = np.array([at[b] for b in pairs[:, 1]])
-        ha, hb = h2[:, pairs[:, 0]], h2[:, pairs[:, 1]]
-        Hpair[:, diag] = (plus[:, ia[diag]] - 2 * gc[:, None] + minus[:, ia[diag]]) / ha[:, diag, None] ** 2
-        base = 1 + 2 * n_axis
-        pp, mm = g2[:, base::2], g2[:, base + 1::2]  # (K, n_mixed, ng), in the order of `mixed`
-        off = ~diag
-        Hpair[:, off] = (pp - plus[:, ia[off]] - plus[:, ib[off]] + 2 * gc[:, None] - minus[:, ia[off]]
-                         - minus[:, ib[off]] + mm) / (2 * ha[:, off, None] * hb[:, off, None])
-        return g0, J, Hpair[:, which, pattern.out]
+        return g0, J, _second_differences(g[:, S1:], h2, pairs, axis)[:, which, pattern.out]
+
+    def jacobian_curvature(self, t, x, u, xi, pattern: CurvaturePattern, W):
+        """Σ_ic W_ic ∂²J_ic/∂z_a∂z_b for a, b over (x, u): (K, nx + nu, nx + nu), symmetric, at K nodes
+        (t, x, u, xi as for `taylor`), J = ∂g/∂z and W (K, ng, nz) a weight on each of its entries.
+
+        With W the Lagrangian's derivative in J this is what the "gauss-newton" Hessian drops: the
+        third derivatives of g, T_icab = ∂H_iab/∂z_c, by differences of H = ∂²g/∂z_a∂z_b (the
+        pattern's (x, u) pairs, second stencil at step eps3) at the node and at the node moved by
+        ±h_c along each column c of J that W weights. Of the two one-sided differences the smaller is
+        taken where they agree in sign and 0 where they do not (minmod): across a kink of a MuJoCo
+        curve between the points (the force–velocity curve at zero fibre velocity) the centred one
+        would return the jump of H over 2h_c. Each row is one mj_forward of one batch: (1 + 2·columns)
+        second stencils a node.
+        """
+        t, x, u, xi = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (t, x, u, xi))
+        K, nxu = len(t), self.nx + self.nu
+        pattern = pattern.select(pattern.b < nxu)  # a ≤ b: both in (x, u)
+        block = np.zeros((K, nxu, nxu))
+        columns = np.flatnonzero(np.abs(W).max(axis=(0, 1)) > 0)
+        if pattern.size == 0 or len(columns) == 0:
+            return block
+        pairs, which = pattern.pairs()
+        z = self._point(x, u, xi.reshape(K, self.nxi))
+        lo, hi = self._bounds()
+        h = self.eps3 * np.maximum(1.0, np.abs(z))
+        centre = np.clip(z, lo + 2.5 * h, hi - 2.5 * h)  # every point and its stencil inside the range
+        centres = np.repeat(centre[:, None, :], 1 + 2 * len(columns), axis=1)
+        j = np.arange(len(columns))
+        centres[:, 1 + 2 * j, columns] += h[:, columns]
+        centres[:, 2 + 2 * j, columns] -= h[:, columns]
+        C = centres.shape[1]
+        pts, h2, axis, _ = _second_stencil(centres.reshape(K * C, -1), lo, hi, self.eps3, pairs)
+        g = self._evaluate(np.repeat(t, C), pts)
+        H = _second_differences(g, h2, pairs, axis)[:, which, pattern.out].reshape(K, C, pattern.size)
+        hc = h[:, columns, None]
+        T = _minmod((H[:, 1::2] - H[:, :1]) / hc, (H[:, :1] - H[:, 2::2]) / hc)  # (K, columns, entries)
+        weighted = np.einsum("kce,kec->ke", T, W[:, pattern.out][:, :, columns])
+        np.add.at(block, (slice(None), pattern.a, pattern.b), weighted)
+        off = pattern.a != pattern.b
+        np.add.at(block, (slice(None), pattern.b[off], pattern.a[off]), weighted[:, off])
+        return block
 
     def _point(self, x, u, xi):
         """z = (x, u, ξ, τ = 0) of K nodes (K, nz)."""
@@ -216,7 +284,10 @@ class FiniteDifferenceDynamics:
             g0, J, H = self.taylor(t_grid, x, u, xis, pattern if second_order else None, first)
             return g0, J, H if second_order else np.zeros((K, pattern.size))
 
+        def third(x, u, W):
+            return self.jacobian_curvature(t_grid, x, u, xis, pattern, W)
+
         act_index = self.system.act_index
         return TaylorNodeModel(layout, t_grid, xi, compute,
                                lambda x, u, B, Btau, t: self.noise.node_diffusion(B, u, act_index, Btau),
-                               channels=self.ntau)
+                               channels=self.ntau, third=third if hessian == "exact" else None)

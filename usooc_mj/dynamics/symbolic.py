@@ -116,12 +116,17 @@ class _ExactNodeModel:
     """The symbolic expressions at each node; its one parameter is the node's time."""
 
     size = 1
+    third_order = False  # the expressions' own derivatives are every derivative
 
     def __init__(self, dyn: SymbolicDynamics, t_grid, xi):
         self.dyn, self.t, self.xi = dyn, t_grid, ca.DM(xi)
 
     def parameters(self, x, u, second_order):
         return self.t.reshape(-1, 1)
+
+    def third_order_curvature(self, x, u, W):
+        n = self.dyn.nx + self.dyn.nu
+        return np.zeros((len(x), n, n))
 
     def expressions(self, x, u, p):
         return Linearization(*self.dyn._node(x, u, p[0], self.xi))

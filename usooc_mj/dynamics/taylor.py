@@ -12,7 +12,9 @@ and writes, for CasADi symbols x, u of one node and δ = (x − x̄, u − ū, �
 at ξ = ξ̄. Where the NLP evaluates, δ = 0 and every value is the model's own (f = g0, A = J_x …); its
 first derivatives are J's, and its second derivatives are H's: the exact curvature of f and y. The
 derivatives of A, B, C, Cy are H's entries too (∂A_ij/∂z_l = H_ijl), but their own curvature (third
-derivatives of g) is absent: that is the one approximation of the "gauss-newton" Hessian.
+derivatives of g) is absent: that is the one approximation of the "gauss-newton" Hessian. A backend
+that can compute it (MuJoCo, by differences of H) gives it beside the expressions, for the NLP to
+add to the Lagrangian's Hessian (`TaylorNodeModel.third_order_curvature`): the "exact" mode.
 
 `CurvaturePattern` says which H_iab a model carries: the second derivatives that are non-zero for
 this model (found once per problem by the backend, from `full_pattern`), so that the stencils that
@@ -124,12 +126,18 @@ class TaylorNodeModel:
     at 0: C and Ey leave them out, and diffusion(x, u, B, Btau, t) gives G of one node in CasADi
     symbols from B and their columns Btau = ∂f/∂(channels) (nx, channels), whose derivatives in
     (x, u) are the pattern's (x or u, channel) entries. Parameters: the layout's, then the node's time.
+
+    third, when given, is third(x, u, WJ) → (K, nx + nu, nx + nu): Σ_ic WJ_ic ∂²J_ic/∂(x, u)² at the
+    nodes for weights WJ (K, ng, nz) on J's entries — the third derivatives the expansion lacks
+    (`third_order_curvature`, the backend's "exact" Hessian).
     """
 
-    def __init__(self, layout: TaylorLayout, t_grid, xi, compute, diffusion, channels=0):
+    def __init__(self, layout: TaylorLayout, t_grid, xi, compute, diffusion, channels=0, third=None):
         self.layout, self.compute, self.diffusion, self.channels = layout, compute, diffusion, channels
         self.t, self.xi = np.asarray(t_grid, float), np.asarray(xi, float)
         self.size = layout.size + 1
+        self.third = third
+        self.third_order = third is not None
         self._first = (None, None)  # (key of x, u; (g0, J)) of the last first-order evaluation
 
     def parameters(self, x, u, second_order):
@@ -143,6 +151,12 @@ class TaylorNodeModel:
         xi = np.concatenate([self.xi, np.zeros(self.channels)])
         packed = self.layout.pack(x, u, np.tile(xi, (len(x), 1)), g0, J, H)
         return np.concatenate([packed, self.t[:, None]], axis=1)
+
+    def third_order_curvature(self, x, u, W):
+        nz, ng = self.layout.nz, self.layout.ng
+        start = nz + ng  # vec J in the parameters, column-major (`TaylorLayout.pack`)
+        WJ = np.asarray(W, float)[:, start:start + ng * nz].reshape(len(x), nz, ng).swapaxes(1, 2)
+        return self.third(x, u, WJ)
 
     def expressions(self, x, u, p):
         nx, nxu, nz = self.layout.nx, self.layout.nx + self.layout.nu, self.layout.nz
