@@ -130,14 +130,11 @@ def test_reduced_sweep_writes_the_study_outputs(reduced):
 
 @pytest.fixture(scope="module")
 def full_sweep(tmp_path_factory):
-    """The default study: 31 α, N = 75, warm-started, 1000 trials each (about 35 min on two cores)."""
+    """The default study: 31 α, N = 75, warm-started, 1000 trials each (about 17 min on two cores)."""
     return run(arm.STUDY, tmp_path_factory.mktemp("arm_full"), progress=lambda msg: None)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "measured not to hold: α = 0.9755 (0.97552826) does not converge at tol 1e-8, its Gauss–Newton "
-    "steps cycling between two iterates at the optimum (studies/arm/README.md, Not done yet)"))
 def test_full_sweep_converges_at_every_alpha(full_sweep):
     """Every α converges at the study's tolerance and is replayed 1000 times."""
     for r in full_sweep:

@@ -26,8 +26,11 @@ def smallest_eigenvalues(problem, covariance, **options):
 
 CASES = {
     "pendulum": lambda: (pd.problem(1.0, backend="mujoco", nodes=20), {}),
-    # Ipopt's adaptive barrier: with the study's monotone one the factor stalled (3000 iterations)
-    "arm": lambda: (lambda p: (p, {"guess": arm.guess(p)}))(arm.problem(0.2, nodes=10)),
+    # Ipopt's adaptive barrier: with the study's monotone one the factor stalled (3000 iterations). The
+    # default second-difference step, not the study's 3e-5: there the factor's solve at N = 10 runs out
+    # of iterations (measured: 57 iterations at 1e-4, 644 at 5e-5; studies/arm/README.md)
+    "arm": lambda: (lambda p: (p, {"guess": arm.guess(p)}))(arm.reach_problem(
+        arm.system(), 0.2, arm.T, 10, arm.NOISE, False, arm.W_ACCELERATION, arm.W_ENDPOINT)),
 }
 
 

@@ -440,7 +440,8 @@ def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleT
 
     Each copy is collocated by the same trapezoidal rule; the terminal constraints act on the mean
     Σ_j w_j x_j(T). Copies of probability 0 are left out. probe: the copies' start (X (s, K, nx),
-    u (K, nu)), near which each copy's model is detected.
+    u (K, nu)), near which each copy's model is detected. Its defects and cost hold f and y alone,
+    never A, so the "gauss-newton" Hessian is exact here and "exact" adds nothing to it.
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)

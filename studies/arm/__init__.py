@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from usooc_mj import metrics, mjmodels, profiles
-from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
+from usooc_mj.dynamics.mujoco_fd import EPS2, FiniteDifferenceDynamics
 from usooc_mj.disturbances import SiteVelocityField
 from usooc_mj.mjsystem import MjSystem, SiteOutput
 from usooc_mj.noise import MotorNoise
@@ -26,6 +26,7 @@ from usooc_mj.study import Outcome, Panel, Study, register
 T = 0.75                 # s, "reach forward to a target (at a distance of 25 cm in 750 ms)" (Fig 3-4 text)
 N = 75                   # trapezoidal intervals: h = 10 ms, 20 MuJoCo steps of 0.5 ms (README, "Grid")
 COARSE_N = 25            # a cold solve starts from the optimum on this grid (README, "Start of the solver")
+SECOND_DIFFERENCE_STEP = 3e-5  # at the default 1e-4 the solve at α = 0.97552826 cycles (README, "α = 0.97552826")
 FIELD_GAIN = 1.5         # N·s/m: F_ξ = 1.5 ξ ẏ, pushing to the right (+x) (Fig 3A caption)
 HAND = "hand"
 PAIRS = (("shoulder_flexor", "shoulder_extensor"), ("elbow_flexor", "elbow_extensor"),
@@ -82,7 +83,7 @@ def hand_kinematics(system: MjSystem, qpos):
 
 
 def reach_problem(sys_: MjSystem, alpha: float, T: float, nodes: int, noise: MotorNoise, noise_free: bool,
-                  w_acceleration: float, w_endpoint: float) -> Problem:
+                  w_acceleration: float, w_endpoint: float, eps2: float = EPS2) -> Problem:
     """Problem 1 for a reach of `sys_` from its keyframe "reach_start" to "reach_end" in T s on
     `nodes` intervals, at disturbance probability α:
 
@@ -91,8 +92,9 @@ def reach_problem(sys_: MjSystem, alpha: float, T: float, nodes: int, noise: Mot
     of the hand (m²) to first order, J_h the hand Jacobian at the target; w_a weighs ∫‖p̈‖² dt
     ((m/s²)²·s), outputs 0-1 of `sys_` (any further outputs are not in the cost). noise_free:
     x0 = m0 exactly (P0 = 0) and `noise` should be MotorNoise(), for the exact-ensemble comparison.
+    eps2: the finite differences' second-difference step (`FiniteDifferenceDynamics`).
     """
-    dyn = FiniteDifferenceDynamics(sys_, noise)
+    dyn = FiniteDifferenceDynamics(sys_, noise, eps2=eps2)
     nq, nx = sys_.nq, sys_.nx
     q0, qT = keyframe(sys_, "reach_start"), keyframe(sys_, "reach_end")
     _, (J,) = hand_kinematics(sys_, qT)
@@ -119,7 +121,7 @@ def problem(alpha: float, backend: str = "mujoco", model_path: Optional[Path] = 
     if backend != "mujoco":
         raise ValueError(f"the arm study runs on the MuJoCo backend only (its muscles are MuJoCo's), not {backend!r}")
     return reach_problem(system(model_path), alpha, T, nodes, MotorNoise() if noise_free else NOISE, noise_free,
-                         w_acceleration, w_endpoint)
+                         w_acceleration, w_endpoint, eps2=SECOND_DIFFERENCE_STEP)
 
 
 def guess(problem: Problem):
