@@ -1,0 +1,43 @@
+"""Issue 10 §5: every α of a warm-started sweep solved again cold, and the two costs side by side.
+
+    python benchmarks/warm_against_cold.py STUDY RESULTS
+
+RESULTS is the folder of a finished sweep of STUDY (`usooc study STUDY --out RESULTS`, warm-started
+by the study's default). Each α in it is solved from the study's own cold start — its guess, through
+its coarse grid when it has one, with its Ipopt options, covariance variable and iteration limit,
+without its fallback — and printed with its iterations, its cost, the sweep's cost and their
+relative difference (warm − cold) / cold. Not a test: a full arm sweep re-solved takes about 25 min
+on two cores.
+"""
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from usooc_mj import solver, studies
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("study")
+    parser.add_argument("results", type=Path)
+    args = parser.parse_args()
+    study = studies.get(args.study)
+    summary = json.loads((args.results / "summary.json").read_text())
+    nodes = summary["inputs"].get("nodes", study.nodes)
+    print(f"{'α':>8} {'conv':>5} {'it':>5} {'cold cost':>14} {'warm cost':>14} {'warm − cold':>12} {'s':>6}")
+    for record in summary["records"]:
+        alpha = record["alpha"]
+        problem = study.problem(alpha, record["backend"], None, nodes, False)
+        start = time.perf_counter()
+        cold = solver.solve(problem, guess=study.guess(problem) if study.guess else None,
+                            max_iter=study.max_iter or 3000, ipopt=dict(study.solver_options),
+                            coarse_nodes=study.coarse_nodes, covariance=study.cold_covariance)
+        rel = (record["cost"] - cold.cost) / cold.cost if record["converged"] else float("nan")
+        print(f"{alpha:8.4f} {str(cold.converged):>5} {cold.iterations:5d} {cold.cost:14.10f} {record['cost']:14.10f} "
+              f"{rel:+12.1e} {time.perf_counter() - start:6.1f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
