@@ -14,7 +14,7 @@ differenced: they are detected once per problem by differencing every pair at pr
 
 A model may need another eps2, and which one is measured, not derived: the arm's solve at
 α = 0.97552826 cycles between two iterates at its optimum at 1e-4 and converges at 5e-5 to 1e-5,
-while the pendulum's stop at Solved_To_Acceptable_Level at 5e-5 and 3e-5 (round-off, ε·|g|/h², keeps
+while the pendulum's solves stop at Solved_To_Acceptable_Level at 5e-5 and 3e-5 (round-off, ε·|g|/h², keeps
 the dual infeasibility above 1e-8) and converge at 7e-5 and 1e-4; the arm study uses 3e-5
 (studies/arm/README.md). Against the wrist's exact Hessian the round-off is 5.7e-8 of its largest
 entry at 1e-4, 1.5e-7 at 5e-5, 6.0e-7 at 3e-5, 1.0e-6 at 2e-5, 6.1e-6 at 1e-5.
