@@ -2,9 +2,10 @@
 
     python benchmarks/warm_against_cold.py STUDY RESULTS
 
-RESULTS is the folder of a finished sweep of STUDY (`usooc study STUDY --out RESULTS`, warm-started
-by the study's default). Each α in it is solved from the study's own cold start — its guess, through
-its coarse grid when it has one, with its Ipopt options, covariance variable and iteration limit,
+RESULTS is the folder of a finished USOOC sweep of STUDY (`usooc study STUDY --out RESULTS`,
+warm-started by the study's default). Each α in it is solved again on the sweep's model, grid,
+noise setting, Hessian and iteration limit (its recorded inputs), from the study's own cold start —
+its guess, through its coarse grid when it has one, with its Ipopt options and covariance variable,
 without its fallback — and printed with its iterations, its cost, the sweep's cost and their
 relative difference (warm − cold) / cold. Not a test: a full arm sweep re-solved takes about 25 min
 on two cores.
@@ -25,14 +26,18 @@ def main():
     args = parser.parse_args()
     study = studies.get(args.study)
     summary = json.loads((args.results / "summary.json").read_text())
-    nodes = summary["inputs"].get("nodes", study.nodes)
+    inputs = summary["inputs"]
+    if inputs["transcription"] != "usooc":
+        raise SystemExit(f"{args.results} is a {inputs['transcription']} sweep; this compares USOOC solves")
+    model = None if inputs["model"] is None else Path(inputs["model"])
+    max_iter = inputs["max_iter"] or study.max_iter or 3000
     print(f"{'α':>8} {'conv':>5} {'it':>5} {'cold cost':>14} {'warm cost':>14} {'warm − cold':>12} {'s':>6}")
     for record in summary["records"]:
         alpha = record["alpha"]
-        problem = study.problem(alpha, record["backend"], None, nodes, False)
+        problem = study.problem(alpha, inputs["backend"], model, inputs["nodes"], inputs["noise_free"])
         start = time.perf_counter()
-        cold = solver.solve(problem, guess=study.guess(problem) if study.guess else None,
-                            max_iter=study.max_iter or 3000, ipopt=dict(study.solver_options),
+        cold = solver.solve(problem, guess=study.guess(problem) if study.guess else None, max_iter=max_iter,
+                            hessian=inputs["hessian"], ipopt=dict(study.solver_options),
                             coarse_nodes=study.coarse_nodes, covariance=study.cold_covariance)
         rel = (record["cost"] - cold.cost) / cold.cost if record["converged"] else float("nan")
         print(f"{alpha:8.4f} {str(cold.converged):>5} {cold.iterations:5d} {cold.cost:14.10f} {record['cost']:14.10f} "

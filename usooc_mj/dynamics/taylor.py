@@ -137,7 +137,6 @@ class TaylorNodeModel:
         self.t, self.xi = np.asarray(t_grid, float), np.asarray(xi, float)
         self.size = layout.size + 1
         self.third = third
-        self.third_order = third is not None
         self._first = (None, None)  # (key of x, u; (g0, J)) of the last first-order evaluation
 
     def parameters(self, x, u, second_order):
@@ -151,6 +150,10 @@ class TaylorNodeModel:
         xi = np.concatenate([self.xi, np.zeros(self.channels)])
         packed = self.layout.pack(x, u, np.tile(xi, (len(x), 1)), g0, J, H)
         return np.concatenate([packed, self.t[:, None]], axis=1)
+
+    @property
+    def third_order(self):
+        return self.third is not None
 
     def third_order_curvature(self, x, u, W):
         nz, ng = self.layout.nz, self.layout.ng
