@@ -38,7 +38,7 @@ def test_feedback_lowers_the_arms_cocontraction():
     (31× less measured, README), at a lower expected cost. (On the coarse grid alone, N = 25, the
     feedback solve did not converge.)"""
     alpha = 0.5
-    options = {"ipopt": dict(arm.STUDY.solver_options), "max_iter": 600, "coarse_nodes": arm.COARSE_N}
+    options = {"ipopt": dict(arm_feedback.STUDY.solver_options), "max_iter": 600, "coarse_nodes": arm.COARSE_N}
     prob = arm_feedback.problem(alpha)
     with_feedback = solve(prob, guess=arm.guess(prob), gain_start="regulated", **options)
     open_loop = solve(arm.problem(alpha), guess=arm.guess(prob), **options)

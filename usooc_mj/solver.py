@@ -216,8 +216,8 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     The start is `warm_start` (a Solution of the same grid) if given, else `initial_guess` along
     `guess` = (m (K, nx), u (K, nu)) if given, else `initial_guess` under a constant command.
 
-    tol: Ipopt's tolerance; by default the backend's `tolerance` (1e-8 with exact derivatives,
-    1e-6 with finite differences, whose accuracy bounds the reachable dual infeasibility).
+    tol: Ipopt's tolerance; by default the backend's `tolerance` (1e-8 on both); an Ipopt option
+    "tol" in `ipopt` overrides it (a study's own, `Study.solver_options`).
     hessian: one of `dynamics.HESSIANS`; by default the backend's first ("exact" for the symbolic
     backend, "gauss-newton" for MuJoCo's). A solve that fails or stops at max_iter returns a
     Solution with converged=False and the Ipopt status; it never raises for that. ipopt: Ipopt

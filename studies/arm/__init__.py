@@ -27,6 +27,17 @@ T = 0.75                 # s, "reach forward to a target (at a distance of 25 cm
 N = 75                   # trapezoidal intervals: h = 10 ms, 20 MuJoCo steps of 0.5 ms (README, "Grid")
 COARSE_N = 25            # a cold solve starts from the optimum on this grid (README, "Start of the solver")
 SECOND_DIFFERENCE_STEP = 3e-5  # at the default 1e-4 the solve at α = 0.97552826 cycles (README, "α = 0.97552826")
+# Ipopt's barrier for every arm solve: monotone from μ = 0.01, lowered with power 1.2 (STUDY, below)
+BARRIER_OPTIONS = {"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2}
+# Ipopt's bound on each bound's complementarity x·z (its compl_inf_tol, 1e-4 by default): at the
+# default Ipopt stops with the barrier μ at its floor tol/11 ≈ 1e-9, and the cost sits above the
+# optimum by the barrier's gap, 1.7e-6 to 2.5e-5 relative over the sweep, with 130-190 of the
+# arm's 456 commands at their bound; a warm and a cold solve of α = 0.0109 stopped 1.3e-5 apart
+# (0.0221944962, 0.0221947850). At 1e-10 Ipopt stops at μ ≈ 4e-11 and both reach 0.0221943207.
+# A tighter tol (1e-9) lowers μ too but meets the finite differences' floor of the dual
+# infeasibility, ~2e-9: 3 of the first 9 α stopped at Solved_To_Acceptable_Level (README,
+# "Warm against cold")
+COMPLEMENTARITY = 1e-10
 FIELD_GAIN = 1.5         # N·s/m: F_ξ = 1.5 ξ ẏ, pushing to the right (+x) (Fig 3A caption)
 HAND = "hand"
 PAIRS = (("shoulder_flexor", "shoulder_extensor"), ("elbow_flexor", "elbow_extensor"),
@@ -346,7 +357,7 @@ STUDY = register(Study(
     # from `guess` Ipopt's adaptive rule diverged (N = 15, α = 0.2; 500 iterations without
     # convergence at N = 25); at N = 25, α = 0.2061 monotone from 0.1 took 229 iterations, from 0.01
     # 274, with the power 1.2 146 (1.1: 145, 1.3: 158); README, "Start of the solver"
-    solver_options={"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2},
+    solver_options={**BARRIER_OPTIONS, "compl_inf_tol": COMPLEMENTARITY},
     # a failed α (α = 0.9755: the Gauss–Newton steps cycle near the optimum under the monotone
     # barrier) is solved at tol 1e-6 from the same start, then from there at the study's 1e-8 with
     # Ipopt's adaptive barrier: README, "Results". Each step within the study's 600 iterations: the

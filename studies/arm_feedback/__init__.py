@@ -78,6 +78,8 @@ STUDY = register(dataclasses.replace(
     # (cost 0.02 → 0.1 after 170 iterations), from the regulator it reached 0.019253 in 57 (README)
     warm_start=False,
     gain_start="regulated",
+    # the arm's barrier at the engine's tolerance 1e-8, at which this study was measured (README)
+    solver_options=arm.BARRIER_OPTIONS,
     panels=(Panel("mean_stiffness", "stiffness index: mean a_f + a_e (3 pairs)"),
             Panel("mean_cocontraction", "mean co-contraction (3 pairs)"),
             Panel("J_fb", "feedback effort J_fb")),
