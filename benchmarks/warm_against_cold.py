@@ -5,10 +5,10 @@
 RESULTS is the folder of a finished USOOC sweep of STUDY (`usooc study STUDY --out RESULTS`,
 warm-started by the study's default). Each α in it is solved again on the sweep's model, grid,
 noise setting, Hessian and iteration limit (its recorded inputs), from the study's own cold start —
-its guess, through its coarse grid when it has one, with its Ipopt options and covariance variable,
-without its fallback — and printed with its iterations, its cost, the sweep's cost and their
-relative difference (warm − cold) / cold. Not a test: a full arm sweep re-solved takes about 25 min
-on two cores.
+its guess, through its coarse grid and its steps in the noise (each with its fallback) when it has
+them, with its Ipopt options and covariance variable, without its fallback — and printed with its
+iterations (the steps' included), its cost, the sweep's cost and their relative difference
+(warm − cold) / cold. Not a test: a full arm sweep re-solved takes about 25 min on two cores.
 """
 
 import argparse
@@ -16,7 +16,7 @@ import json
 import time
 from pathlib import Path
 
-from usooc_mj import solver, studies
+from usooc_mj import solver, studies, sweep
 
 
 def main():
@@ -36,11 +36,15 @@ def main():
         alpha = record["alpha"]
         problem = study.problem(alpha, inputs["backend"], model, inputs["nodes"], inputs["noise_free"])
         start = time.perf_counter()
-        cold = solver.solve(problem, guess=study.guess(problem) if study.guess else None, max_iter=max_iter,
-                            hessian=inputs["hessian"], ipopt=dict(study.solver_options),
-                            coarse_nodes=study.coarse_nodes, covariance=study.cold_covariance)
+        options = dict(max_iter=max_iter, hessian=inputs["hessian"], ipopt=dict(study.solver_options),
+                       coarse_nodes=study.coarse_nodes)
+        from_guess = dict(guess=study.guess(problem) if study.guess else None, covariance=study.cold_covariance)
+        begin, steps = sweep.noise_continuation(solver.solve, problem, study.noise_steps, study.fallback,
+                                                **options, **from_guess)
+        cold = solver.solve(problem, **options, **(from_guess if begin is None else {"warm_start": begin}))
+        iterations = cold.iterations + sum(step["iterations"] for step in steps)
         rel = (record["cost"] - cold.cost) / cold.cost if record["converged"] else float("nan")
-        print(f"{alpha:8.4f} {str(cold.converged):>5} {cold.iterations:5d} {cold.cost:14.10f} {record['cost']:14.10f} "
+        print(f"{alpha:8.4f} {str(cold.converged):>5} {iterations:5d} {cold.cost:14.10f} {record['cost']:14.10f} "
               f"{rel:+12.1e} {time.perf_counter() - start:6.1f}", flush=True)
 
 

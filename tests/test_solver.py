@@ -146,3 +146,33 @@ def test_a_transcription_and_its_solver_outlive_the_problem():
     reference = kept.nlp.ipopt({"print_level": 0, "max_iter": 5, "sb": "yes"})(
         x0=w0 / s, lbx=bounds[0], ubx=bounds[1], lbg=bounds[2], ubg=bounds[3])
     np.testing.assert_allclose(np.array(result["x"]), np.array(reference["x"]), rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["mujoco", "symbolic"])
+def test_scaling_the_noise_scales_G_and_nothing_else(backend):
+    """Dynamics.with_noise_scaled(s): G is s·G at every node (the noise's intensities are linear in
+    G, Eq. 29), f and A unchanged."""
+    dyn = wrist.problem(0.5, backend).dynamics
+    rng = np.random.default_rng(0)
+    t, x, u, xi = np.linspace(0, 0.5, 4), rng.uniform(0, 0.5, (4, dyn.nx)), rng.uniform(0, 1, (4, dyn.nu)), np.ones((4, 1))
+    base, scaled = dyn.derivatives(t, x, u, xi), dyn.with_noise_scaled(0.3).derivatives(t, x, u, xi)
+    np.testing.assert_allclose(scaled.G, 0.3 * base.G, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(scaled.f, base.f, rtol=0, atol=0)
+    np.testing.assert_allclose(scaled.A, base.A, rtol=0, atol=0)
+    assert np.abs(base.G).max() > 0
+
+
+def test_a_continuation_in_the_noise_reaches_the_direct_solves_optimum(solutions):
+    """sweep.noise_continuation: the problem solved at 0.2 and then 0.6 of its noise, and from there
+    at its own, lands on the optimum of the direct solve (cost to 1e-7: measured 3.3e-8, both
+    stopped at Ipopt's tolerance 1e-8 on a cost that flat); each step is recorded."""
+    from usooc_mj.sweep import noise_continuation
+
+    direct = solutions[0.5, "symbolic"]
+    problem = wrist.problem(0.5, "symbolic")
+    start, steps = noise_continuation(solve, problem, (0.2, 0.6), fallback=())
+    assert [(s["noise_scale"], s["status"]) for s in steps] == [(0.2, "Solve_Succeeded"), (0.6, "Solve_Succeeded")]
+    continued = solve(problem, warm_start=start)
+    assert continued.converged
+    assert abs(continued.cost - direct.cost) / direct.cost <= 1e-7
+    assert abs(start.cost - direct.cost) / direct.cost > 1e-3  # the last step's problem is another one

@@ -161,6 +161,8 @@ BAD = {  # a change of the example → a word the message must contain (the key 
     "not TOML": (("nodes = 50", "nodes = = 50"), "TOML"),
     "unknown fallback option": (("terminal = { qpos = { slide = 100.0 } }", 'terminal = { qpos = { slide = 100.0 } }'
                                  '\n[solver]\nfallback = [{ hesian = "lbfgs" }]'), "solver.fallback"),
+    "noise steps not increasing": (("terminal = { qpos = { slide = 100.0 } }", 'terminal = { qpos = { slide = 100.0 } }'
+                                    '\n[solver]\nnoise_steps = [0.5, 0.2]'), "solver.noise_steps"),
 }
 
 

@@ -6,6 +6,7 @@ from dataclasses import replace
 import pytest
 
 from usooc_mj import solver, sweep
+from usooc_mj.solution import Solution
 from usooc_mj.studies import toy
 
 TOY = replace(toy.STUDY, alphas=(0.3, 0.5), rollouts=10, nodes=10, warm_start=True)
@@ -80,3 +81,25 @@ def test_a_converged_record_is_reused_under_any_limit_it_converged_within(tmp_pa
     assert calls == []
     sweep.run(TOY, tmp_path, max_iter=most - 1, progress=lambda msg: None)
     assert calls and set(calls) == {most - 1}
+
+
+def test_noise_steps_start_the_cold_alpha_and_land_on_its_optimum(tmp_path):
+    """Study.noise_steps: the cold α is first solved at 0.3 of the motor noise (recorded in its
+    solution, its iterations counted), the warm one is not, and both reach the costs of the sweep
+    without steps (to 1e-7); steps that differ are another sweep (nothing reused)."""
+    plain = sweep.run(TOY, tmp_path / "plain", progress=lambda msg: None)
+    stepped = sweep.run(replace(TOY, noise_steps=(0.3,)), tmp_path / "stepped", progress=lambda msg: None)
+    for a, b in zip(plain, stepped):
+        assert b["converged"] and abs(a["cost"] - b["cost"]) <= 1e-7 * a["cost"]
+    cold = Solution.load(tmp_path / "stepped" / stepped[0]["files"]["solution"])
+    warm = Solution.load(tmp_path / "stepped" / stepped[1]["files"]["solution"])
+    [step] = cold.info["noise_steps"]
+    assert step["noise_scale"] == 0.3 and step["status"] == "Solve_Succeeded"
+    assert stepped[0]["iterations"] > step["iterations"] > 0
+    assert "noise_steps" not in warm.info
+    messages = []
+    sweep.run(replace(TOY, noise_steps=(0.3,)), tmp_path / "stepped", progress=messages.append)
+    assert sum("reusing" in m for m in messages) == 2
+    messages.clear()
+    sweep.run(replace(TOY, noise_steps=(0.5,)), tmp_path / "stepped", progress=messages.append)
+    assert not any("reusing" in m for m in messages) and any("× 0.5 Solve_Succeeded" in m for m in messages)

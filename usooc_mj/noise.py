@@ -2,6 +2,7 @@
 additive joint-torque noise of Van Wouwe et al. (2022)."""
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -35,6 +36,11 @@ class MotorNoise:
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"MotorNoise.{name} must be a finite number ≥ 0, got {value!r}")
+
+    def scaled(self, factor: float) -> "MotorNoise":
+        """This noise with every intensity multiplied by `factor` ≥ 0: G becomes factor·G."""
+        return MotorNoise(factor * self.act_additive, factor * self.ctrl_multiplicative,
+                          factor * self.ctrl_additive, factor * self.joint_additive)
 
     def control_gains(self, u):
         """σm·u + σc per actuator: the factor of B's column in G (NumPy arrays or CasADi symbols)."""
@@ -75,3 +81,12 @@ class MotorNoise:
         return ca.horzcat(ca.DM(self.activation_columns(nx, act_index))
                           + B @ ca.diag(self.control_gains(u)) @ ca.DM(to_control_columns),
                           self.joint_additive * Btau)
+
+
+@dataclass(frozen=True)
+class ScaledNoise:
+    """The description of a noise whose diffusion G is `factor` times that of `noise` (a symbolic
+    backend's noise is any description of its G: `SymbolicDynamics.with_noise_scaled`)."""
+
+    noise: Any
+    factor: float

@@ -183,6 +183,7 @@ class StudySpec:
                      warm_start=solver.pop("warm_start", False), panels=panels,
                      solver_options=solver.pop("ipopt", {}) | ({"tol": solver.pop("tol")} if "tol" in solver else {}),
                      coarse_nodes=solver.pop("coarse_nodes", None),
+                     noise_steps=tuple(float(v) for v in solver.pop("noise_steps", ())),
                      cold_covariance=solver.pop("covariance", "direct"), max_iter=solver.pop("max_iter", None),
                      guess=minimum_jerk_guess if solver.pop("guess", "constant") == "minimum_jerk" else None,
                      fallback=tuple(solver.pop("fallback", ())),
@@ -537,6 +538,13 @@ def _fallback_step(step) -> bool:
     return isinstance(step, dict) and bool(step) and all(k in checks and checks[k](v) for k, v in step.items())
 
 
+def _increasing_fractions(value) -> bool:
+    """Whether `value` is a non-empty list of strictly increasing numbers in (0, 1)."""
+    numbers = [v for v in value if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    return (bool(value) and len(numbers) == len(value) and all(0 < v < 1 for v in numbers)
+            and all(a < b for a, b in zip(numbers, numbers[1:])))
+
+
 def _numbers_at_least_0(value, count: Optional[int]) -> bool:
     """Whether `value` is a number ≥ 0 (count None) or a list of `count` of them."""
     items = [value] if count is None else value
@@ -674,6 +682,8 @@ def read(path) -> StudySpec:
             ("coarse_nodes", int, lambda v: 1 <= v < nodes, f"an integer in [1, nodes = {nodes})"),
             ("covariance", str, lambda v: v in COVARIANCES, f"one of {list(COVARIANCES)}"),
             ("guess", str, lambda v: v in GUESSES, f"one of {list(GUESSES)}"),
+            ("noise_steps", list, _increasing_fractions,
+             "a list of increasing numbers in (0, 1): the motor noise's scale at each starting solve"),
             ("fallback", list, lambda v: all(_fallback_step(step) for step in v),
              f"a list of tables of tol, max_iter, hessian (one of {list(HESSIANS)}) and ipopt"),
             ("ipopt", dict, None, "")):

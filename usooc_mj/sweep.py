@@ -17,6 +17,7 @@ changed cost weight, target, initial state, profile, noise or model is solved ag
 """
 
 import contextlib
+import dataclasses
 import json
 import os
 import platform
@@ -108,6 +109,26 @@ def solve_with_fallback(solve, problem, fallback, warm_start=None, **options):
     return sol, steps
 
 
+def noise_continuation(solve, problem, noise_steps, fallback, **options):
+    """(start, steps): `problem` solved under its motor noise scaled by each factor of `noise_steps`
+    in turn (G → factor·G, `Dynamics.with_noise_scaled`), each as an α is solved, with `fallback`
+    (`solve_with_fallback`): the first from the cold start that `options` describe, each next from
+    the one before. start: the last step's solution, or None when a step failed (the problem is
+    then solved from its cold start as without the steps); steps: each step's factor, Ipopt status,
+    iterations and seconds (its fallback's included)."""
+    start, steps = None, []
+    for factor in noise_steps:
+        scaled = dataclasses.replace(problem, dynamics=problem.dynamics.with_noise_scaled(factor))
+        step_options = options if start is None else {k: v for k, v in options.items() if k not in ("guess", "covariance")}
+        sol, _ = solve_with_fallback(solve, scaled, fallback, warm_start=start, **step_options)
+        steps.append({"noise_scale": factor, "status": sol.solver_status, "iterations": sol.iterations,
+                      "solve_time_s": sol.solve_time_s})
+        if not sol.converged:
+            return None, steps
+        start = sol
+    return start, steps
+
+
 @dataclass(frozen=True)
 class Settings:
     """A run's settings after their defaults: what every α's solve and replay need."""
@@ -155,14 +176,25 @@ def solve_alpha(study: Study, alpha: float, settings: Settings, seed: int, warm:
     usooc = settings.transcription == "usooc"
     with (contextlib.nullcontext(log) if log is not None else _temporary_log()) as log_path:
         Path(log_path).unlink(missing_ok=True)
-        sol, fallback = solve_with_fallback(
-            TRANSCRIPTIONS[settings.transcription], problem, study.fallback if usooc else (),
-            warm_start=warm, max_iter=settings.max_iter,
-            guess=study.guess(problem) if study.guess and warm is None else None,
-            info={"study": study.name, "alpha": alpha}, hessian=settings.hessian, ipopt=dict(study.solver_options),
-            coarse_nodes=study.coarse_nodes, monitor=Monitor(log=Path(log_path), on_iteration=reporter.iteration),
-            **({"covariance": study.cold_covariance} if usooc and warm is None else {}),
-            **({"gain_start": study.gain_start} if usooc and study.gain_start is not None else {}))
+        options = dict(max_iter=settings.max_iter, info={"study": study.name, "alpha": alpha}, hessian=settings.hessian,
+                       ipopt=dict(study.solver_options), coarse_nodes=study.coarse_nodes,
+                       monitor=Monitor(log=Path(log_path), on_iteration=reporter.iteration),
+                       **({"gain_start": study.gain_start} if usooc and study.gain_start is not None else {}))
+        cold = {} if warm is not None else {"guess": study.guess(problem) if study.guess else None,
+                                            **({"covariance": study.cold_covariance} if usooc else {})}
+        start, steps = warm, []
+        if usooc and warm is None and study.noise_steps:
+            start, steps = noise_continuation(TRANSCRIPTIONS["usooc"], problem, study.noise_steps, study.fallback,
+                                              **options, **cold)
+            reporter.message("    steps in the noise: " + ", ".join(
+                f"× {step['noise_scale']:g} {step['status']} in {step['iterations']}" for step in steps))
+        sol, fallback = solve_with_fallback(TRANSCRIPTIONS[settings.transcription], problem,
+                                            study.fallback if usooc else (), warm_start=start, **options,
+                                            **(cold if start is None else {}))
+        if steps:  # the steps' iterations and seconds count: nothing spent is hidden
+            sol.iterations += sum(step["iterations"] for step in steps)
+            sol.solve_time_s += sum(step["solve_time_s"] for step in steps)
+            sol.info = dict(sol.info, noise_steps=steps)
         text = None if log is not None else Path(log_path).read_text()
     if fallback is not None:
         reporter.message(f"    the solve failed ({fallback[0]['status']}); fallback: "
@@ -269,6 +301,7 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
               "solver_options": dict(study.solver_options), "hessian": hessian, "coarse_nodes": study.coarse_nodes,
               "cold_covariance": study.cold_covariance,
               **({"gain_start": study.gain_start} if study.gain_start is not None else {}),
+              **({"noise_steps": list(study.noise_steps)} if study.noise_steps else {}),
               "problem_sha256": problem_fingerprint(first), "plant_sha256": plant_fingerprint(plant, first.t)}
     settings = Settings(backend=backend, transcription=transcription, noise_free=noise_free, nodes=nodes,
                         rollouts=rollouts, max_iter=max_iter, hessian=hessian, model_path=model_path,

@@ -89,6 +89,8 @@ class Dynamics(Protocol):
 
     def node_model(self, t_grid, xi, hessian: str, probe) -> NodeModel: ...
 
+    def with_noise_scaled(self, factor: float) -> "Dynamics": ...  # the same model, G → factor·G
+
 
 def check_hessian(dynamics, hessian):
     """The Hessian mode to use: `hessian`, or the backend's default when None. Raises ValueError

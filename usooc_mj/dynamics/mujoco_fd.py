@@ -140,6 +140,10 @@ class FiniteDifferenceDynamics:
         self.control_names = system.control_names
         self.rows_evaluated = 0  # mj_forward rows so far (benchmarks read it)
 
+    def with_noise_scaled(self, factor: float) -> "FiniteDifferenceDynamics":
+        """The same model and steps under the motor noise scaled by `factor` (G → factor·G)."""
+        return FiniteDifferenceDynamics(self.system, self.noise.scaled(factor), self.eps, self.eps2, self.eps3)
+
     def _bounds(self):
         """(lo, hi) of z = (x, u, ξ, τ), each (nz,): ξ and the torque channels τ are unbounded."""
         free = np.full(self.nxi + self.ntau, np.inf)

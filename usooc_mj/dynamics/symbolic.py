@@ -14,6 +14,7 @@ import casadi as ca
 import numpy as np
 
 from . import Linearization
+from ..noise import ScaledNoise
 from .taylor import CurvaturePattern, TaylorLayout, TaylorNodeModel
 
 
@@ -32,6 +33,9 @@ class SymbolicDynamics:
         """`noise` describes what `diffusion` implements (recorded with results); `output(x, u, t)`
         gives the outputs y that costs may use (none by default); state_lo, state_hi the box the
         mean state must stay in (unbounded by default), as MjSystem.smooth_state_range."""
+        self._arguments = dict(nx=nx, nu=nu, nxi=nxi, nw=nw, drift=drift, diffusion=diffusion, ctrl_lo=ctrl_lo,
+                               ctrl_hi=ctrl_hi, state_names=state_names, control_names=control_names, noise=noise,
+                               output=output, state_lo=state_lo, state_hi=state_hi)
         self.nx, self.nu, self.nxi, self.nw = nx, nu, nxi, nw
         self.noise = noise
         self.ctrl_lo, self.ctrl_hi = np.asarray(ctrl_lo, float), np.asarray(ctrl_hi, float)
@@ -62,6 +66,13 @@ class SymbolicDynamics:
         self._taylor = ca.Function("taylor", [x, u, t, xi], [g, ca.jacobian(g, z),
                                    ca.vertcat(*[H[i][a, b] for i, a, b in entries])])
         self._maps = {}
+
+    def with_noise_scaled(self, factor: float) -> "SymbolicDynamics":
+        """The same expressions with the diffusion scaled by `factor` (G → factor·G), its noise
+        described as ScaledNoise(noise, factor)."""
+        diffusion = self._arguments["diffusion"]
+        return SymbolicDynamics(**{**self._arguments, "diffusion": lambda x, u, t: factor * diffusion(x, u, t),
+                                   "noise": ScaledNoise(self.noise, factor)})
 
     def derivatives(self, t, x, u, xi) -> Linearization:
         """The linearisation at K nodes, as NumPy arrays shaped like FiniteDifferenceDynamics'."""
