@@ -130,7 +130,7 @@ def test_reduced_sweep_writes_the_study_outputs(reduced):
 
 @pytest.fixture(scope="module")
 def full_sweep(tmp_path_factory):
-    """The default study: 31 α, N = 75, warm-started, 1000 trials each (about 17 min on two cores)."""
+    """The default study: 31 α, N = 75, warm-started, 1000 trials each (about 18 min on two cores)."""
     return run(arm.STUDY, tmp_path_factory.mktemp("arm_full"), progress=lambda msg: None)
 
 

@@ -176,3 +176,12 @@ def test_a_continuation_in_the_noise_reaches_the_direct_solves_optimum(solutions
     assert continued.converged
     assert abs(continued.cost - direct.cost) / direct.cost <= 1e-7
     assert abs(start.cost - direct.cost) / direct.cost > 1e-3  # the last step's problem is another one
+
+
+def test_an_explicit_tolerance_wins_over_an_ipopt_tol_option():
+    """solve(tol=…) beats ipopt={"tol": …} (a fallback step's tol against a study's own): with an
+    unreachable Ipopt tol alone the solve cannot succeed; with tol 1e-8 beside it, it does."""
+    problem = wrist.problem(0.5, "symbolic")
+    unreachable = {"tol": 1e-30}
+    assert not solve(problem, ipopt=unreachable, max_iter=200).converged
+    assert solve(problem, tol=1e-8, ipopt=unreachable, max_iter=200).converged

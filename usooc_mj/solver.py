@@ -109,13 +109,14 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_ite
     usooc_mj.interrupt.Interrupted when Ctrl-C stopped it (inside interrupt.catching_sigint)."""
     nlp = tr.nlp
     nlp.var_scale = _variable_scale(tr, w0)
-    tol = dyn.tolerance if tol is None else tol
-    options = {"max_iter": max_iter, "tol": tol, "print_level": 5 if verbose else 0, "sb": "yes",
+    options = {"max_iter": max_iter, "tol": dyn.tolerance, "print_level": 5 if verbose else 0, "sb": "yes",
                "mu_strategy": "adaptive",
                "hessian_approximation": "limited-memory" if hessian == "lbfgs" else "exact"}
     if hessian == "lbfgs":
         options["limited_memory_max_history"] = LBFGS_HISTORY
     options.update(ipopt or {})
+    if tol is not None:  # an explicit tolerance (a fallback step's) wins over a study's Ipopt "tol"
+        options["tol"] = tol
     if warm:
         options.update(WARM_START_OPTIONS)
     interrupt.check()
@@ -216,8 +217,8 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     The start is `warm_start` (a Solution of the same grid) if given, else `initial_guess` along
     `guess` = (m (K, nx), u (K, nu)) if given, else `initial_guess` under a constant command.
 
-    tol: Ipopt's tolerance; by default the backend's `tolerance` (1e-8 on both); an Ipopt option
-    "tol" in `ipopt` overrides it (a study's own, `Study.solver_options`).
+    tol: Ipopt's tolerance; by default an Ipopt option "tol" in `ipopt` (a study's own,
+    `Study.solver_options`), else the backend's `tolerance` (1e-8 on both).
     hessian: one of `dynamics.HESSIANS`; by default the backend's first ("exact" for the symbolic
     backend, "gauss-newton" for MuJoCo's). A solve that fails or stops at max_iter returns a
     Solution with converged=False and the Ipopt status; it never raises for that. ipopt: Ipopt
