@@ -56,6 +56,24 @@ def lower_factor(P):
     return L * np.where(np.diag(L) < 0, -1.0, 1.0)[None, :]
 
 
+def joint_moments(L, M, Sigma):
+    """(P, D) of the joint covariance held by its factors: D = M Σ and P = L Lᵀ + M Σ Mᵀ, L lower
+    triangular (nx, nx), M (nx, p). Then S = [[P, D], [Dᵀ, Σ]] = F Fᵀ with
+    F = [[L, M Σ½], [0, Σ½]], positive semidefinite for any L and M: no variance of any quantity
+    affine in (x, ξ) is negative, feasible or not. M = D Σ⁻¹ is the regression of x on ξ and
+    L Lᵀ = P − D Σ⁻¹ Dᵀ the covariance of x given ξ."""
+    return L @ L.T + M @ Sigma @ M.T, M @ Sigma
+
+
+def joint_factors(P, D, Sigma):
+    """(L (nx, nx), M (nx, p)): the factors of `joint_moments` for NumPy arrays P (nx, nx), D (nx, p)
+    and Σ (p, p), M = D Σ⁺ and L a lower-triangular factor of P − M Σ Mᵀ (`lower_factor`; where
+    round-off or an infeasible start leaves that indefinite, its negative eigenvalues count as 0)."""
+    P, D, Sigma = (np.asarray(a, float) for a in (P, D, Sigma))
+    M = D @ np.linalg.pinv(Sigma) if D.size else D
+    return lower_factor(P - M @ Sigma @ M.T), M
+
+
 def augmented_covariance(P, D, Sigma):
     """S = [[P, D], [Dᵀ, Σ]]: covariance of (x, ξ)."""
     return ca.vertcat(ca.horzcat(P, D), ca.horzcat(D.T, Sigma))

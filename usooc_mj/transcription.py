@@ -56,9 +56,12 @@ class Transcription(_Collocated):
     """The NLP of Problem 1; a node's z has the slices m, Pv, Dv, u.
 
     p = nxi, or 0 when Σ = 0 (α ∈ {0, 1}): ξ is then a constant, D ≡ 0 (D(0) = 0, D' = A D) and C
-    drops out of Eq. 3, so D is not a variable. covariance: "direct" (Pv = vech P) or "cholesky"
-    (Pv = vech L, P = L Lᵀ: a covariance at every iterate, not only where the defects hold). With
-    the problem's `feedback`, a node's z also has the slice K = vec K (nu × ns, column by column).
+    drops out of Eq. 3, so D is not a variable. covariance, what Pv and Dv hold (`COVARIANCES`):
+    "direct" (vech P, vec D), "cholesky" (vech L with P = L Lᵀ, vec D: P a covariance at every
+    iterate, not only where the defects hold) or "joint" (vech L and vec M with D = M Σ,
+    P = L Lᵀ + M Σ Mᵀ: the joint covariance of (x, ξ) positive semidefinite at every iterate,
+    `moments.joint_moments`). With the problem's `feedback`, a node's z also has the slice
+    K = vec K (nu × ns, column by column).
     """
 
     p: int
@@ -67,9 +70,13 @@ class Transcription(_Collocated):
     def pack(self, m, P, D, u, K=None):
         """w from trajectories m (K, nx), P (K, nx, nx), D (K, nx, ≥p), u (K, nu) and, with feedback,
         the gains K (K, nu, ns) (zero when None)."""
-        factor = moments.lower_factor if self.covariance == "cholesky" else (lambda Pk: Pk)
-        Pv = np.stack([np.array(moments.vech(ca.DM(factor(Pk)))).ravel() for Pk in P])
-        Dv = np.asarray(D)[:, :, :self.p].reshape(len(D), -1, order="F")
+        D = np.asarray(D, float)[:, :, :self.p]
+        if self.covariance == "joint":
+            P, D = (np.stack(a) for a in zip(*(moments.joint_factors(Pk, Dk, self.Sigma) for Pk, Dk in zip(P, D))))
+        elif self.covariance == "cholesky":
+            P = [moments.lower_factor(Pk) for Pk in P]
+        Pv = np.stack([np.array(moments.vech(ca.DM(Pk))).ravel() for Pk in P])
+        Dv = D.reshape(len(D), -1, order="F")
         nK = self.slices["K"].stop - self.slices["K"].start
         Kv = np.zeros((len(m), nK)) if K is None else np.asarray(K, float).reshape(len(m), -1, order="F")
         if Kv.shape != (len(m), nK):
@@ -88,10 +95,17 @@ class Transcription(_Collocated):
         """(m (K, nx), P (K, nx, nx), D (K, nx, nxi), u (K, nu)) from w."""
         dyn, s = self.problem.dynamics, self.slices
         Z = np.asarray(w, float).reshape(self.problem.N + 1, -1)
-        P = np.stack([np.array(covariance_of(ca.DM(row), dyn.nx, self.covariance)) for row in Z[:, s["Pv"]]])
+        pairs = [node_moments(ca.DM(Pv), ca.DM(Dv), dyn.nx, self.p, self.Sigma, self.covariance)
+                 for Pv, Dv in zip(Z[:, s["Pv"]], Z[:, s["Dv"]])]
+        P = np.stack([np.array(Pk) for Pk, _ in pairs])
         D = np.zeros((len(Z), dyn.nx, dyn.nxi))
-        D[:, :, :self.p] = Z[:, s["Dv"]].reshape(len(Z), dyn.nx, self.p, order="F")
+        D[:, :, :self.p] = np.stack([np.array(Dk).reshape(dyn.nx, self.p) for _, Dk in pairs])
         return Z[:, s["m"]], P, D, Z[:, s["u"]]
+
+    @property
+    def Sigma(self):
+        """Σ (p, p): the covariance of the components of ξ that have one."""
+        return np.asarray(self.problem.xi.cov, float)[:self.p, :self.p]
 
 
 def _slices(sizes):
@@ -107,15 +121,24 @@ def _node_size(slices):
     return max(sl.stop for sl in slices.values())
 
 
-def covariance_of(Pv, n, covariance):
-    """P (n, n) from a node's Pv: vech P itself ("direct"), or the vech of its Cholesky factor L,
-    P = L Lᵀ ("cholesky")."""
-    if covariance == "cholesky":
-        L = moments.lower(Pv, n)
-        return L @ L.T
+# What a node's Pv and Dv hold (`Transcription`): P and D themselves, P's Cholesky factor and D, or
+# the factors of the joint covariance of (x, ξ)
+COVARIANCES = ("direct", "cholesky", "joint")
+
+
+def node_moments(Pv, Dv, n, p, Sigma, covariance):
+    """(P (n, n), D (n, p)) from a node's variables Pv and Dv (`Transcription`): P = unvech Pv and
+    D = Dv ("direct"); P = L Lᵀ, L = lower Pv, and D = Dv ("cholesky"); P = L Lᵀ + M Σ Mᵀ and D = M Σ,
+    M = Dv as (n, p) ("joint", `moments.joint_moments`). Σ (p, p): ξ's covariance."""
+    if covariance not in COVARIANCES:
+        raise ValueError(f"unknown covariance variable {covariance!r}; use one of {list(COVARIANCES)}")
+    D = ca.reshape(Dv, n, p)
     if covariance == "direct":
-        return moments.unvech(Pv, n)
-    raise ValueError(f"unknown covariance variable {covariance!r}; use 'direct' or 'cholesky'")
+        return moments.unvech(Pv, n), D
+    L = moments.lower(Pv, n)
+    if covariance == "cholesky":
+        return L @ L.T, D
+    return moments.joint_moments(L, D, ca.DM(Sigma))
 
 
 def node_slices(nx, p, nu, feedback=None):
@@ -149,8 +172,7 @@ def interval_defects(node_model, nx, p, nu, Sigma, h, covariance="direct", feedb
     p0, p1 = ca.SX.sym("p0", node_model.size), ca.SX.sym("p1", node_model.size)
     lin0, lin1 = (closed_loop_node(node_model.expressions(z[s["m"]], z[s["u"]], q), z, s, feedback)[0]
                   for z, q in ((z0, p0), (z1, p1)))
-    P0, P1 = (covariance_of(z[s["Pv"]], nx, covariance) for z in (z0, z1))
-    D0, D1 = ca.reshape(z0[s["Dv"]], nx, p), ca.reshape(z1[s["Dv"]], nx, p)
+    (P0, D0), (P1, D1) = (node_moments(z[s["Pv"]], z[s["Dv"]], nx, p, Sigma, covariance) for z in (z0, z1))
     dm = moments.mean_defect(z0[s["m"]], z1[s["m"]], lin0.f, lin1.f, h)
     dP, dD = moments.covariance_defect(P0, D0, lin0.A, lin0.C[:, :p], lin0.G, P1, D1, lin1.A, lin1.C[:, :p],
                                        lin1.G, ca.DM(Sigma), h)
@@ -204,6 +226,7 @@ def _node_cost(problem, slices, copies, covariance="direct", p=0):
     variance, Dy K Σ_s Kᵀ Dyᵀ."""
     dyn, fb = problem.dynamics, problem.feedback
     running, terminal = cost_terms(problem, p)
+    Sigma = np.asarray(problem.xi.cov, float)[:p, :p]
     z, params = ca.SX.sym("z", _node_size(slices)), ca.SX.sym("p", sum(c[1].size for c in copies))
     q, e = ca.SX.sym("q"), ca.SX.sym("e")
     nP = dyn.nx * (dyn.nx + 1) // 2
@@ -212,14 +235,15 @@ def _node_cost(problem, slices, copies, covariance="direct", p=0):
         lin, K, S, Es = closed_loop_node(model.expressions(z[ms], z[slices["u"]], params[start:start + model.size]),
                                          z, slices, fb)
         start += model.size
-        Pv = moments.vech(covariance_of(z[Ps], dyn.nx, covariance)) if Ps is not None else ca.SX.zeros(nP)
-        Dv = z[Ds] if Ds is not None else ca.SX.zeros(dyn.nx * p)
+        Pv, Dv = ca.SX.zeros(nP), ca.SX.zeros(dyn.nx * p)
+        if Ps is not None:
+            P, D = node_moments(z[Ps], z[Ds] if Ds is not None else Dv, dyn.nx, p, Sigma, covariance)
+            Pv, Dv = moments.vech(P), ca.vec(D)
         ell = running(z[ms], Pv, Dv, z[slices["u"]], lin.y, ca.vec(lin.Cy), ca.vec(lin.Ey))
         if fb is not None:
             P, D = moments.unvech(Pv, dyn.nx), ca.reshape(Dv, dyn.nx, p)
-            Sigma, Sigma_s = ca.DM(np.asarray(problem.xi.cov, float)[:p, :p]), ca.DM(fb.Sigma_s)
-            Vs = moments.joint_variance(S, Es[:, :p], P, D, Sigma)
-            ell += moments.feedback_effort(ca.DM(problem.cost.R), K, Vs, Sigma_s)
+            Vs = moments.joint_variance(S, Es[:, :p], P, D, ca.DM(Sigma))
+            ell += moments.feedback_effort(ca.DM(problem.cost.R), K, Vs, ca.DM(fb.Sigma_s))
             if problem.cost.Wy is not None:
                 DyK = lin.Dy @ K
                 ell += ca.trace(ca.DM(problem.cost.Wy) @ DyK @ Sigma_s @ DyK.T)
@@ -256,9 +280,9 @@ def path_constraints(problem, node_model, slices, covariance, p):
     dyn, fb = problem.dynamics, problem.feedback
     z, params = ca.SX.sym("z", _node_size(slices)), ca.SX.sym("p", node_model.size)
     lin, K, S, Es = closed_loop_node(node_model.expressions(z[slices["m"]], z[slices["u"]], params), z, slices, fb)
-    P = covariance_of(z[slices["Pv"]], dyn.nx, covariance)
-    D = ca.reshape(z[slices["Dv"]], dyn.nx, p)
-    Sigma = ca.DM(np.asarray(problem.xi.cov, float)[:p, :p])
+    Sigma = np.asarray(problem.xi.cov, float)[:p, :p]
+    P, D = node_moments(z[slices["Pv"]], z[slices["Dv"]], dyn.nx, p, Sigma, covariance)
+    Sigma = ca.DM(Sigma)
     Sigma_s = ca.DM(fb.Sigma_s) if fb is not None else None
     rows, bounds = [], []  # bounds: (lower, upper) per row, each (K,)
     t = problem.t
@@ -316,7 +340,9 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
     s = node_slices(nx, p, nu, fb)
 
     lo, hi = _bounds(problem, s, K, [s["m"]])
-    P0 = moments.lower_factor(problem.P0) if covariance == "cholesky" else problem.P0
+    if covariance not in COVARIANCES:
+        raise ValueError(f"unknown covariance variable {covariance!r}; use one of {list(COVARIANCES)}")
+    P0 = problem.P0 if covariance == "direct" else moments.lower_factor(problem.P0)  # D(0) = 0: M(0) = 0
     lo[0, s["Pv"]] = hi[0, s["Pv"]] = np.array(moments.vech(ca.DM(P0))).ravel()
     lo[0, s["Dv"]] = hi[0, s["Dv"]] = 0.0
     for i, value in problem.terminal_mean.items():
@@ -324,7 +350,7 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
     if fb is not None and fb.gain_limit is not None:
         lo[:, s["K"]], hi[:, s["K"]] = -fb.gain_limit, fb.gain_limit
     if np.all(np.linalg.eigvalsh(problem.P0) > 0):  # only for a positive definite P0 (module docstring);
-        # for a Cholesky factor, diag L ≥ 0 picks one of its sign-flipped copies
+        # for a factor L, diag L ≥ 0 picks one of its sign-flipped copies
         diagonal = s["Pv"].start + np.array(_vech_diagonal(nx))
         lo[1:, diagonal] = np.maximum(lo[1:, diagonal], 0.0)
 
@@ -383,7 +409,7 @@ def transcribe_stationary(problem: StationaryProblem, hessian=None, probe=None) 
     z0, z1 = ca.SX.sym("z0", _node_size(s)), ca.SX.sym("z1", _node_size(s))
     p0, p1 = ca.SX.sym("p0", node_model.size), ca.SX.sym("p1", node_model.size)
     lin = closed_loop_node(node_model.expressions(z0[s["m"]], z0[s["u"]], p0), z0, s, fb)[0]
-    P = covariance_of(z0[s["Pv"]], nx, "cholesky")
+    P, _ = node_moments(z0[s["Pv"]], z0[s["Dv"]], nx, 0, np.zeros((0, 0)), "cholesky")
     lyapunov = lin.A @ P + P @ lin.A.T + lin.G @ lin.G.T
     interval = ca.Function("stationary_defects", [z0, z1, p0, p1], [ca.vertcat(lin.f, moments.vech(lyapunov), z1 - z0)])
 
