@@ -1,5 +1,5 @@
-"""The joint covariance of (x, ξ) held by its factors (covariance="joint"): D = M Σ and
-P = L Lᵀ + M Σ Mᵀ, so that S = [[P, D], [Dᵀ, Σ]] is positive semidefinite at every point, feasible or
+"""The joint covariance of (x, ξ) held by its factors (covariance="joint"): P = L Lᵀ + M Mᵀ and
+D = M Σ½ᵀ, so that S = [[P, D], [Dᵀ, Σ]] is positive semidefinite at every point, feasible or
 not, and no variance in the cost can be negative.
 
 The same variable values that drive the direct form's cost below zero (a non-diagonal terminal

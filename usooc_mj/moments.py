@@ -57,21 +57,24 @@ def lower_factor(P):
 
 
 def joint_moments(L, M, Sigma):
-    """(P, D) of the joint covariance held by its factors: D = M Σ and P = L Lᵀ + M Σ Mᵀ, L lower
-    triangular (nx, nx), M (nx, p). Then S = [[P, D], [Dᵀ, Σ]] = F Fᵀ with
-    F = [[L, M Σ½], [0, Σ½]], positive semidefinite for any L and M: no variance of any quantity
-    affine in (x, ξ) is negative, feasible or not. M = D Σ⁻¹ is the regression of x on ξ and
-    L Lᵀ = P − D Σ⁻¹ Dᵀ the covariance of x given ξ."""
-    return L @ L.T + M @ Sigma @ M.T, M @ Sigma
+    """(P, D) of the joint covariance held by its factors: P = L Lᵀ + M Mᵀ and D = M Σ½ᵀ, with L
+    lower triangular (nx, nx), M (nx, p) and Σ½ the lower factor of Σ (p, p, a constant). Then
+    S = [[P, D], [Dᵀ, Σ]] = F Fᵀ with F = [[L, M], [0, Σ½]]: positive semidefinite for any L and M,
+    so that no variance of a quantity affine in (x, ξ) is negative, feasible or not. M Mᵀ is the part
+    of P that ξ explains (D Σ⁻¹ Dᵀ) and L Lᵀ the covariance of x given ξ; M is in units of x's sd
+    whatever the size of Σ, so it stays O(√P) as α → 0 or 1 (a factor of D Σ⁻¹ would grow as 1/Σ)."""
+    root = ca.DM(lower_factor(np.array(ca.DM(Sigma))))
+    return L @ L.T + M @ M.T, M @ root.T
 
 
 def joint_factors(P, D, Sigma):
     """(L (nx, nx), M (nx, p)): the factors of `joint_moments` for NumPy arrays P (nx, nx), D (nx, p)
-    and Σ (p, p), M = D Σ⁺ and L a lower-triangular factor of P − M Σ Mᵀ (`lower_factor`; where
-    round-off or an infeasible start leaves that indefinite, its negative eigenvalues count as 0)."""
+    and Σ (p, p): M = D Σ½⁻ᵀ (a pseudo-inverse) and L a lower-triangular factor of P − M Mᵀ
+    (`lower_factor`; where round-off or an infeasible start leaves that indefinite, its negative
+    eigenvalues count as 0)."""
     P, D, Sigma = (np.asarray(a, float) for a in (P, D, Sigma))
-    M = D @ np.linalg.pinv(Sigma) if D.size else D
-    return lower_factor(P - M @ Sigma @ M.T), M
+    M = D @ np.linalg.pinv(lower_factor(Sigma).T) if D.size else D
+    return lower_factor(P - M @ M.T), M
 
 
 def augmented_covariance(P, D, Sigma):

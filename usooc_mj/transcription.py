@@ -58,8 +58,8 @@ class Transcription(_Collocated):
     p = nxi, or 0 when Σ = 0 (α ∈ {0, 1}): ξ is then a constant, D ≡ 0 (D(0) = 0, D' = A D) and C
     drops out of Eq. 3, so D is not a variable. covariance, what Pv and Dv hold (`COVARIANCES`):
     "direct" (vech P, vec D), "cholesky" (vech L with P = L Lᵀ, vec D: P a covariance at every
-    iterate, not only where the defects hold) or "joint" (vech L and vec M with D = M Σ,
-    P = L Lᵀ + M Σ Mᵀ: the joint covariance of (x, ξ) positive semidefinite at every iterate,
+    iterate, not only where the defects hold) or "joint" (vech L and vec M with P = L Lᵀ + M Mᵀ,
+    D = M Σ½ᵀ: the joint covariance of (x, ξ) positive semidefinite at every iterate,
     `moments.joint_moments`). With the problem's `feedback`, a node's z also has the slice
     K = vec K (nu × ns, column by column).
     """
@@ -128,8 +128,8 @@ COVARIANCES = ("direct", "cholesky", "joint")
 
 def node_moments(Pv, Dv, n, p, Sigma, covariance):
     """(P (n, n), D (n, p)) from a node's variables Pv and Dv (`Transcription`): P = unvech Pv and
-    D = Dv ("direct"); P = L Lᵀ, L = lower Pv, and D = Dv ("cholesky"); P = L Lᵀ + M Σ Mᵀ and D = M Σ,
-    M = Dv as (n, p) ("joint", `moments.joint_moments`). Σ (p, p): ξ's covariance."""
+    D = Dv ("direct"); P = L Lᵀ, L = lower Pv, and D = Dv ("cholesky"); P = L Lᵀ + M Mᵀ and
+    D = M Σ½ᵀ, M = Dv as (n, p) ("joint", `moments.joint_moments`). Σ (p, p): ξ's covariance."""
     if covariance not in COVARIANCES:
         raise ValueError(f"unknown covariance variable {covariance!r}; use one of {list(COVARIANCES)}")
     D = ca.reshape(Dv, n, p)
@@ -349,7 +349,11 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
         lo[-1, i] = hi[-1, i] = value
     if fb is not None and fb.gain_limit is not None:
         lo[:, s["K"]], hi[:, s["K"]] = -fb.gain_limit, fb.gain_limit
-    if np.all(np.linalg.eigvalsh(problem.P0) > 0):  # only for a positive definite P0 (module docstring);
+    if covariance == "joint" and not np.any(problem.P0) and _noise_free(dyn):
+        # no noise and a deterministic start: x given ξ is deterministic, L ≡ 0 exactly (and a factor at
+        # 0 has a singular Jacobian), so P = M Mᵀ
+        lo[:, s["Pv"]] = hi[:, s["Pv"]] = 0.0
+    elif np.all(np.linalg.eigvalsh(problem.P0) > 0):  # only for a positive definite P0 (module docstring);
         # for a factor L, diag L ≥ 0 picks one of its sign-flipped copies
         diagonal = s["Pv"].start + np.array(_vech_diagonal(nx))
         lo[1:, diagonal] = np.maximum(lo[1:, diagonal], 0.0)
@@ -436,6 +440,11 @@ def transcribe_stationary(problem: StationaryProblem, hessian=None, probe=None) 
     return Transcription(nlp, lo.ravel(), hi.ravel(), lbg, ubg, s, as_problem, p=0, covariance="cholesky")
 
 
+def _noise_free(dyn):
+    """Whether the dynamics have no motor noise (G ≡ 0): no noise model, or one whose every σ is 0."""
+    return dyn.noise is None or not any(vars(dyn.noise).values())
+
+
 def _vech_diagonal(n):
     """Rows of vech(P) (column-major lower triangle) that hold the diagonal P_ii."""
     return [int(i * n - i * (i - 1) // 2) for i in range(n)]
@@ -471,9 +480,8 @@ def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleT
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
-    noise = dyn.noise
-    if noise is not None and any(vars(noise).values()):
-        raise ValueError(f"the exact ensemble needs G ≡ 0, but the dynamics have noise {noise}")
+    if not _noise_free(dyn):
+        raise ValueError(f"the exact ensemble needs G ≡ 0, but the dynamics have noise {dyn.noise}")
     if np.any(np.asarray(problem.P0) != 0):
         raise ValueError("the exact ensemble needs a deterministic initial state (P0 = 0)")
     keep = problem.xi.weights > 0
