@@ -27,7 +27,11 @@ between the points would give a centred difference of the jump).
 A control at or near its ctrlrange bound, and a state at or near the edge of the model's smooth
 range (a joint limit, a muscle activation at 0 or 1: `MjSystem.smooth_state_range`), is differenced
 on a stencil shifted inward, so that no evaluation crosses the point where MuJoCo clamps or switches
-on a constraint (which would return a zero, halved or spurious slope).
+on a constraint (which would return a zero, halved or spurious slope). Likewise a `<muscle>` whose
+tausmooth is 0 switches its time constant where its ctrl u equals its activation a (activating for
+u > a, deactivating otherwise: `mju_muscleDynamics`); near that line the stencil's centre is moved
+apart along (u, a) (`_apart_from_kinks`) so that every point lies on the node's own side, and the
+derivatives there are the one-sided ones of that side, not an average of the two.
 
 Joint-torque noise (`MotorNoise.joint_additive` > 0) adds nv input channels τ to z: generalised
 forces added to qfrc_applied at each dof, held at τ = 0 and differenced like ξ, so that J's columns
@@ -40,40 +44,69 @@ import numpy as np
 
 from . import Linearization
 from .taylor import CurvaturePattern, TaylorLayout, TaylorNodeModel, full_pattern
-from ..mjsystem import MjSystem
+from ..mjsystem import MjSystem, unsmoothed_muscles
 from ..noise import MotorNoise
 
 
 EPS2 = 1e-4  # the default second-difference step (module docstring)
 
 
-def _stencil(z, lo, hi, eps):
-    """Centred-difference points around z (K, d) along every coordinate, shifted inside [lo, hi].
+def _apart_from_kinks(z, c, h, kinks, lo, hi, gap=1.0):
+    """c (K, d), a stencil's centre inside [lo + gap·h, hi − gap·h], with, for each kink (u index,
+    a index) of `kinks` (n, 2) where the ctrl u and the activation a of a switching muscle lie closer
+    than gap·(h_u + h_a), the two moved symmetrically apart to that distance on the side of z's own
+    u − a (u > a: activating; otherwise deactivating, MuJoCo's side at u = a), and then both shifted
+    together back inside the box where the move took one out, so that no stencil point of steps
+    ≤ h crosses u = a or a bound."""
+    if len(kinks) == 0:
+        return c
+    iu, ia = kinks[:, 0], kinks[:, 1]
+    side = np.where(z[:, iu] > z[:, ia], 1.0, -1.0)
+    need = gap * (h[:, iu] + h[:, ia])
+    short = side * (c[:, iu] - c[:, ia]) < need
+    mid = 0.5 * (c[:, iu] + c[:, ia])
+    cu = np.where(short, mid + 0.5 * side * need, c[:, iu])
+    ca = np.where(short, mid - 0.5 * side * need, c[:, ia])
+    low = np.maximum.reduce([lo[iu] + gap * h[:, iu] - cu, lo[ia] + gap * h[:, ia] - ca, np.zeros_like(cu)])
+    high = np.maximum.reduce([cu - hi[iu] + gap * h[:, iu], ca - hi[ia] + gap * h[:, ia], np.zeros_like(cu)])
+    c = c.copy()
+    c[:, iu], c[:, ia] = cu + low - high, ca + low - high
+    return c
+
+
+def _stencil(z, lo, hi, eps, kinks=np.zeros((0, 2), int)):
+    """Centred-difference points around z (K, d) along every coordinate, shifted inside [lo, hi]
+    and apart from the `kinks` (`_apart_from_kinks`).
 
     Returns (points (K, 1 + 2d, d), steps (K, d)): point 0 is z itself, points 1 + 2j and 2 + 2j are
-    z with coordinate j set to c_j ± h_j, c_j = clip(z_j, lo_j + h_j, hi_j − h_j).
+    z with coordinate j set to c_j ± h_j, c = clip(z, lo + h, hi − h) moved off the kinks; along a
+    kink's u or a the other coordinate of the pair is c's too.
     """
     K, d = z.shape
     h = eps * np.maximum(1.0, np.abs(z))
-    c = np.clip(z, lo + h, hi - h)
+    c = _apart_from_kinks(z, np.clip(z, lo + h, hi - h), h, kinks, lo, hi)
     pts = np.repeat(z[:, None, :], 1 + 2 * d, axis=1)
     j = np.arange(d)
     pts[:, 1 + 2 * j, j] = c
     pts[:, 2 + 2 * j, j] = c
+    for iu, ia in kinks:  # the partner coordinate at the moved centre too, on the same side
+        pts[:, [1 + 2 * iu, 2 + 2 * iu], ia] = c[:, [ia]]
+        pts[:, [1 + 2 * ia, 2 + 2 * ia], iu] = c[:, [iu]]
     pts[:, 1 + 2 * j, j] += h
     pts[:, 2 + 2 * j, j] -= h
     return pts, h
 
 
-def _second_stencil(z, lo, hi, eps, pairs):
-    """Points for the second differences of `pairs` (n, 2) around c = z shifted inside [lo, hi].
+def _second_stencil(z, lo, hi, eps, pairs, kinks=np.zeros((0, 2), int), gap=1.0):
+    """Points for the second differences of `pairs` (n, 2) around c = z shifted inside [lo, hi] and
+    apart from the `kinks` by gap·(h_u + h_a) (`_apart_from_kinks`).
 
     Returns (points (K, S, d), steps (K, d), axis coordinates, mixed pairs): point 0 is c, then
     c ± h_a e_a for each axis coordinate a, then c + h_a e_a + h_b e_b and c − h_a e_a − h_b e_b for
     each mixed pair a < b.
     """
     h = eps * np.maximum(1.0, np.abs(z))
-    c = np.clip(z, lo + h, hi - h)
+    c = _apart_from_kinks(z, np.clip(z, lo + h, hi - h), h, kinks, lo, hi, gap)
     axis = np.unique(pairs)
     mixed = pairs[pairs[:, 0] != pairs[:, 1]]
     K, d = z.shape
@@ -139,6 +172,9 @@ class FiniteDifferenceDynamics:
         self.state_names = system.state_names
         self.control_names = system.control_names
         self.rows_evaluated = 0  # mj_forward rows so far (benchmarks read it)
+        # (u, a) coordinates of z of every muscle that switches its time constant at u = a
+        self.kinks = np.array([(self.nx + i, system.act_index[i]) for i in unsmoothed_muscles(system.model)],
+                              int).reshape(-1, 2)
 
     def with_noise_scaled(self, factor: float) -> "FiniteDifferenceDynamics":
         """The same model and steps under the motor noise scaled by `factor` (G → factor·G)."""
@@ -176,11 +212,11 @@ class FiniteDifferenceDynamics:
         second = pattern is not None and pattern.size > 0
         parts = []
         if first is None:
-            pts1, h1 = _stencil(z, lo, hi, self.eps)
+            pts1, h1 = _stencil(z, lo, hi, self.eps, self.kinks)
             parts.append(pts1)
         if second:
             pairs, which = pattern.pairs()
-            pts2, h2, axis, mixed = _second_stencil(z, lo, hi, self.eps2, pairs)
+            pts2, h2, axis, mixed = _second_stencil(z, lo, hi, self.eps2, pairs, self.kinks)
             parts.append(pts2)
         g = self._evaluate(t, np.concatenate(parts, axis=1)) if parts else None
         if first is None:
@@ -218,13 +254,14 @@ class FiniteDifferenceDynamics:
         z = self._point(x, u, xi.reshape(K, self.nxi))
         lo, hi = self._bounds()
         h = self.eps3 * np.maximum(1.0, np.abs(z))
-        centre = np.clip(z, lo + 2.5 * h, hi - 2.5 * h)  # every point and its stencil inside the range
+        # every point and its stencil inside the range and on the node's side of each kink
+        centre = _apart_from_kinks(z, np.clip(z, lo + 2.5 * h, hi - 2.5 * h), h, self.kinks, lo, hi, gap=2.5)
         centres = np.repeat(centre[:, None, :], 1 + 2 * len(columns), axis=1)
         j = np.arange(len(columns))
         centres[:, 1 + 2 * j, columns] += h[:, columns]
         centres[:, 2 + 2 * j, columns] -= h[:, columns]
         C = centres.shape[1]
-        pts, h2, axis, _ = _second_stencil(centres.reshape(K * C, -1), lo, hi, self.eps3, pairs)
+        pts, h2, axis, _ = _second_stencil(centres.reshape(K * C, -1), lo, hi, self.eps3, pairs)  # inside the gap
         g = self._evaluate(np.repeat(t, C), pts)
         H = _second_differences(g, h2, pairs, axis)[:, which, pattern.out].reshape(K, C, pattern.size)
         hc = h[:, columns, None]
