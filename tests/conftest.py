@@ -1,3 +1,6 @@
+import importlib
+import sys
+
 import mujoco
 import numpy as np
 import pytest
@@ -23,6 +26,21 @@ def wrist_xml(tmp_path):
     path = tmp_path / "wrist.xml"
     path.write_text(mjmodels.path("wrist").read_text())
     return path
+
+
+@pytest.fixture
+def model_package(tmp_path, monkeypatch):
+    """An importable package `fake_models` (a folder put on sys.path) holding models/slider.xml, a
+    copy of the shipped slider: a model named `fake_models:models/slider.xml`. Returns that file."""
+    folder = tmp_path / "site" / "fake_models"
+    (folder / "models").mkdir(parents=True)
+    (folder / "__init__.py").write_text("")
+    model = folder / "models" / "slider.xml"
+    model.write_text(mjmodels.path("slider").read_text())
+    monkeypatch.syspath_prepend(str(tmp_path / "site"))
+    importlib.invalidate_caches()
+    yield model
+    sys.modules.pop("fake_models", None)
 
 
 @pytest.fixture

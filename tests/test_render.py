@@ -345,6 +345,19 @@ def test_cli_unwritable_output(wrist_results, tmp_path, capsys):
         assert "cannot write" in capsys.readouterr().err
 
 
+@needs_gl
+def test_the_preview_takes_a_model_of_an_installed_package(model_package, tmp_path):
+    """`python -m usooc_mj.render PACKAGE:PATH OUT.png` draws the package's file: the same still as
+    the same model named by its path."""
+    from usooc_mj.render.cli import _demo_main
+
+    stills = [tmp_path / "package.png", tmp_path / "path.png"]
+    for model, out in zip(("fake_models:models/slider.xml", str(mjmodels.path("slider"))), stills):
+        assert _demo_main([model, str(out), "--width", str(W), "--height", str(H)]) == 0
+    a, b = (read_image(p) for p in stills)
+    assert a.var() > NOT_BLANK_VAR and np.array_equal(a, b)
+
+
 def test_a_short_movement_plays_slowed_to_last_3_s():
     assert R.default_slowmo(0.5) == 6 and R.default_slowmo(2.0) == 2 and R.default_slowmo(3.0) == 1
     assert R.default_slowmo(0.75) == 4 and R.default_slowmo(10.0) == 1

@@ -72,6 +72,15 @@ def test_too_much_noise_is_found(solved):
     assert min(z_sd) > 4, z_sd  # the activations' sd at T is σa-driven: 10 % larger, dozens of SE
 
 
+def test_validate_model_takes_a_file_of_an_installed_package(solved, model_package, capsys):
+    """--model PACKAGE:PATH replays on that file (the shipped slider's 1 ms step) and records it."""
+    assert main(["validate", str(solved), "--rollouts", "200", "--model", "fake_models:models/slider.xml"]) == 0
+    report = json.loads((solved / "validation.json").read_text())
+    assert report["inputs"]["model"] == str(model_package.resolve())
+    assert main(["validate", str(solved), "--model", "fake_models:models/none.xml"]) == 2
+    assert "no file 'models/none.xml'" in capsys.readouterr().err
+
+
 def test_bad_validate_inputs_exit_2(solved, capsys):
     assert main(["validate", str(solved), "--rollouts", "1"]) == 2
     assert main(["validate", str(solved), "--alpha", "0.3"]) == 2

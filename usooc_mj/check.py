@@ -15,6 +15,7 @@ import mujoco
 
 from .errors import ModelError
 from .mjsystem import MjSystem, unsmoothed_muscles
+from .modelpath import resolve_model
 
 TYPICAL_INTERVAL = 0.010  # s: the collocation interval of the shipped studies (h = 10 ms)
 LENGTHRANGE_FIX = ("MuJoCo's lengthrange computation did not converge. The usual fix: give the actuator its "
@@ -54,7 +55,7 @@ def _range(lo, hi, unit=""):
 def inspect(path, duration: Optional[float] = None, nodes: Optional[int] = None) -> ModelReport:
     """The report on the MJCF at `path`; with `duration` (s) and `nodes`, also whether the model's
     timestep divides the grid step h = duration/nodes."""
-    report = ModelReport(Path(path).resolve())
+    report = ModelReport(resolve_model(path))
     try:
         spec = mujoco.MjSpec.from_file(str(report.path))
         m = spec.compile()

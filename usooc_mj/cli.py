@@ -5,7 +5,7 @@
                      [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet]
     usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
     usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
-    usooc check MODEL.xml [--duration T --nodes N]
+    usooc check MODEL.xml|PACKAGE:PATH [--duration T --nodes N]
     usooc compare RESULTS_A RESULTS_B [--names usooc,ensemble] [--measure mean_stiffness]
 """
 
@@ -17,6 +17,7 @@ from . import studies
 from .dynamics import HESSIANS
 from .errors import ModelError, SimulationError
 from .interrupt import Interrupted, catching_sigint
+from .modelpath import resolve_model
 from .progress import reporter_for
 
 
@@ -58,7 +59,7 @@ def cmd_study(args):
 
     study = resolve(args.name)
     out = Path(args.out or f"results/{study.name}")
-    model = Path(args.model) if args.model else None
+    model = resolve_model(args.model) if args.model else None
     alphas = list(study.alphas if args.alpha is None else args.alpha)
     if args.reverse:
         alphas.reverse()
@@ -175,7 +176,8 @@ def main(argv=None):
     p.add_argument("--alpha", type=_alphas, help="comma-separated α values (default: the study's)")
     p.add_argument("--rollouts", type=int, help="Monte Carlo trials per α (default: the study's)")
     p.add_argument("--seed", type=int, help="seed of the Monte Carlo replay (default: the study's, else 0)")
-    p.add_argument("--model", help="an MJCF file to use instead of the shipped model")
+    p.add_argument("--model", help="an MJCF file (or PACKAGE:PATH, a file of an installed package) to use instead "
+                                   "of the study's model")
     p.add_argument("--out", help="output folder (default results/NAME)")
     p.add_argument("--backend", choices=("mujoco", "symbolic"),
                    help="dynamics from MuJoCo finite differences or CasADi expressions (default: the study's)")
@@ -229,7 +231,8 @@ def main(argv=None):
     v.add_argument("--alpha", type=_alphas, help="the α to replay (default: every converged one)")
     v.add_argument("--rollouts", type=int, default=100_000, help="trials per α (default 100000)")
     v.add_argument("--seed", type=int, default=0, help="seed of the replay (default 0)")
-    v.add_argument("--model", help="replay the plans on this MJCF instead (a model error the plan did not know)")
+    v.add_argument("--model", help="replay the plans on this MJCF (or PACKAGE:PATH) instead (a model error the plan "
+                                   "did not know)")
     v.add_argument("--noise-scale", type=float, default=1.0,
                    help="scale every motor-noise intensity σ by this factor (1.1: a negative control)")
     v.add_argument("--workers", type=int, default=1, help="replay the chunks on a local Dask cluster of this many workers")
@@ -237,7 +240,8 @@ def main(argv=None):
     v.set_defaults(func=cmd_validate)
 
     k = sub.add_parser("check", help="what a study would see of an MJCF model: states, controls, warnings")
-    k.add_argument("model", help="the MJCF file")
+    k.add_argument("model", help="the MJCF file, or PACKAGE:PATH for a file of an installed package "
+                                 "(myo_sim:models/legacy/elbow/myoelbow_1dof6muscles.xml)")
     k.add_argument("--duration", type=float, help="movement duration T (s), to check the grid with --nodes")
     k.add_argument("--nodes", type=int, help="collocation intervals N, to check that the timestep divides T/N")
     k.set_defaults(func=cmd_check)

@@ -25,6 +25,7 @@ from .errors import ModelError
 from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, SitePositionField, SiteVelocityField
 from .feedback import ChanceConstraint, Feedback, SdBound
 from .mjsystem import AffineGainReference, MjSystem, SiteOutput, unsmoothed_muscles
+from .modelpath import resolve_model
 from .noise import MotorNoise
 from .plant import MujocoPlant
 from .problem import DISTRIBUTIONS, Problem, QuadraticCost
@@ -572,7 +573,10 @@ def read(path) -> StudySpec:
     except tomllib.TOMLDecodeError as err:
         raise StudyFileError(f"{file}: not valid TOML: {err}") from err
     top = _Table(data, file)
-    model = (file.parent / top.take("model", str)).resolve()
+    try:
+        model = resolve_model(top.take("model", str), base=file.parent)
+    except ModelError as err:
+        raise top.error("model", str(err)) from err
     duration = top.number("duration", low=0.0, strict_low=True)
     nodes = top.take("nodes", int, check=lambda v: v >= 1, what="an integer ≥ 1")
     disturbances, distribution, distribution_params, onset = _disturbance(top.table("disturbance"), duration)

@@ -22,6 +22,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from .modelpath import resolve_model
 from .plant import CHUNK, replay_chunked
 from .results import StudyResults
 from .solution import Solution
@@ -130,10 +131,11 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
     if missing or not chosen:
         raise ValueError(f"{folder} has no converged plan for α = {missing or chosen}; it has {sorted(done)}")
     recorded_model = inputs.get("model")
-    plant = study.plant(Path(model_path) if model_path else (Path(recorded_model) if recorded_model else None))
+    model_path = resolve_model(model_path) if model_path else None
+    plant = study.plant(model_path or (Path(recorded_model) if recorded_model else None))
     report = {"study": summary["study"], "folder": str(Path(folder).resolve()),
               "inputs": {"rollouts": rollouts, "seed": seed, "chunk": chunk, "noise_scale": noise_scale,
-                         "model": str(Path(model_path).resolve()) if model_path else recorded_model},
+                         "model": str(model_path) if model_path else recorded_model},
               "versions": versions(), "alphas": {}}
     start = time.perf_counter()
     for alpha in chosen:

@@ -8,6 +8,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from .. import modelpath
 from ..sweep import alpha_tag
 from .encoding import write_still, write_video
 from .scene import MIN_SPREAD_PX, Panel, Renderer, auto_spread, default_slowmo, demo_panel, frame_times, iter_frames
@@ -169,7 +170,7 @@ def _demo_main(argv=None):
     from .. import mjmodels
 
     p = argparse.ArgumentParser(prog="python -m usooc_mj.render", description=_demo_main.__doc__.split(":")[0])
-    p.add_argument("model", help="a shipped model name or an MJCF path")
+    p.add_argument("model", help="a shipped model name, an MJCF path or PACKAGE:PATH (a file of an installed package)")
     p.add_argument("out", help="OUT.png for a still, OUT.mp4 for a clip")
     p.add_argument("--time", type=float, default=0.45, help="time of the still (default 0.45 s)")
     p.add_argument("--keyframes", help="start,end keyframe names to move between")
@@ -177,7 +178,7 @@ def _demo_main(argv=None):
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     args = p.parse_args(argv)
-    path = Path(args.model) if args.model.endswith(".xml") else mjmodels.path(args.model)
+    path = modelpath.resolve_model(args.model) if args.model.endswith(".xml") else mjmodels.path(args.model)
     keys = args.keyframes.split(",") if args.keyframes else None
     panel = demo_panel(path, n=args.trials, keyframes=keys)
     out = Path(args.out)
