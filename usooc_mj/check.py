@@ -2,9 +2,10 @@
 
 `inspect(path, duration, nodes)` returns a `ModelReport`: the state vector x = (qpos, qvel, act) in
 order with names, the controls with their dynamics and ranges, tendons, sites, keyframes, the
-timestep and joint ranges; `errors` (what makes the model unusable for the engine) and `warnings`
+timestep, gravity, joint ranges, qpos0 (and whether it lies on a joint limit) and the passive rest
+posture (`passive_rest`); `errors` (what makes the model unusable for the engine) and `warnings`
 (what a user should know before a study: MuJoCo's muscle clamp, fast activations, a grid the
-timestep does not divide, contacts).
+timestep does not divide, contacts, qpos0 on a limit).
 """
 
 from dataclasses import dataclass, field
@@ -12,12 +13,17 @@ from pathlib import Path
 from typing import List, Optional
 
 import mujoco
+import numpy as np
 
 from .errors import ModelError
 from .mjsystem import MjSystem, unsmoothed_muscles
 from .modelpath import resolve_model
 
 TYPICAL_INTERVAL = 0.010  # s: the collocation interval of the shipped studies (h = 10 ms)
+LIMIT_TOLERANCE = 1e-6    # rad or m: a joint this close to an end of its range (or past it) is on its limit
+REST_DURATION = 5.0       # s of model time simulated to find the passive rest
+REST_QVEL = 1e-4          # rad/s or m/s: the largest |qvel| of a posture at rest
+REST_QACC = 1e-3          # rad/s² or m/s²: the largest |qacc| of a posture at rest
 LENGTHRANGE_FIX = ("MuJoCo's lengthrange computation did not converge. The usual fix: give the actuator its "
                    "lengthrange explicitly (lengthrange=\"Lmin Lmax\", the tendon's lengths over the joint ranges), "
                    "or <compiler><lengthrange useexisting=\"true\" inttotal=\"50\" tolrange=\"0.1\"/></compiler>")
@@ -71,14 +77,87 @@ def inspect(path, duration: Optional[float] = None, nodes: Optional[int] = None)
     except ModelError as err:
         report.errors.append(str(err))
         return report
+    report.lines.append(_rest_line(passive_rest(m), m))
     _warn(report, m, system, duration, nodes)
     return report
+
+
+@dataclass(frozen=True)
+class PassiveRest:
+    """Where a model comes to rest with every ctrl at its smallest (`passive_rest`): `qpos` (nq),
+    `qvel` and `qacc` (nv; rad or m, per s, per s²) at the end, after `time` s of model time;
+    `settled` when it ends with |qvel| ≤ REST_QVEL and |qacc| ≤ REST_QACC; `unstable` when MuJoCo
+    reported a bad qacc on the way."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    qacc: np.ndarray
+    time: float
+    settled: bool
+    unstable: bool = False
+
+
+def smallest_ctrl(m: mujoco.MjModel) -> np.ndarray:
+    """Each actuator's smallest command (nu,): the low end of its ctrlrange where ctrllimited, else 0
+    (a muscle's own clamp, or no command)."""
+    return np.where(m.actuator_ctrllimited.astype(bool), m.actuator_ctrlrange[:, 0], 0.0)
+
+
+def passive_rest(m: mujoco.MjModel, duration: float = REST_DURATION) -> PassiveRest:
+    """Simulate `m` as written (its integrator, timestep, damping, gravity) from qpos0 at rest with
+    every ctrl at `smallest_ctrl` for up to `duration` s of model time, stopping at the first step
+    where it is at rest (|qvel| ≤ REST_QVEL and |qacc| ≤ REST_QACC, in rad or m per s and s²)."""
+    data = mujoco.MjData(m)
+    data.ctrl[:] = smallest_ctrl(m)
+    bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
+    settled = unstable = False
+    for _ in range(int(np.ceil(duration / m.opt.timestep))):
+        mujoco.mj_step(m, data)  # leaves qacc of the step's start, qvel of its end
+        unstable = bool(data.warning[bad].number)
+        settled = bool(np.all(np.abs(data.qvel) <= REST_QVEL) and np.all(np.abs(data.qacc) <= REST_QACC))
+        if settled or unstable:
+            break
+    return PassiveRest(data.qpos.copy(), data.qvel.copy(), data.qacc.copy(), data.time, settled and not unstable,
+                       unstable)
+
+
+def joint_limit(m: mujoco.MjModel, joint: int, value: float) -> Optional[str]:
+    """"lower" or "upper" when a hinge or slide joint's position `value` (rad or m) lies on that
+    end of its range (within LIMIT_TOLERANCE, or past it), None when inside or not limited."""
+    if not m.jnt_limited[joint] or m.jnt_type[joint] not in (int(mujoco.mjtJoint.mjJNT_HINGE),
+                                                             int(mujoco.mjtJoint.mjJNT_SLIDE)):
+        return None
+    lo, hi = m.jnt_range[joint]
+    return "lower" if value <= lo + LIMIT_TOLERANCE else "upper" if value >= hi - LIMIT_TOLERANCE else None
+
+
+def _posture(m: mujoco.MjModel, qpos) -> str:
+    """Each joint's position in `qpos`, by name, with the limit it lies on."""
+    parts = []
+    for j in range(m.njnt):
+        adr = m.jnt_qposadr[j]
+        width = {int(mujoco.mjtJoint.mjJNT_FREE): 7, int(mujoco.mjtJoint.mjJNT_BALL): 4}.get(int(m.jnt_type[j]), 1)
+        value = " ".join(f"{v:.6g}" for v in qpos[adr:adr + width])
+        limit = joint_limit(m, j, qpos[adr]) if width == 1 else None
+        parts.append(f"{_name(m, mujoco.mjtObj.mjOBJ_JOINT, j)} {value}" + (f" (on its {limit} limit)" if limit else ""))
+    return ", ".join(parts) or "no joints"
+
+
+def _rest_line(rest: PassiveRest, m: mujoco.MjModel) -> str:
+    head = "passive rest (from qpos0, every ctrl at its smallest): "
+    if rest.settled:
+        return head + f"{_posture(m, rest.qpos)}, at rest after {rest.time:.3g} s"
+    why = ("MuJoCo reported a bad qacc" if rest.unstable else
+           f"still moving after {rest.time:.3g} s: |qvel| up to {np.max(np.abs(rest.qvel)):.2g} (at rest ≤ {REST_QVEL:g}), "
+           f"|qacc| up to {np.max(np.abs(rest.qacc)):.2g} (≤ {REST_QACC:g})")
+    return head + f"did not settle ({why}; last posture {_posture(m, rest.qpos)})"
 
 
 def _describe(report: ModelReport, m: mujoco.MjModel):
     O = mujoco.mjtObj
     add = report.lines.append
     add(f"timestep: {m.opt.timestep:g} s, integrator {mujoco.mjtIntegrator(m.opt.integrator).name.removeprefix('mjINT_')}")
+    add(f"gravity: [{', '.join(f'{g:g}' for g in m.opt.gravity)}] m/s²")
     joints = [_name(m, O.mjOBJ_JOINT, j) for j in range(m.njnt)]
     acts = [_name(m, O.mjOBJ_ACTUATOR, i) for i in range(m.nu) if m.actuator_actnum[i] > 0]
     names = joints + [f"{j}_dot" for j in joints] + [f"act_{a}" for a in acts]
@@ -91,6 +170,7 @@ def _describe(report: ModelReport, m: mujoco.MjModel):
         limits = _range(*m.jnt_range[j]) if m.jnt_limited[j] else "unlimited"
         add(f"  {joints[j]}: {kind}, range {limits}, stiffness {m.jnt_stiffness[j]:g}, "
             f"damping {m.dof_damping[m.jnt_dofadr[j]]:g}")
+    add(f"qpos0: {_posture(m, m.qpos0)}")
     add(f"controls u ({m.nu}):")
     for i in range(m.nu):
         dyn = mujoco.mjtDyn(m.actuator_dyntype[i]).name.removeprefix("mjDYN_").lower()
@@ -133,6 +213,12 @@ def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
              "activation time constant at ctrl = act, a kink in u on which Newton-type solves stall; give the "
              "solver a smooth blend in the study file ([solver] tausmooth = 0.2: the solver's model only, the "
              "replay keeps yours) or set tausmooth on each <muscle> (MuJoCo rejects it in <default>)")
+    for j in range(m.njnt):
+        limit = joint_limit(m, j, m.qpos0[m.jnt_qposadr[j]])
+        if limit:
+            warn(f"qpos0 puts {system.state_names[j]} on its {limit} limit ({m.qpos0[m.jnt_qposadr[j]]:g}): a study "
+                 "starting there starts on the limit's constraint, where MuJoCo's dynamics are not smooth; start "
+                 "inside the range (e.g. at the passive rest)")
     fast, fastest = {}, float("inf")
     for i in range(m.nu):
         times = _activation_times(m, i)
