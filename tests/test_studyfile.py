@@ -400,6 +400,58 @@ def test_a_site_target_is_met_by_the_inverse_kinematics_of_the_joints():
     assert spec.target[2] == 0.0 and spec.target[3] == 0.0
 
 
+# A hinge in [0.1, 2.5] rad carrying a site 1 m out (at x = cos q), and a slide in [-0.1, 0.1] m.
+LIMITED_XML = textwrap.dedent('''\
+    <mujoco><compiler angle="radian"/><option gravity="0 0 0"/>
+      <worldbody>
+        <body><joint name="hinge" type="hinge" axis="0 0 1" range="0.1 2.5" damping="1"/>
+          <geom type="capsule" fromto="0 0 0 1 0 0" size="0.05" mass="1"/><site name="tip" pos="1 0 0"/></body>
+        <body pos="0 2 0"><joint name="slide" type="slide" axis="1 0 0" range="-0.1 0.1" damping="1"/>
+          <geom type="sphere" size="0.1" mass="1"/></body>
+      </worldbody>
+      <actuator><motor name="turn" joint="hinge" ctrlrange="-1 1"/><motor name="push" joint="slide" ctrlrange="-1 1"/>
+      </actuator>
+    </mujoco>
+    ''')
+LIMITED_TOML = textwrap.dedent('''\
+    model = "limited.xml"
+    duration = 0.5
+    nodes = 10
+    alphas = [0.5]
+    [initial]
+    qpos = { hinge = 1.0, slide = 0.0 }
+    [target]
+    qpos = { slide = 0.05 }
+    site = { tip = { position = [-0.5], axes = ["x"] } }
+    [disturbance]
+    joint_force = { joint = "hinge", amplitude = 0.1 }
+    ''')
+OUT_OF_RANGE = {  # a change of the file → the message, naming the key, that `usooc study` must exit 2 with
+    "initial": ("hinge = 1.0", "hinge = 2.6", "initial.qpos.hinge: 2.6 rad is outside the joint's range [0.1, 2.5]"),
+    "initial default": ("hinge = 1.0, slide = 0.0", "slide = 0.0",
+                        "initial.qpos.hinge: missing, and its default 0 rad is outside the joint's range [0.1, 2.5]"),
+    "target": ("slide = 0.05", "slide = -0.2", "target.qpos.slide: -0.2 m is outside the joint's range [-0.1, 0.1]"),
+    # cos q = −0.95 has its root in (0, π) at arccos(−0.95) = 2.82403 rad, beyond the range
+    "site target": ("[-0.5]", "[-0.95]", f"target.site.tip: the inverse kinematics from the initial posture puts "
+                                         f"hinge at {np.arccos(-0.95):g} rad, outside the joint's range [0.1, 2.5]"),
+}
+
+
+@pytest.mark.parametrize("case", list(OUT_OF_RANGE))
+def test_a_start_or_target_outside_a_joints_range_exits_2_naming_the_key(tmp_path, capsys, case):
+    (tmp_path / "limited.xml").write_text(LIMITED_XML)
+    file = tmp_path / "limited.toml"
+    file.write_text(LIMITED_TOML)
+    assert read(file).target[0] == pytest.approx(np.arccos(-0.5), abs=1e-9)  # as written, inside the ranges
+    old, new, message = OUT_OF_RANGE[case]
+    assert old in LIMITED_TOML
+    file.write_text(LIMITED_TOML.replace(old, new, 1))
+    out = tmp_path / "out"
+    assert main(["study", str(file), "--out", str(out)]) == 2
+    assert f"{file}: {message}" in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_the_solvers_tausmooth_smooths_the_solvers_muscles_and_the_replay_keeps_the_model():
     """[solver] tausmooth = 0.2 (studies/six_muscle_reach.toml): the problem's drift ȧ is MuJoCo's
     muscle activation with dynprm (0.01, 0.04, 0.2), compared with mju_muscleDynamics (an independent

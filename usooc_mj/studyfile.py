@@ -225,8 +225,9 @@ def _names(system: MjSystem, group: str):
     return {n: int(a) for n, a in zip(system.control_names, system.act_index) if a >= 0}
 
 
-def _state_values(table: _Table, system: MjSystem, low: float = -np.inf, what: str = "value") -> Dict[int, float]:
-    """{state index: number} from a table of groups (qpos, qvel, act), each a table of element names."""
+def _state_values(table: _Table, system: MjSystem, low: float = -np.inf, in_range: bool = False) -> Dict[int, float]:
+    """{state index: number} from a table of groups (qpos, qvel, act), each a table of element names;
+    in_range: a qpos outside its joint's range is an error (a posture, not a weight)."""
     out = {}
     for group in GROUPS:
         sub = table.table(group)
@@ -236,8 +237,21 @@ def _state_values(table: _Table, system: MjSystem, low: float = -np.inf, what: s
                 kind = "actuator with an activation" if group == "act" else "joint"
                 raise sub.error(name, f"the model has no {kind} named {name!r}; {group} names are {sorted(names)}")
             out[names[name]] = sub.number(name, low=low)
+            outside = _outside_range(system, names[name], out[names[name]]) if in_range and group == "qpos" else None
+            if outside:
+                raise sub.error(name, "{} is outside the joint's range {}".format(*outside))
         sub.done()
     return out
+
+
+def _outside_range(system: MjSystem, joint: int, value: float) -> Optional[Tuple[str, str]]:
+    """None when `value` (rad or m) lies in joint `joint`'s range (or the joint is not limited), else
+    (the value with its unit, the range) as text for a message."""
+    lo, hi = system.state_lo[joint], system.state_hi[joint]
+    if lo <= value <= hi:
+        return None
+    unit = "m" if system.model.jnt_type[joint] == int(mujoco.mjtJoint.mjJNT_SLIDE) else "rad"
+    return f"{value:g} {unit}", f"[{lo:g}, {hi:g}]"
 
 
 def _site_target(table: _Table, system: MjSystem, m0: np.ndarray, target: Mapping[int, float]) -> Dict[int, float]:
@@ -285,6 +299,11 @@ def _site_target(table: _Table, system: MjSystem, m0: np.ndarray, target: Mappin
     if np.max(np.abs(error)) > 1e-9:
         raise table.error(name, f"the target {goal.tolist()} m is out of the site's reach from the initial posture "
                                 f"(closest {np.max(np.abs(error)):.3g} m away)")
+    for i in free:
+        outside = _outside_range(system, i, q[i])
+        if outside:
+            raise table.error(name, "the inverse kinematics from the initial posture puts {} at {}, outside the "
+                                    "joint's range {}".format(system.state_names[i], *outside))
     return {i: float(q[i]) for i in free}
 
 
@@ -619,11 +638,17 @@ def read(path) -> StudySpec:
     m0 = np.zeros(system.nx)
     m0[system.nq + system.nv:] = act_lo[system.nq + system.nv:]  # unnamed activations: their minimum
     sd = initial.number("sd", 0.0, low=0.0)
-    for i, value in _state_values(initial, system).items():
+    named = _state_values(initial, system, in_range=True)
+    for i, value in named.items():
         m0[i] = value
+    for i in set(range(system.nq)) - set(named):
+        outside = _outside_range(system, i, 0.0)
+        if outside:
+            raise initial.table("qpos").error(system.state_names[i], "missing, and its default {} is outside the "
+                                                                     "joint's range {}".format(*outside))
     initial.done()
     target_table = top.table("target")
-    target = _state_values(target_table, system)
+    target = _state_values(target_table, system, in_range=True)
     target.update(_site_target(target_table.table("site"), system, m0, target))
     target_table.done()
 
