@@ -1,7 +1,7 @@
 """The arm at one α, solved cold as the study does (from its guess, through its coarse start): where
 the time of the MuJoCo path goes.
 
-    python benchmarks/bench_arm.py [--alpha 0.2061] [--nodes N] [--hessian gauss-newton] [--no-coarse]
+    python benchmarks/bench_arm.py [--alpha 0.2061] [--nodes N] [--hessian taylor] [--no-coarse]
 
 Prints the Ipopt status, iterations, solve time, time per iteration and its split into finite
 differences (mj_forward rows and their stencils) / assembly (mapped CasADi functions and the scatter
@@ -28,7 +28,7 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--alpha", type=float, default=0.2061)
     parser.add_argument("--nodes", type=int, default=arm.N)
-    parser.add_argument("--hessian", default="gauss-newton")
+    parser.add_argument("--hessian", default="taylor")
     parser.add_argument("--no-coarse", action="store_true", help="solve from the guess on the grid itself, "
                         "without the study's coarse start")
     args = parser.parse_args()

@@ -3,11 +3,11 @@
     python benchmarks/bench_hessians.py [--alpha 0,0.5,1] [--arm]
 
 Prints per model, backend and α the Ipopt iterations, solve seconds and cost of "exact" (symbolic:
-the expressions' own second derivatives; MuJoCo: the Gauss–Newton Hessian plus third differences),
-"gauss-newton" (third derivatives dropped) and "lbfgs". The wrist's A is affine in x, so it has no
+the expressions' own second derivatives; MuJoCo: the Taylor Hessian plus third differences),
+"taylor" (third derivatives dropped) and "lbfgs". The wrist's A is affine in x, so it has no
 third derivatives to drop; the pendulum's (m g lc sin θ) does. --arm adds the arm at α = 0.2061
 (issue 10's benchmark α) on the MuJoCo backend with the study's options and coarse start, exact
-against Gauss–Newton (L-BFGS takes hours there: README).
+against "taylor" (L-BFGS takes hours there: README).
 """
 
 import argparse
@@ -15,7 +15,7 @@ import argparse
 from usooc_mj.solver import solve
 from usooc_mj.studies import arm, pendulum, wrist
 
-MODES = ("exact", "gauss-newton", "lbfgs")
+MODES = ("exact", "taylor", "lbfgs")
 ARM_ALPHA = 0.2061
 
 

@@ -2,13 +2,13 @@
 
     nice -n 15 python benchmarks/bench_implicit.py [--quick] [--max-iter 1000]
 
-Explicit: what the package solves (`solver.solve`, no coarse start), Hessian "gauss-newton" (the
+Explicit: what the package solves (`solver.solve`, no coarse start), Hessian "taylor" (the
 exact curvature of f and y by second differences; nothing else is dropped here, P ≡ 0) or
 "lbfgs". It carries P (55 variables a node, ≡ 0 here); "explicit, no P" is the same explicit
 dynamics without them (`solver.solve_ensemble`: at α ∈ {0, 1} its one copy is the deterministic
 problem), which separates the form of the dynamics from the cost of the covariance variables. Implicit: `implicit_arm.solve_implicit` (accelerations as variables, the inverse-dynamics
 residual M a + c − τ = 0 at the nodes, by mj_inverse), with the exact curvature of r and y by
-second differences ("gauss-newton") or L-BFGS, through the same Ipopt driver and variable scaling.
+second differences ("taylor") or L-BFGS, through the same Ipopt driver and variable scaling.
 Each case is solved in both forms one after the other (explicit first), so that the two see the
 same load on a shared machine; compare the ratios, the absolute times are noisy.
 
@@ -40,22 +40,22 @@ from usooc_mj.studies import arm  # noqa: E402
 from usooc_mj.transcription import transcribe  # noqa: E402
 
 FULL = [  # (alpha, N, Hessian, start, options)
-    (0.0, 25, "gauss-newton", "min-jerk", "study"),
-    (0.0, 25, "gauss-newton", "min-jerk", "default"),
-    (0.0, 25, "gauss-newton", "constant", "study"),
-    (0.0, 25, "gauss-newton", "constant", "default"),
+    (0.0, 25, "taylor", "min-jerk", "study"),
+    (0.0, 25, "taylor", "min-jerk", "default"),
+    (0.0, 25, "taylor", "constant", "study"),
+    (0.0, 25, "taylor", "constant", "default"),
     (0.0, 25, "lbfgs", "min-jerk", "study"),
     (0.0, 25, "lbfgs", "min-jerk", "default"),
     (0.0, 25, "lbfgs", "constant", "study"),
-    (0.0, 75, "gauss-newton", "min-jerk", "study"),
-    (0.0, 75, "gauss-newton", "min-jerk", "default"),
-    (0.0, 75, "gauss-newton", "constant", "study"),
-    (0.0, 75, "gauss-newton", "constant", "default"),
+    (0.0, 75, "taylor", "min-jerk", "study"),
+    (0.0, 75, "taylor", "min-jerk", "default"),
+    (0.0, 75, "taylor", "constant", "study"),
+    (0.0, 75, "taylor", "constant", "default"),
     (0.0, 75, "lbfgs", "min-jerk", "study"),
-    (1.0, 25, "gauss-newton", "min-jerk", "study"),
-    (1.0, 75, "gauss-newton", "min-jerk", "study"),
+    (1.0, 25, "taylor", "min-jerk", "study"),
+    (1.0, 75, "taylor", "min-jerk", "study"),
 ]
-QUICK = [c for c in FULL if c[1] == 25 and c[2] == "gauss-newton"]
+QUICK = [c for c in FULL if c[1] == 25 and c[2] == "taylor"]
 
 
 def run_case(alpha, N, hessian, start, options, max_iter):
@@ -89,7 +89,7 @@ def run_case(alpha, N, hessian, start, options, max_iter):
 
 def explicit_check(problem, x, u):
     """The explicit NLP at the state and command (x, u) with P, D ≡ 0: (cost, largest |defect|)."""
-    tr = transcribe(problem, "gauss-newton", probe=(x, u))
+    tr = transcribe(problem, "taylor", probe=(x, u))
     K, nx = x.shape
     w = tr.pack(x, np.zeros((K, nx, nx)), np.zeros((K, nx, problem.dynamics.nxi)), u)
     return tr.nlp.objective(w), float(np.abs(tr.nlp.constraints(w)).max())
@@ -97,7 +97,7 @@ def explicit_check(problem, x, u):
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--quick", action="store_true", help="N = 25, Hessian gauss-newton only")
+    parser.add_argument("--quick", action="store_true", help="N = 25, Hessian taylor only")
     parser.add_argument("--max-iter", type=int, default=1000)
     args = parser.parse_args()
     rows, checks = [], []
@@ -110,7 +110,7 @@ def main():
                   f"{r['status']}: {r['iterations']} it, {r['seconds']:.2f} s ({r['seconds'] / it:.3f} s/it), "
                   f"cost {r['cost']:.8g}", flush=True)
         exp, _, imp = pair
-        if exp["converged"] and imp["converged"] and case[2:] == ("gauss-newton", "min-jerk", "study"):
+        if exp["converged"] and imp["converged"] and case[2:] == ("taylor", "min-jerk", "study"):
             cost, defect = explicit_check(problem, imp["x"], imp["u"])
             checks.append((case[0], case[1], exp["cost"], imp["cost"], cost, defect))
 
@@ -136,7 +136,7 @@ def main():
                 label += f"  ({ref['form']} converged {ref['converged']}, implicit {imp['converged']});"
         print(label)
 
-    print("\nsame optimum (gauss-newton, min-jerk, study options): explicit cost, implicit cost, relative "
+    print("\nsame optimum (taylor, min-jerk, study options): explicit cost, implicit cost, relative "
           "difference; the implicit optimum in the explicit NLP: its cost, largest defect")
     for alpha, N, ce, ci, cx, defect in checks:
         print(f"  α={alpha:g} N={N}: {ce:.10g}, {ci:.10g}, {abs(ci - ce) / abs(ce):.1e}; {cx:.10g}, {defect:.1e}")

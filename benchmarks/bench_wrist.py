@@ -3,7 +3,7 @@
     python benchmarks/bench_wrist.py [--alpha 0,0.25,0.5,0.75,1] [--repeat 3]
 
 Prints per α the wall time of `solve` (start, transcription and Ipopt; best of --repeat) and the
-Ipopt iterations of the MuJoCo path (finite differences, the "gauss-newton" Hessian) and of the
+Ipopt iterations of the MuJoCo path (finite differences, the "taylor" Hessian) and of the
 symbolic path (CasADi expressions, "exact" Hessian), both to tol 1e-8; their ratios — of the wall
 times and of the Ipopt runs alone (`Solution.solve_time_s`, what a study records) — and the costs'
 relative difference; the MuJoCo path with L-BFGS beside them; where the MuJoCo path's time goes

@@ -271,7 +271,7 @@ def implicit_guess(problem, guess=None):
     return X, f[:, nq:nq + nv], U
 
 
-def solve_implicit(problem, guess=None, hessian="gauss-newton", ipopt=None, max_iter=3000, tol=None):
+def solve_implicit(problem, guess=None, hessian="taylor", ipopt=None, max_iter=3000, tol=None):
     """Solve the implicit NLP from `implicit_guess(problem, guess)` with the package's Ipopt driver.
     Returns a dict: status, converged, iterations, cost, seconds (Ipopt's solve, as Solution's
     solve_time_s), x, a, u, and the timing split."""

@@ -58,7 +58,7 @@ def test_second_differences_match_the_symbolic_hessian(backends, rng):
     Hessian of Eq. 27-29, on the symbolic backend's structural pattern; controls on their bounds."""
     mj, sym = backends
     t, x, u, xi = random_points(rng, N_POINTS)
-    _, _, H_sym = sym.node_model(t, xi[0], "gauss-newton").compute(x, u, True)
+    _, _, H_sym = sym.node_model(t, xi[0], "taylor").compute(x, u, True)
     xi_s = np.tile(xi[0], (N_POINTS, 1))
     _, _, H_mj = mj.taylor(t, x, u, xi_s, sym.pattern)
     assert sym.pattern.size == 4  # θ̈'s ∂²/∂θ∂a and ∂²/∂θ'∂a, for each muscle (Eq. 28 · a)
@@ -79,12 +79,12 @@ def test_detected_curvature_pattern_is_the_structural_one(backends, rng):
 def test_mujoco_nlp_derivatives_equal_the_symbolic_nlp():
     """The whole NLP — values, ∇f, ∂g/∂w and the Lagrangian's Hessian — assembled from MuJoCo finite
     differences against CasADi's exact derivatives of Eq. 27-29 (A is affine in x for the wrist,
-    so the "gauss-newton" Hessian drops nothing and must agree with "exact")."""
+    so the "taylor" Hessian drops nothing and must agree with "exact")."""
     from usooc_mj.solver import initial_guess
     from usooc_mj.transcription import transcribe
 
     out = {}
-    for backend, hessian in (("mujoco", "gauss-newton"), ("symbolic", "exact")):
+    for backend, hessian in (("mujoco", "taylor"), ("symbolic", "exact")):
         problem = wrist.problem(0.5, backend, nodes=10)
         m, P, D, u = initial_guess(problem)
         tr = transcribe(problem, hessian, probe=(m, u))
@@ -120,15 +120,15 @@ def _nlp_hessians(study, modes, nodes=10):
 def test_mujoco_exact_hessian_holds_the_third_derivatives_the_gauss_newton_one_drops():
     """The pendulum's A holds m g lc cos θ / I, so its covariance defects have third derivatives of f
     (times P and their multipliers): MuJoCo's "exact" Hessian, which adds them by differences of the
-    second differences, is CasADi's exact Hessian of the same equations; the "gauss-newton" one is
+    second differences, is CasADi's exact Hessian of the same equations; the "taylor" one is
     not (the check could fail both ways)."""
     from usooc_mj.studies import pendulum
 
-    H = _nlp_hessians(pendulum, (("mujoco", "exact"), ("mujoco", "gauss-newton"), ("symbolic", "exact")))
+    H = _nlp_hessians(pendulum, (("mujoco", "exact"), ("mujoco", "taylor"), ("symbolic", "exact")))
     exact = H["symbolic", "exact"]
     # measured: 2.0e-5 (one-sided third differences at eps3 = 1e-3) and 0.10
     assert rel_err(H["mujoco", "exact"], exact) <= 1e-4
-    assert rel_err(H["mujoco", "gauss-newton"], exact) >= 1e-2
+    assert rel_err(H["mujoco", "taylor"], exact) >= 1e-2
 
 
 def test_joint_stiffness_is_ks_times_total_activation(rng):

@@ -79,7 +79,7 @@ def test_node_model_gives_the_torque_columns_their_derivative_in_q(arm_system, a
     differentiated by CasADi) is a centred difference of σ·M(q)⁻¹ in the elbow angle."""
     t, x, u, xi = arm_states
     dyn = FiniteDifferenceDynamics(arm_system, MotorNoise(joint_additive=SIGMA))
-    model = dyn.node_model(t, xi[0], "gauss-newton", (x, u))
+    model = dyn.node_model(t, xi[0], "taylor", (x, u))
     p = model.parameters(x, u, True)
     xs, us, ps = ca.SX.sym("x", dyn.nx), ca.SX.sym("u", dyn.nu), ca.SX.sym("p", model.size)
     lin = model.expressions(xs, us, ps)

@@ -66,7 +66,7 @@ def test_second_differences_of_the_activation_stay_on_one_side(arm):
     act = np.full(m.nu, 0.3)
     x[arm.system.act_index] = act
     u = act + 1e-9
-    node = arm.node_model(np.zeros(1), np.zeros(arm.nxi), "gauss-newton", (x[None], u[None]))
+    node = arm.node_model(np.zeros(1), np.zeros(arm.nxi), "taylor", (x[None], u[None]))
     params = node.parameters(x[None], u[None], True)
     i, ia = 0, arm.system.act_index[0]
     g = lambda uu, aa: mujoco.mju_muscleDynamics(uu, aa, m.actuator_dynprm[i, :3])

@@ -57,7 +57,7 @@ def test_solution_saves_and_loads(solutions, tmp_path):
     for field in ("t", "m", "P", "D", "u"):
         np.testing.assert_array_equal(getattr(r, field), getattr(s, field))
     assert (r.cost, r.converged, r.solver_status, r.backend) == (s.cost, s.converged, s.solver_status, s.backend)
-    assert r.stats == s.stats and r.stats["hessian"] == "gauss-newton"
+    assert r.stats == s.stats and r.stats["hessian"] == "taylor"
     assert not list(tmp_path.glob("*.tmp*"))
 
 

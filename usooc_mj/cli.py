@@ -193,7 +193,7 @@ def main(argv=None):
     p.add_argument("--hessian", choices=HESSIANS,
                    help="what Ipopt gets as the Lagrangian's Hessian: 'exact' (every second derivative: the symbolic "
                         "backend's default; on MuJoCo's, third differences added, several times the time an "
-                        "iteration), 'gauss-newton' (the MuJoCo backend's default: the curvature of f and y, not "
+                        "iteration), 'taylor' (the MuJoCo backend's default: the curvature of f and y, not "
                         "of A, C, G) or 'lbfgs' (quasi-Newton); default: the backend's first")
     p.add_argument("--workers", type=int, default=1,
                    help="solve on a local Dask cluster of this many worker processes, the α in contiguous chains "

@@ -90,6 +90,56 @@ def _variable_scale(tr, w0):
 WARM_START_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
 
 
+class HessianWeights:
+    """The weights (a, b) of the Lagrangian's Hessian and of the Gauss–Newton one that Ipopt gets
+    (`CollocationNLP.lagrangian_hessian`), by Hessian mode: Newton (1, 0) for "exact" and "taylor",
+    Gauss–Newton (0, 1) for "gauss-newton", and for "adaptive" Gauss–Newton until the iterates are
+    settled, then Newton for the rest of the solve. Settled: `settle` accepted iterates in a row whose
+    constraint violation is at most `violation` (in the constraints' units), or `patience` iterates
+    spent under Gauss–Newton. Gauss–Newton, positive semidefinite, steps towards feasibility from
+    far away where the Newton Hessian is indefinite; it lacks the constraints' curvature, which
+    carries the cost's dependence on the covariance through the moment equations, so it does not
+    converge by itself (README, "Solver settings"), and Newton finishes. `switched`: the iteration
+    of the switch, or None."""
+
+    def __init__(self, hessian, violation=1e-4, settle=3, patience=100):
+        self.adaptive = hessian == "adaptive"
+        self.newton = hessian not in ("gauss-newton", "adaptive")
+        self.violation, self.settle, self.patience = violation, settle, patience
+        self.switched, self._calm = None, 0
+
+    def __call__(self):
+        return (1.0, 0.0) if self.newton else (0.0, 1.0)
+
+    def observe(self, iteration, violation):
+        """Take one accepted iterate's constraint violation into account."""
+        if self.adaptive and not self.newton:
+            self._calm = self._calm + 1 if violation <= self.violation else 0
+            if self._calm >= self.settle or iteration >= self.patience:
+                self.newton, self.switched = True, iteration
+
+
+class BestIterate:
+    """The best iterate of a solve: the least infeasible, and of those feasible to within
+    `feasible` (in the constraints' units, beside Ipopt's tolerance) the lowest in cost. A solve
+    that fails keeps it rather than its last iterate (an iterate of a restoration phase, or of a
+    cycle, is often worse than one before it)."""
+
+    def __init__(self, feasible=1e-6):
+        self.feasible = feasible
+        self.w, self.f, self.violation, self.iteration = None, np.inf, np.inf, None
+
+    def observe(self, iteration, w, f, violation):
+        key, best = (max(violation, self.feasible), f), (max(self.violation, self.feasible), self.f)
+        if np.isfinite(f) and key < best:
+            self.w, self.f, self.violation, self.iteration = np.array(w), f, violation, iteration
+
+
+def _violation(tr, g):
+    """The largest bound of the constraints that g breaks, in their own units (0 when none)."""
+    return float(max(np.max(tr.lbg - g, initial=0.0), np.max(g - tr.ubg, initial=0.0)))
+
+
 @dataclass(frozen=True)
 class Monitor:
     """What a solve reports while it runs: `log`, a file that the full Ipopt output of every solve
@@ -121,14 +171,20 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_ite
         options.update(WARM_START_OPTIONS)
     interrupt.check()
     monitor = monitor or Monitor()
-    on_values = None
-    if monitor.on_iteration is not None:
-        count = itertools.count()
-        on_values = (lambda f, g: monitor.on_iteration(
-            next(count), f, float(max(np.max(tr.lbg - g, initial=0.0), np.max(g - tr.ubg, initial=0.0)))))
+    weights, best, count = HessianWeights(hessian), BestIterate(), itertools.count()
+
+    def accepted(w, f, g):
+        k, violation = next(count), _violation(tr, g)
+        weights.observe(k, violation)
+        best.observe(k, w, f, violation)
+        if on_iterate is not None:
+            on_iterate(*tr.unpack(w))
+        if monitor.on_iteration is not None:
+            monitor.on_iteration(k, f, violation)
+
     if monitor.log is not None and not verbose:
         options["print_level"] = 5
-    solver = nlp.ipopt(options, None if on_iterate is None else (lambda w: on_iterate(*tr.unpack(w))), on_values)
+    solver = nlp.ipopt(options, accepted, weights)
     s = nlp.var_scale
     start = time.perf_counter()
     with (open(monitor.log, "a") if monitor.log is not None and not verbose else contextlib.nullcontext()) as log, \
@@ -138,15 +194,24 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_ite
     interrupt.check()  # a solve stopped by Ctrl-C is no answer, converged or not
     stats = solver.stats()
     status = stats.get("return_status", "unknown")
-    w = np.array(result["x"]).ravel() * s
+    w, cost = np.array(result["x"]).ravel() * s, float(result["f"])
+    converged = status in CONVERGED and bool(stats.get("success"))
+    last_violation = _violation(tr, np.array(result["g"]).ravel())
+    kept = {"iteration": stats.get("iter_count", -1), "violation": last_violation, "best": False}
+    if not converged and best.w is not None and (max(best.violation, best.feasible), best.f) < (
+            max(last_violation, best.feasible), cost):
+        w, cost = best.w, best.f
+        kept = {"iteration": best.iteration, "violation": best.violation, "best": True,
+                "last_violation": last_violation}
     callbacks = sum(stats.get(f"t_wall_nlp_{k}", 0.0) for k in ("f", "g", "grad_f", "jac_g", "hess_l"))
     fd, assembly = nlp.timings.parameters, nlp.timings.assembly
     timing = {"finite_differences_s": fd, "assembly_s": assembly,
               "callback_overhead_s": max(callbacks - fd - assembly, 0.0),  # Python, conversions, scaling
               "ipopt_s": max(elapsed - callbacks, 0.0),  # its linear algebra and the rest of Ipopt
-              "calls": dict(nlp.timings.calls), "hessian": hessian}
-    converged = status in CONVERGED and bool(stats.get("success"))
-    return w, float(result["f"]), status, int(stats.get("iter_count", -1)), converged, elapsed, timing
+              "calls": dict(nlp.timings.calls), "hessian": hessian, "iterate": kept}
+    if weights.adaptive:
+        timing["newton_from_iteration"] = weights.switched
+    return w, cost, status, int(stats.get("iter_count", -1)), converged, elapsed, timing
 
 
 def _coarse_start(solver, problem, coarse_nodes, warm_start, guess, **options):
@@ -220,7 +285,7 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     tol: Ipopt's tolerance; by default an Ipopt option "tol" in `ipopt` (a study's own,
     `Study.solver_options`), else the backend's `tolerance` (1e-8 on both).
     hessian: one of `dynamics.HESSIANS`; by default the backend's first ("exact" for the symbolic
-    backend, "gauss-newton" for MuJoCo's). A solve that fails or stops at max_iter returns a
+    backend, "taylor" for MuJoCo's). A solve that fails or stops at max_iter returns a
     Solution with converged=False and the Ipopt status; it never raises for that. ipopt: Ipopt
     options that override the defaults (WARM_START_OPTIONS override them in turn for a warm start).
     coarse_nodes: without a warm start, first solve the problem on this coarser grid (from `guess`

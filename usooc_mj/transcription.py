@@ -217,20 +217,47 @@ def quadrature_weights(problem: Problem):
     return w
 
 
+def _covariance_factors(z, Ps, Ds, nx, p, Sigma, covariance):
+    """(Fx, Fs): factors of a node's covariances as SX, P ≈ Fx Fxᵀ (nx × ·) and the joint covariance
+    of (x, ξ) S ≈ Fs Fsᵀ ((nx + p) × ·), for the Gauss–Newton Hessian's residuals. Exact for "joint"
+    (Fx = [L, M], Fs = [[L, M], [0, Σ½]]); for "cholesky" Fx = L and D is left out of Fs; for
+    "direct", and for a copy without a covariance (Ps None), P has no factor and only Σ½ is in Fs."""
+    root = ca.DM(moments.lower_factor(Sigma)) if p else ca.DM.zeros(0, 0)
+    if Ps is None or covariance == "direct":
+        Fx = ca.SX.zeros(nx, 0)
+    else:
+        Fx = moments.lower(z[Ps], nx)
+    if covariance == "joint" and Ps is not None:
+        M = ca.reshape(z[Ds], nx, p) if Ds is not None else ca.SX.zeros(nx, p)
+        Fx = ca.horzcat(Fx, M)
+        Fs = ca.vertcat(Fx, ca.horzcat(ca.SX.zeros(p, nx), root))
+    else:
+        Fs = ca.diagcat(Fx, root)
+    return Fx, Fs
+
+
 def _node_cost(problem, slices, copies, covariance="direct", p=0):
-    """SX function (z, p, q, e) ↦ Σ_j w_j (q ℓ_j + e φ_j) over the node's copies j, each copy
-    (weight, node model, m slice, Pv slice or None, Dv slice or None); the copies' parameters
-    follow each other in p. p: the number of ξ components with a covariance (`cost_terms`). With
-    the problem's feedback (one copy), ℓ also holds the feedback's expected effort
-    tr(R K (Vs + Σ_s) Kᵀ) (`moments.feedback_effort`) and the sensory noise's share of the outputs'
-    variance, Dy K Σ_s Kᵀ Dyᵀ."""
+    """(cost, residual): SX functions (z, p, q, e) of one node. cost ↦ Σ_j w_j (q ℓ_j + e φ_j) over the
+    node's copies j, each copy (weight, node model, m slice, Pv slice or None, Dv slice or None); the
+    copies' parameters follow each other in p. p: the number of ξ components with a covariance
+    (`cost_terms`). With the problem's feedback (one copy), ℓ also holds the feedback's expected
+    effort tr(R K (Vs + Σ_s) Kᵀ) (`moments.feedback_effort`) and the sensory noise's share of the
+    outputs' variance, Dy K Σ_s Kᵀ Dyᵀ. residual ↦ ρ with ‖ρ‖² the same cost as a sum of squares
+    where the covariance has factors (`_covariance_factors`), the rest of it left out: every term of
+    Eq. 7 is a squared norm, (m − r)ᵀ W (m − r) = ‖W½ᵀ (m − r)‖² and tr(W Fx Fxᵀ) = ‖W½ᵀ Fx‖², so
+    2 JρᵀJρ is the cost's Gauss–Newton Hessian (`CollocationNLP`)."""
     dyn, fb = problem.dynamics, problem.feedback
     running, terminal = cost_terms(problem, p)
     Sigma = np.asarray(problem.xi.cov, float)[:p, :p]
+    spec = problem.cost
+    roots = {name: ca.DM(moments.lower_factor(np.asarray(W, float))).T for name, W in (
+        ("R", spec.R), ("Qf", spec.Qf), ("Q", np.zeros((dyn.nx, dyn.nx)) if spec.Q is None else spec.Q),
+        ("Wy", np.zeros((dyn.ny, dyn.ny)) if spec.Wy is None else spec.Wy))}  # W½ᵀ: ‖W½ᵀ v‖² = vᵀ W v
+    r, ry = ca.DM(spec.r), ca.DM.zeros(dyn.ny) if spec.ry is None else ca.DM(spec.ry)
     z, params = ca.SX.sym("z", _node_size(slices)), ca.SX.sym("p", sum(c[1].size for c in copies))
     q, e = ca.SX.sym("q"), ca.SX.sym("e")
     nP = dyn.nx * (dyn.nx + 1) // 2
-    total, start = 0, 0
+    total, start, rho = 0, 0, []
     for weight, model, ms, Ps, Ds in copies:
         lin, K, S, Es = closed_loop_node(model.expressions(z[ms], z[slices["u"]], params[start:start + model.size]),
                                          z, slices, fb)
@@ -240,15 +267,25 @@ def _node_cost(problem, slices, copies, covariance="direct", p=0):
             P, D = node_moments(z[Ps], z[Ds] if Ds is not None else Dv, dyn.nx, p, Sigma, covariance)
             Pv, Dv = moments.vech(P), ca.vec(D)
         ell = running(z[ms], Pv, Dv, z[slices["u"]], lin.y, ca.vec(lin.Cy), ca.vec(lin.Ey))
+        Fx, Fs = _covariance_factors(z, Ps, Ds, dyn.nx, p, Sigma, covariance)
+        Cs = ca.horzcat(lin.Cy, lin.Ey[:, :p])  # the outputs' Jacobian in (x, ξ)
+        run = [roots["R"] @ z[slices["u"]], roots["Q"] @ z[ms], ca.vec(roots["Q"] @ Fx),
+               roots["Wy"] @ (lin.y - ry), ca.vec(roots["Wy"] @ Cs @ Fs)]
         if fb is not None:
             P, D = moments.unvech(Pv, dyn.nx), ca.reshape(Dv, dyn.nx, p)
             Vs = moments.joint_variance(S, Es[:, :p], P, D, ca.DM(Sigma))
             ell += moments.feedback_effort(ca.DM(problem.cost.R), K, Vs, ca.DM(fb.Sigma_s))
+            Ls = ca.DM(moments.lower_factor(fb.Sigma_s))
+            run += [ca.vec(roots["R"] @ K @ ca.horzcat(S, Es[:, :p]) @ Fs), ca.vec(roots["R"] @ K @ Ls)]
             if problem.cost.Wy is not None:
                 DyK = lin.Dy @ K
-                ell += ca.trace(ca.DM(problem.cost.Wy) @ DyK @ Sigma_s @ DyK.T)
+                ell += ca.trace(ca.DM(problem.cost.Wy) @ DyK @ ca.DM(fb.Sigma_s) @ DyK.T)
+                run.append(ca.vec(roots["Wy"] @ DyK @ Ls))
         total += weight * (q * ell + e * terminal(z[ms], Pv))
-    return ca.Function("node_cost", [z, params, q, e], [total])
+        end = [roots["Qf"] @ (z[ms] - r), ca.vec(roots["Qf"] @ Fx)]
+        rho += [np.sqrt(weight) * ca.sqrt(q) * ca.vertcat(*run), np.sqrt(weight) * ca.sqrt(e) * ca.vertcat(*end)]
+    return (ca.Function("node_cost", [z, params, q, e], [total]),
+            ca.Function("node_residual", [z, params, q, e], [ca.vertcat(*rho)]))
 
 
 def _quantity_moments(kind, index, z, slices, lin, K, S, Es, P, D, Sigma, Sigma_s):
@@ -362,10 +399,10 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
         return node_model.parameters(Z[s["m"]].T, Z[s["u"]].T, second_order)
 
     path = path_constraints(problem, node_model, s, covariance, p)
-    nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h, covariance, fb),
-                         _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], covariance, p),
+    cost, residual = _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], covariance, p)
+    nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h, covariance, fb), cost,
                          None, parameters, quadrature_weights(problem), path=None if path is None else path[0],
-                         curvature=_third_order(node_model, s))
+                         curvature=_third_order(node_model, s), residual=residual)
     lbg, ubg = np.zeros(nlp.nd * N), np.zeros(nlp.nd * N)
     if path is not None:
         lbg, ubg = np.concatenate([lbg, path[1].ravel()]), np.concatenate([ubg, path[2].ravel()])
@@ -430,10 +467,10 @@ def transcribe_stationary(problem: StationaryProblem, hessian=None, probe=None) 
         return node_model.parameters(Z[s["m"]].T, Z[s["u"]].T, second_order)
 
     path = path_constraints(as_problem, node_model, s, "cholesky", 0)
-    nlp = CollocationNLP(interval, _node_cost(as_problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])],
-                                              "cholesky", 0),
-                         None, parameters, quadrature_weights(as_problem), path=None if path is None else path[0],
-                         curvature=_third_order(node_model, s))
+    cost, residual = _node_cost(as_problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], "cholesky", 0)
+    nlp = CollocationNLP(interval, cost, None, parameters, quadrature_weights(as_problem),
+                         path=None if path is None else path[0], curvature=_third_order(node_model, s),
+                         residual=residual)
     lbg, ubg = np.zeros(nlp.nd), np.zeros(nlp.nd)
     if path is not None:
         lbg, ubg = np.concatenate([lbg, path[1].ravel()]), np.concatenate([ubg, path[2].ravel()])
@@ -476,7 +513,7 @@ def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleT
     Each copy is collocated by the same trapezoidal rule; the terminal constraints act on the mean
     Σ_j w_j x_j(T). Copies of probability 0 are left out. probe: the copies' start (X (s, K, nx),
     u (K, nu)), near which each copy's model is detected. Its defects and cost hold f and y alone,
-    never A, so the "gauss-newton" Hessian is exact here and "exact" adds nothing to it.
+    never A, so the "taylor" Hessian is exact here and "exact" adds nothing to it.
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
@@ -508,13 +545,14 @@ def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleT
     targets = sorted(problem.terminal_mean)
     terminal = ca.Function("terminal_means", [zT],
                            [ca.vertcat(*[sum(wj * zT[c][i] for wj, c in zip(w, copies)) for i in targets])])
-    cost = _node_cost(problem, s, [(wj, model, c, None, None) for wj, model, c in zip(w, models, copies)])
+    cost, residual = _node_cost(problem, s, [(wj, model, c, None, None) for wj, model, c in zip(w, models, copies)])
 
     def parameters(Z, second_order):
         return np.concatenate([m.parameters(Z[c].T, Z[s["u"]].T, second_order) for m, c in zip(models, copies)],
                               axis=1)
 
-    nlp = CollocationNLP(interval, cost, terminal if targets else None, parameters, quadrature_weights(problem))
+    nlp = CollocationNLP(interval, cost, terminal if targets else None, parameters, quadrature_weights(problem),
+                         residual=residual)
     lo, hi = _bounds(problem, s, K, copies)
     g = np.concatenate([np.zeros(nx * len(xi) * N), [problem.terminal_mean[i] for i in targets]])
     return EnsembleTranscription(nlp, lo.ravel(), hi.ravel(), g, g, s, problem, copies=copies, xi=xi, w=w)

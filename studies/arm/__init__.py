@@ -358,7 +358,7 @@ STUDY = register(Study(
     # convergence at N = 25); at N = 25, α = 0.2061 monotone from 0.1 took 229 iterations, from 0.01
     # 274, with the power 1.2 146 (1.1: 145, 1.3: 158); README, "Start of the solver"
     solver_options={**BARRIER_OPTIONS, "compl_inf_tol": COMPLEMENTARITY},
-    # a failed α (α = 0.9755: the Gauss–Newton steps cycle near the optimum under the monotone
+    # a failed α (α = 0.9755: the Taylor-Hessian steps cycle near the optimum under the monotone
     # barrier) is solved at tol 1e-6 from the same start, then from there at the study's 1e-8 with
     # Ipopt's adaptive barrier: README, "Results". Each step within the study's 600 iterations: the
     # adaptive step converged in 296 and 327 where it converged at all, and ran out its 3000 (20 min)

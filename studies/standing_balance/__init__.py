@@ -194,12 +194,12 @@ def _guess(problem_: StationaryProblem, activation: float = 0.02):
 
 
 # The starts tried in turn, (a_SOL of `_guess`, Hessian mode), until one converges. Measured on the
-# README's first three tables (42 problems): L-BFGS from a_SOL = 0.02 converged in 40, Gauss-Newton
+# README's first three tables (42 problems): L-BFGS from a_SOL = 0.02 converged in 40, the Taylor Hessian
 # from there in the other two; the per-metre short-range stiffness at the lowest level needed the start
 # at 0.05 (from 0.02 both modes, and even a start at the neighbouring level's optimum, stopped at
 # iterates whose Ā is unstable and whose effort is below the optimum's: README, "Solver notes").
 # Every start that converged reached the same optimum.
-ATTEMPTS = ((0.02, "lbfgs"), (0.02, "gauss-newton"), (0.05, "lbfgs"), (0.05, "gauss-newton"))
+ATTEMPTS = ((0.02, "lbfgs"), (0.02, "taylor"), (0.05, "lbfgs"), (0.05, "taylor"))
 
 
 def solve(problem_: StationaryProblem, **options) -> Solution:

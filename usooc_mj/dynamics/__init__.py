@@ -12,10 +12,17 @@ import numpy as np
 
 # Hessians of the Lagrangian a backend can give Ipopt (solver.solve's `hessian`):
 #   "exact"        every second derivative, third derivatives of f included (symbolic backend: the
-#                  expressions' own; MuJoCo: the Gauss–Newton one plus third differences);
-#   "gauss-newton" the curvature of f and y exact, that of A, C, G, Cy dropped (taylor.py);
+#                  expressions' own; MuJoCo: the Taylor one plus third differences);
+#   "taylor"       the exact Hessian of each node's second-order Taylor model of (f, y): their
+#                  curvature exact, that of A, C, G, Cy dropped (taylor.py); indefinite in general;
+#   "gauss-newton" positive semidefinite by construction: the cost's curvature as a sum of squares,
+#                  its variances through the factors of the covariance (transcription, covariance
+#                  "joint"), no constraint curvature (`CollocationNLP`'s residual);
+#   "adaptive"     Gauss–Newton from the start, the backend's Newton Hessian (its first of "taylor"
+#                  and "exact") once the iterates settle, switched within one solve
+#                  (`solver.HessianWeights`);
 #   "lbfgs"        none: Ipopt's limited-memory quasi-Newton update.
-HESSIANS = ("exact", "gauss-newton", "lbfgs")
+HESSIANS = ("exact", "taylor", "gauss-newton", "adaptive", "lbfgs")
 
 
 class Linearization(NamedTuple):

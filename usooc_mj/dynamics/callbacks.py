@@ -20,7 +20,14 @@ of the Lagrangian σ∇²f + Σ λ_i ∇²g_i.
 Where p carries derivatives whose own curvature the expressions lack (a Taylor model's J, linear in
 δ: `NodeModel.third_order`), the Hessian also gets, per node, Σ_j W_j ∂²p_j/∂z² with W = ∂L/∂p the
 Lagrangian's derivative in that node's parameters (taken symbolically, like the rest), computed by
-the caller's `curvature` (MuJoCo: third differences): the exact Hessian, not the Gauss–Newton one.
+the caller's `curvature` (MuJoCo: third differences): the exact Hessian, not the Taylor model's.
+
+Where the cost is written as a sum of squares, c = ‖ρ(z, p, q, e)‖² plus terms without curvature of
+their own (`residual`), the NLP also has the Gauss–Newton Hessian σ Σ_k 2 J_ρkᵀ J_ρk, J_ρ = ∂ρ/∂z:
+positive semidefinite by construction, with no constraint curvature. What Ipopt gets is
+a·(the Lagrangian's Hessian) + b·(the Gauss–Newton one), (a, b) chosen per evaluation by the
+solver's `HessianWeights` (Newton (1, 0), Gauss–Newton (0, 1), or a switch between them within
+one solve), from one compiled function on the union of both sparsities.
 
 Variables are scaled: Ipopt sees w̃ = w / s.
 """
@@ -87,10 +94,12 @@ class CollocationNLP:
     derivatives of f). weights: q (K,). The constraint vector is (d_0, …, d_{N−1}, r_0, …, r_N, t).
     curvature: None, or (curve, index) with curve(Z (n, K), W (K, npar)) → (K, m, m) the curvature of
     the parameters themselves weighted by W (module docstring) in the node variables `index` (m,
-    ascending).
+    ascending). residual: None, or an SX Function (z, p, q, e) → ρ whose squared norm is the part of
+    node_cost that has curvature (module docstring): the Gauss–Newton Hessian.
     """
 
-    def __init__(self, interval, node_cost, terminal, parameters, weights, path=None, curvature=None):
+    def __init__(self, interval, node_cost, terminal, parameters, weights, path=None, curvature=None,
+                 residual=None):
         self.terminal, self.parameters, self.path, self.curvature = terminal, parameters, path, curvature
         self.q = np.asarray(weights, float)
         self.K = K = len(self.q)
@@ -126,6 +135,13 @@ class CollocationNLP:
         jac_rows, jac_cols = [jr + k * nd for k in range(N)], [jc + k * n for k in range(N)]
         hess_rows = [hr + k * n for k in range(N)] + [hcr + k * n for k in range(K)]
         hess_cols = [hc + k * n for k in range(N)] + [hcc + k * n for k in range(K)]
+        self.residual = residual
+        if residual is not None:
+            J_rho = ca.jacobian(residual(z, p, q, e), z)
+            hg_nz, hgr, hgc = _sx_nonzeros(ca.triu(2 * sigma * (J_rho.T @ J_rho)))
+            self._hg = ca.Function("node_gauss_newton", [z, p, q, e, sigma], [hg_nz]).map(K)
+            hess_rows += [hgr + k * n for k in range(K)]
+            hess_cols += [hgc + k * n for k in range(K)]
         if path is not None:
             r = path(z, p)
             jr_nz, jrr, jrc = _sx_nonzeros(ca.jacobian(r, z))
@@ -171,21 +187,25 @@ class CollocationNLP:
         L, LT, sig, S = ca.MX.sym("lam", nd, N), ca.MX.sym("lam_t", nt), ca.MX.sym("sigma"), ca.MX.sym("s", self.n_var)
         LR = ca.MX.sym("lam_r", nr, K)
         CV = ca.MX.sym("curvature", len(self._tri[0]) if curvature is not None else 0, K)
+        newton, gauss_newton = ca.MX.sym("newton"), ca.MX.sym("gauss_newton")  # the weights a, b
         args = (Z[:, :-1], Z[:, 1:], P[:, :-1], P[:, 1:])
+        Q, E = ca.DM(self.q).T, ca.DM(self.e).T
         jac_local = [ca.vec(self._jd(*args))]
-        hess_local = [ca.vec(self._hd(*args, L)), ca.vec(self._hc(Z, P, ca.DM(self.q).T, ca.DM(self.e).T, sig))]
+        hess_local = [newton * ca.vec(self._hd(*args, L)), newton * ca.vec(self._hc(Z, P, Q, E, sig))]
+        if residual is not None:
+            hess_local.append(gauss_newton * ca.vec(self._hg(Z, P, Q, E, sig)))
         if path is not None:
             jac_local.append(ca.vec(self._jr(Z, P)))
-            hess_local.append(ca.vec(self._hr(Z, P, LR)))
+            hess_local.append(newton * ca.vec(self._hr(Z, P, LR)))
         if curvature is not None:
-            hess_local.append(ca.vec(CV))
+            hess_local.append(newton * ca.vec(CV))
         if terminal is not None:
             jac_local.append(self._jt(Z[:, -1]))
-            hess_local.append(self._ht(Z[:, -1], LT))
+            hess_local.append(newton * self._ht(Z[:, -1], LT))
         ones = ca.DM.ones(self.n_con)
         self._jacobian = ca.Function("constraint_jacobian", [Z, P, S],
                                      [self.jacobian.assemble(ca.vertcat(*jac_local), ones, S)])
-        self._hessian = ca.Function("lagrangian_hessian", [Z, P, L, LR, LT, sig, CV, S],
+        self._hessian = ca.Function("lagrangian_hessian", [Z, P, L, LR, LT, sig, CV, S, newton, gauss_newton],
                                     [self.hessian.assemble(ca.vertcat(*hess_local), S, S)])
 
     # -- evaluation at a point (unscaled w) ------------------------------------------------------------
@@ -239,23 +259,29 @@ class CollocationNLP:
         scale = np.ones(self.n_var) if scale is None else scale
         return self._memo(("jac_g", scale.tobytes()), w, True, lambda Z, P: self._jacobian(Z, P, scale))
 
-    def lagrangian_hessian(self, w, sigma, lam, scale=None):
-        """The upper triangle of σ∇²f + Σ λ_i ∇²g_i (sparse DM, `self.hessian.sparsity`), entry (i, j)
-        multiplied by scale_i·scale_j if `scale` is given."""
+    def lagrangian_hessian(self, w, sigma, lam, scale=None, weights=(1.0, 0.0)):
+        """The upper triangle of a (σ∇²f + Σ λ_i ∇²g_i) + b σ Σ_k 2 J_ρkᵀ J_ρk (sparse DM,
+        `self.hessian.sparsity`) for weights = (a, b), the second term the Gauss–Newton Hessian (needs
+        `residual`), entry (i, j) multiplied by scale_i·scale_j if `scale` is given."""
+        newton, gauss_newton = (float(v) for v in weights)
+        if gauss_newton and self.residual is None:
+            raise ValueError("a Gauss–Newton Hessian needs the cost as a sum of squares (residual)")
         Z, P, _ = self._point(w, True)
         scale = np.ones(self.n_var) if scale is None else scale
         n_defects, n_path = self.nd * self.N, self.nr * self.K
         L = lam[:n_defects].reshape(self.N, self.nd).T
         LR = lam[n_defects:n_defects + n_path].reshape(self.K, self.nr).T
         curvature = ca.DM(0, self.K)
-        if self.curvature is not None:
+        if self.curvature is not None and not newton:
+            curvature = ca.DM(len(self._tri[0]), self.K)
+        elif self.curvature is not None:
             start = time.perf_counter()
             W = self._parameter_weights(Z, P, L, LR, sigma)
             blocks = self.curvature[0](Z, W)
             self.timings.parameters += time.perf_counter() - start
             curvature = ca.DM(blocks[:, self._tri[0], self._tri[1]].T)
         start = time.perf_counter()
-        H = self._hessian(Z, P, L, LR, lam[n_defects + n_path:], sigma, curvature, scale)
+        H = self._hessian(Z, P, L, LR, lam[n_defects + n_path:], sigma, curvature, scale, newton, gauss_newton)
         self.timings.assembly += time.perf_counter() - start
         return H
 
@@ -272,17 +298,19 @@ class CollocationNLP:
         return W.T
 
     # -- Ipopt -----------------------------------------------------------------------------------------
-    def ipopt(self, options, on_iterate=None, on_values=None):
+    def ipopt(self, options, on_iterate=None, hessian_weights=None):
         """A CasADi nlpsol of this NLP in the scaled variables, with every derivative from here.
-        options: Ipopt's options (without the "ipopt." prefix); on_iterate(w): called with every
-        iterate (unscaled) that Ipopt accepts; on_values(f, g): with its objective and constraints."""
+        options: Ipopt's options (without the "ipopt." prefix); on_iterate(w, f, g): called with every
+        iterate w (unscaled) that Ipopt accepts, its objective f and constraints g.
+        hessian_weights: a function () → (a, b) asked at every Hessian evaluation
+        (`lagrangian_hessian`'s weights); None: the Lagrangian's own, (1, 0)."""
         callbacks = [_Oracle(self, kind) for kind in ("nlp", "grad_f", "jac_g")]
         opts = {"grad_f": callbacks[1], "jac_g": callbacks[2], "print_time": False,
                 "ipopt": dict(options)}
-        callbacks.append(_Iterate(self, on_iterate, on_values))  # also stops Ipopt on Ctrl-C (usooc_mj.interrupt)
+        callbacks.append(_Iterate(self, on_iterate))  # also stops Ipopt on Ctrl-C (usooc_mj.interrupt)
         opts["iteration_callback"] = callbacks[-1]
         if options.get("hessian_approximation", "exact") == "exact":
-            callbacks.append(_Oracle(self, "hess_l"))
+            callbacks.append(_Oracle(self, "hess_l", hessian_weights))
             opts["hess_lag"] = callbacks[-1]
         solver = ca.nlpsol("usooc", "ipopt", callbacks[0], opts)
         solver._usooc_callbacks = callbacks  # CasADi keeps no reference to Python callbacks
@@ -292,9 +320,10 @@ class CollocationNLP:
 class _Oracle(ca.Callback):
     """One of the functions nlpsol calls, in the scaled variables w̃ = w / s."""
 
-    def __init__(self, nlp: CollocationNLP, kind):
+    def __init__(self, nlp: CollocationNLP, kind, hessian_weights=None):
         ca.Callback.__init__(self)
         self.nlp, self.kind = nlp, kind
+        self.hessian_weights = hessian_weights or (lambda: (1.0, 0.0))
         self.construct(kind, {})
 
     def get_n_in(self):
@@ -333,7 +362,7 @@ class _Oracle(ca.Callback):
             return [nlp.objective(w), nlp.gradient(w) * s]
         if self.kind == "jac_g":
             return [nlp.constraints(w), nlp.constraint_jacobian(w, s)]
-        return [nlp.lagrangian_hessian(w, float(arg[2]), np.array(arg[3]).ravel(), s)]
+        return [nlp.lagrangian_hessian(w, float(arg[2]), np.array(arg[3]).ravel(), s, self.hessian_weights())]
 
     def has_jacobian(self):
         return self.kind == "nlp"  # nlpsol builds its gradient of the Lagrangian from it, once
@@ -381,13 +410,13 @@ class _NlpJacobian(ca.Callback):
 
 
 class _Iterate(ca.Callback):
-    """nlpsol's iteration callback: hands each accepted iterate, unscaled, and its objective and
-    constraints to functions (if any), and
-    asks Ipopt to stop (User_Requested_Stop) once a Ctrl-C was caught (usooc_mj.interrupt)."""
+    """nlpsol's iteration callback: hands each accepted iterate, unscaled, with its objective and
+    constraints to a function (if any), and asks Ipopt to stop (User_Requested_Stop) once a Ctrl-C
+    was caught (usooc_mj.interrupt)."""
 
-    def __init__(self, nlp: CollocationNLP, on_iterate, on_values=None):
+    def __init__(self, nlp: CollocationNLP, on_iterate):
         ca.Callback.__init__(self)
-        self.nlp, self.on_iterate, self.on_values = nlp, on_iterate, on_values
+        self.nlp, self.on_iterate = nlp, on_iterate
         self.construct("on_iterate", {})
 
     def get_n_in(self):
@@ -408,7 +437,5 @@ class _Iterate(ca.Callback):
         if interrupt.requested():
             return [1]
         if self.on_iterate is not None:
-            self.on_iterate(np.array(arg[0]).ravel() * self.nlp.var_scale)
-        if self.on_values is not None:
-            self.on_values(float(arg[1]), np.array(arg[2]).ravel())
+            self.on_iterate(np.array(arg[0]).ravel() * self.nlp.var_scale, float(arg[1]), np.array(arg[2]).ravel())
         return [0]

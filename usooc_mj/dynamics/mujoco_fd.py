@@ -19,7 +19,7 @@ the dual infeasibility above 1e-8) and converge at 7e-5 and 1e-4; the arm study 
 (studies/arm/README.md). Against the wrist's exact Hessian the round-off is 5.7e-8 of its largest
 entry at 1e-4, 1.5e-7 at 5e-5, 6.0e-7 at 3e-5, 1.0e-6 at 2e-5, 6.1e-6 at 1e-5.
 
-The "exact" Hessian adds what the Gauss–Newton one drops, the third derivatives of g weighted by the
+The "exact" Hessian adds what the "taylor" one drops, the third derivatives of g weighted by the
 Lagrangian's derivative in J (`jacobian_curvature`): differences of the second differences along each
 column of J that carries weight, at eps3 = 1e-3 (one-sided, the smaller of the two: a junction
 between the points would give a centred difference of the jump).
@@ -160,7 +160,7 @@ class FiniteDifferenceDynamics:
     # gradient is accurate to ~1e-10 relative (centred first differences); on the wrist this
     # reaches the symbolic path's optimum to 1e-10 in cost (benchmarks/bench_wrist.py)
     tolerance = 1e-8
-    hessians = ("gauss-newton", "exact", "lbfgs")  # "exact": third derivatives by differences of H
+    hessians = ("taylor", "exact", "gauss-newton", "adaptive", "lbfgs")  # "exact": third derivatives by differences of H
 
     def __init__(self, system: MjSystem, noise: MotorNoise = MotorNoise(), eps=1e-5, eps2=EPS2, eps3=1e-3):
         self.system, self.noise, self.eps, self.eps2, self.eps3 = system, noise, eps, eps2, eps3
@@ -234,7 +234,7 @@ class FiniteDifferenceDynamics:
         """Σ_ic W_ic ∂²J_ic/∂z_a∂z_b for a, b over (x, u): (K, nx + nu, nx + nu), symmetric, at K nodes
         (t, x, u, xi as for `taylor`), J = ∂g/∂z and W (K, ng, nz) a weight on each of its entries.
 
-        With W the Lagrangian's derivative in J this is what the "gauss-newton" Hessian drops: the
+        With W the Lagrangian's derivative in J this is what the "taylor" Hessian drops: the
         third derivatives of g, T_icab = ∂H_iab/∂z_c, by differences of H = ∂²g/∂z_a∂z_b (the
         pattern's (x, u) pairs, second stencil at step eps3) at the node and at the node moved by
         ±h_c along each column c of J that W weights. Of the two one-sided differences the smaller is

@@ -4,7 +4,7 @@ A second, independent way to give the engine a model (or the only way, for a mod
 mechanical). The user supplies f(x, u, t, ξ) and G(x, u, t) as functions of CasADi SX symbols;
 A, B, C come from automatic differentiation. Its node models are the expressions themselves
 ("exact": third derivatives of f included) or their exact second-order Taylor model
-("gauss-newton", the Hessian the MuJoCo backend gives, with exact numbers: what dropping the third
+("taylor", the Hessian the MuJoCo backend gives, with exact numbers: what dropping the third
 derivatives costs can be measured on the same model).
 """
 
@@ -23,7 +23,7 @@ class SymbolicDynamics:
 
     name = "symbolic"
     tolerance = 1e-8  # Ipopt's default tolerance with exact derivatives
-    hessians = ("exact", "gauss-newton", "lbfgs")
+    hessians = ("exact", "taylor", "gauss-newton", "adaptive", "lbfgs")
 
     def __init__(self, nx: int, nu: int, nxi: int, nw: int,
                  drift: Callable, diffusion: Callable,
@@ -90,10 +90,10 @@ class SymbolicDynamics:
 
     def node_model(self, t_grid, xi, hessian, probe=None):
         """The `NodeModel` of the nodes t_grid at ξ = xi: the expressions themselves, or for
-        "gauss-newton" their exact second-order Taylor model (`probe` is not needed: the pattern is
+        "taylor" their exact second-order Taylor model (`probe` is not needed: the pattern is
         structural)."""
         t_grid, xi = np.asarray(t_grid, float), np.asarray(xi, float).reshape(self.nxi)
-        if hessian != "gauss-newton":
+        if hessian != "taylor":
             return _ExactNodeModel(self, t_grid, xi)
         K, pattern = len(t_grid), self.pattern
         mapped = self._taylor.map(K)

@@ -12,7 +12,7 @@ and writes, for CasADi symbols x, u of one node and δ = (x − x̄, u − ū, �
 at ξ = ξ̄. Where the NLP evaluates, δ = 0 and every value is the model's own (f = g0, A = J_x …); its
 first derivatives are J's, and its second derivatives are H's: the exact curvature of f and y. The
 derivatives of A, B, C, Cy are H's entries too (∂A_ij/∂z_l = H_ijl), but their own curvature (third
-derivatives of g) is absent: that is the one approximation of the "gauss-newton" Hessian. A backend
+derivatives of g) is absent: that is the one approximation of the "taylor" Hessian. A backend
 that can compute it (MuJoCo, by differences of H) gives it beside the expressions, for the NLP to
 add to the Lagrangian's Hessian (`TaylorNodeModel.third_order_curvature`): the "exact" mode.
 
