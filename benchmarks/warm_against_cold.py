@@ -16,7 +16,7 @@ import json
 import time
 from pathlib import Path
 
-from usooc_mj import solver, studies, sweep
+from usooc_mj import solve_alpha, solver, studies
 
 
 def main():
@@ -39,8 +39,8 @@ def main():
         options = dict(max_iter=max_iter, hessian=inputs["hessian"], ipopt=dict(study.solver_options),
                        coarse_nodes=study.coarse_nodes)
         from_guess = dict(guess=study.guess(problem) if study.guess else None, covariance=study.cold_covariance)
-        begin, steps = sweep.noise_continuation(solver.solve, problem, study.noise_steps, study.fallback,
-                                                **options, **from_guess)
+        begin, steps = solve_alpha.noise_continuation(solver.solve, problem, study.noise_steps, study.fallback,
+                                                      **options, **from_guess)
         cold = solver.solve(problem, **options, **(from_guess if begin is None else {"warm_start": begin}))
         iterations = cold.iterations + sum(step["iterations"] for step in steps)
         rel = (record["cost"] - cold.cost) / cold.cost if record["converged"] else float("nan")

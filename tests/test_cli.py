@@ -63,7 +63,7 @@ def test_rerun_reuses_finished_alphas(tmp_path, capsys):
 def test_warm_start_flag_overrides_the_study_and_is_part_of_the_inputs(tmp_path, capsys, monkeypatch):
     """The wrist solves each α cold; --warm-start hands each solve the previous α's solution, is
     recorded, and results solved otherwise are not reused for it."""
-    from usooc_mj import solver, sweep
+    from usooc_mj import solve_alpha, solver
 
     starts = []
 
@@ -71,7 +71,7 @@ def test_warm_start_flag_overrides_the_study_and_is_part_of_the_inputs(tmp_path,
         starts.append(warm_start)
         return solver.solve(problem, warm_start=warm_start, **kwargs)
 
-    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", spy)
+    monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", spy)
     out = tmp_path / "wrist"
     assert run(capsys, "--alpha", "0,1", "--out", str(out), *FAST)[0] == 0
     assert starts == [None, None]

@@ -209,7 +209,7 @@ def test_wrist_feedback_in_mujoco_matches_its_prediction():
     from usooc_mj.studies import wrist
 
     from usooc_mj.studies.wrist_feedback import FALLBACK
-    from usooc_mj.sweep import solve_with_fallback
+    from usooc_mj.solve_alpha import solve_with_fallback
 
     problem = dataclasses.replace(wrist.problem(0.5, "mujoco"), feedback=Feedback(states=(0, 1), noise=[1e-5, 1e-3]))
     sol, _ = solve_with_fallback(solve, problem, FALLBACK, max_iter=600)  # as the wrist feedback study solves

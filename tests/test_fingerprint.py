@@ -10,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from usooc_mj import solver, sweep
+from usooc_mj import solve_alpha, solver, sweep
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
 from usooc_mj.feedback import Feedback, SdBound
 from usooc_mj.fingerprint import describe_problem, described_fields, file_sha256, plant_fingerprint, problem_fingerprint
@@ -181,7 +181,7 @@ def test_a_sweep_reuses_an_unchanged_problem_and_solves_a_changed_one(change, tm
         solves.append(problem)
         return solver.solve(problem, **kwargs)
 
-    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", counting)
+    monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", counting)
     messages = []
     first = sweep.run(TOY, tmp_path, progress=messages.append)
     again = sweep.run(TOY, tmp_path, progress=messages.append)
@@ -226,7 +226,7 @@ def test_cold_solves_hold_the_covariance_the_study_names_and_warm_ones_hold_it_d
         calls.append((kwargs.get("warm_start") is None, kwargs.get("covariance", "direct")))
         return solver.solve(problem, **kwargs)
 
-    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", recording)
+    monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", recording)
     study = replace(TOY, alphas=(0.2, 0.4), warm_start=True, cold_covariance="cholesky")
     records = sweep.run(study, tmp_path, progress=lambda msg: None)
     assert calls == [(True, "cholesky"), (False, "direct")]

@@ -163,10 +163,10 @@ def test_scaling_the_noise_scales_G_and_nothing_else(backend):
 
 
 def test_a_continuation_in_the_noise_reaches_the_direct_solves_optimum(solutions):
-    """sweep.noise_continuation: the problem solved at 0.2 and then 0.6 of its noise, and from there
-    at its own, lands on the optimum of the direct solve (cost to 1e-7: measured 3.3e-8, both
+    """solve_alpha.noise_continuation: the problem solved at 0.2 and then 0.6 of its noise, and from
+    there at its own, lands on the optimum of the direct solve (cost to 1e-7: measured 3.3e-8, both
     stopped at Ipopt's tolerance 1e-8 on a cost that flat); each step is recorded."""
-    from usooc_mj.sweep import noise_continuation
+    from usooc_mj.solve_alpha import noise_continuation
 
     direct = solutions[0.5, "symbolic"]
     problem = wrist.problem(0.5, "symbolic")

@@ -5,7 +5,7 @@ from dataclasses import replace
 
 import pytest
 
-from usooc_mj import solver, sweep
+from usooc_mj import solve_alpha, solver, sweep
 from usooc_mj.solution import Solution
 from usooc_mj.studies import toy
 
@@ -29,7 +29,7 @@ def _failing_first(calls, fail_alpha=0.5, fail_last=False):
 
 def test_a_failed_alpha_is_solved_again_from_each_step_before(tmp_path, monkeypatch):
     calls = []
-    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", _failing_first(calls))
+    monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", _failing_first(calls))
     records = sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
     assert [(a, s) for a, s, _ in calls] == [(0.3, 0), (0.5, 0), (0.5, 1), (0.5, 2)]
     first, failed, step1, step2 = (c[2] for c in calls)
@@ -44,14 +44,14 @@ def test_a_failed_alpha_is_solved_again_from_each_step_before(tmp_path, monkeypa
 
 def test_the_alpha_fails_when_the_last_step_fails(tmp_path, monkeypatch):
     calls = []
-    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", _failing_first(calls, fail_last=True))
+    monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", _failing_first(calls, fail_last=True))
     records = sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
     assert not records[1]["converged"] and records[1]["fallback"][-1]["status"] == "Maximum_Iterations_Exceeded"
 
 
 def test_a_record_made_by_the_fallback_is_reused_only_under_the_same_steps(tmp_path, monkeypatch):
     calls = []
-    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", _failing_first(calls))
+    monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", _failing_first(calls))
     sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
     calls.clear()
     sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
@@ -73,7 +73,7 @@ def test_a_converged_record_is_reused_under_any_limit_it_converged_within(tmp_pa
         calls.append(kwargs["max_iter"])
         return solver.solve(problem, **kwargs)
 
-    monkeypatch.setitem(sweep.TRANSCRIPTIONS, "usooc", recording)
+    monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", recording)
     first = sweep.run(TOY, tmp_path, progress=lambda msg: None)
     most = max(r["iterations"] for r in first)
     calls.clear()

@@ -10,7 +10,7 @@ import pytest
 
 from usooc_mj.solver import solve
 from usooc_mj.studies import wrist, wrist_feedback
-from usooc_mj.sweep import solve_with_fallback
+from usooc_mj.solve_alpha import solve_with_fallback
 
 N = 25
 

@@ -4,12 +4,12 @@ futures and `as_completed`.
 
 The α of a sweep are split into contiguous chains, one per worker; each chain is warm-started along
 itself (every α a task that takes the solution of the α before it in its chain, as a future), so
-that a chain runs as the serial sweep would and the chains run side by side. Workers return
-solutions and Monte Carlo arrays (`sweep.AlphaResult`); the client writes the results folder as
-each α arrives (`sweep.run`), so workers need no shared disk. Every α's replay seed depends on the
-study seed and α alone, so the samples do not depend on the number of workers or on the order of
-arrival; with warm starts, the first α of each chain starts cold instead, which changes a cost
-only within the solver's tolerance.
+that a chain runs as the serial sweep would and the chains run side by side. Each worker runs
+`solve_alpha.solve_alpha` and returns its solution and Monte Carlo arrays (`AlphaResult`); the
+client writes the results folder as each α arrives (`sweep.run`), so workers need no shared disk.
+Every α's replay seed depends on the study seed and α alone, so the samples do not depend on the
+number of workers or on the order of arrival; with warm starts, the first α of each chain starts
+cold instead, which changes a cost only within the solver's tolerance.
 """
 
 import time
@@ -17,6 +17,8 @@ from contextlib import contextmanager
 from typing import Dict, Iterator, List, Optional, Sequence, Tuple
 
 from . import interrupt
+from .mjsystem import use_threads
+from .solve_alpha import alpha_seed, solve_alpha
 
 
 def chains(alphas: Sequence[float], n: int) -> List[List[float]]:
@@ -51,9 +53,6 @@ def client_for(workers: Optional[int] = None, scheduler: Optional[str] = None):
 
 def _solve(study, alpha, settings, seed, warm):
     """One α on a worker, with one MuJoCo thread: the workers share the machine's cores."""
-    from .mjsystem import use_threads
-    from .sweep import solve_alpha
-
     use_threads(1)
     return solve_alpha(study, alpha, settings, seed, warm)
 
@@ -65,12 +64,10 @@ def _next_start(result):
 def run_chains(client, study, alphas: Sequence[float], todo: Sequence[float], reused: Dict, settings, seed: int,
                reporter) -> Iterator[Tuple[float, object]]:
     """Solve the α in `todo` on the client's workers in chains (`chains`, one per worker) and yield
-    (α, sweep.AlphaResult) as each arrives. `reused`: α → the Solution of an α already done, which
+    (α, solve_alpha.AlphaResult) as each arrives. `reused`: α → the Solution of an α already done, which
     starts the α after it in its chain. Raises interrupt.Interrupted on Ctrl-C (the tasks in flight
     are cancelled), and whatever a task raised."""
     from dask.distributed import as_completed
-
-    from .sweep import alpha_seed
 
     workers = max(1, len(client.scheduler_info().get("workers", {})))
     pending = {}

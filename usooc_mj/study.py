@@ -121,7 +121,7 @@ class Study:
     gain_start: Optional[str] = None
     # an α that is not warm-started is first solved under the motor noise scaled by each of these
     # factors in turn, each from the one before and with the fallback, and then from the last
-    # (`sweep.noise_continuation`); empty: straight from the cold start
+    # (`solve_alpha.noise_continuation`); empty: straight from the cold start
     noise_steps: Sequence[float] = ()
     # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
     # "direct" or "cholesky"; a warm-started solve always holds P directly

@@ -26,7 +26,8 @@ from .plant import CHUNK, replay_chunked
 from .results import StudyResults
 from .solution import Solution
 from .study import resolve
-from .sweep import alpha_seed, alpha_tag, versions
+from .solve_alpha import alpha_seed
+from .sweep import alpha_tag, versions
 
 @dataclass
 class Moments:
