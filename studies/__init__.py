@@ -1,5 +1,5 @@
 """The shipped studies: one per paper figure or experiment, each registering itself with
-`usooc_mj.study.register` in the module beside this file. `usooc study NAME` runs get(NAME).
+`usooc_mj.registry.register` in the module beside this file. `usooc study NAME` runs get(NAME).
 
 Not a sweep over α, so not registered: standing_balance (a stationary problem),
 `python -m usooc_mj.studies.standing_balance`; reaching (paper 001's reaching tasks),
@@ -9,7 +9,8 @@ Not a sweep over α, so not registered: standing_balance (a stationary problem),
 import pkgutil
 from importlib import import_module
 
-from usooc_mj.study import Study, registered
+from usooc_mj.registry import registered
+from usooc_mj.study import Study
 
 for _module in pkgutil.iter_modules(__path__):
     if _module.ispkg:

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from usooc_mj import metrics
+from usooc_mj.resolve import resolve
 from usooc_mj.solver import solve
 from usooc_mj.studies import arm, arm_feedback, reaching
-from usooc_mj.study import resolve
 
 
 def test_the_problem_is_the_arm_study_with_the_hand_sensed():

@@ -11,7 +11,7 @@ import pytest
 
 from usooc_mj import mjmodels
 from usooc_mj.cli import main
-from usooc_mj.study import resolve
+from usooc_mj.resolve import resolve
 from usooc_mj.studyfile import StudyFileError, read
 from usooc_mj.sweep import run
 

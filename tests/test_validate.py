@@ -110,7 +110,7 @@ def test_a_chunked_replay_pools_to_the_moments_of_its_chunks(solved):
     the trials' states at T computed directly, and only the first KEEP trajectories are kept."""
     from usooc_mj.plant import KEEP, replay_chunked
     from usooc_mj.results import StudyResults
-    from usooc_mj.study import resolve
+    from usooc_mj.resolve import resolve
 
     summary = json.loads((solved / "summary.json").read_text())
     study = resolve(summary["source"])

@@ -52,9 +52,8 @@ def _print_table(records, key, measures):
 def cmd_study(args):
     from .figures import study_figure
     from .results import StudyResults
+    from .resolve import resolve
     from .sweep import check, run
-
-    from .study import resolve
 
     study = resolve(args.name)
     out = Path(args.out or f"results/{study.name}")

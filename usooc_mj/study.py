@@ -1,19 +1,12 @@
 """A study as data: what a sweep over α solves, replays, measures and plots (`Study`), its task
-variable (`Outcome`) and its figure's panels (`Panel`), and the registry of named studies that
-`usooc study NAME` finds.
+variable (`Outcome`), what it sweeps (`Variable`) and its figure's panels (`Panel`).
 
-A study registers itself where it is defined, as dm_control's suite tasks do:
-
-    STUDY = register(Study(name="wrist", ...))
-
-`usooc_mj.studies` imports every study module beside it, so each shipped study is found by name.
+The studies `usooc study NAME` knows by name are in usooc_mj.registry; usooc_mj.resolve finds a
+study by name, study file or module.
 """
 
-import dataclasses
-import sys
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Callable, Dict, Mapping, Optional, Sequence
+from typing import Any, Callable, Mapping, Optional, Sequence
 
 
 @dataclass(frozen=True)
@@ -139,7 +132,7 @@ class Study:
     # distribution that `problem` sets from them
     variable: str = "alpha"
     # where the study is declared when it is not a registered one: its study file, or module.py:NAME
-    # (`resolve` sets it; results record it so that `usooc validate` can build the study again)
+    # (`usooc_mj.resolve` sets it; results record it so that `usooc validate` can build the study again)
     source: Optional[str] = None
 
     def __post_init__(self):
@@ -149,61 +142,3 @@ class Study:
 
         if self.gain_start not in (None, *GAIN_STARTS):
             raise ValueError(f"Study.gain_start must be one of {list(GAIN_STARTS)} or None, got {self.gain_start!r}")
-
-
-_REGISTRY: Dict[str, Study] = {}
-
-
-def register(study: Study) -> Study:
-    """Add `study` to the studies `usooc study NAME` knows, under study.name; returns it. Raises
-    ValueError for a second, different study of the same name."""
-    known = _REGISTRY.get(study.name)
-    if known is not None and known is not study:
-        raise ValueError(f"two studies are named {study.name!r}")
-    _REGISTRY[study.name] = study
-    return study
-
-
-def registered() -> Dict[str, Study]:
-    """name → Study, of every study registered so far (usooc_mj.studies registers the shipped ones)."""
-    return dict(_REGISTRY)
-
-
-def resolve(spec: str) -> Study:
-    """The study `spec` names, as `usooc study SPEC` takes it: a path ending in .toml (a study file,
-    usooc_mj.studyfile), `path/to/module.py:NAME` (the Study named NAME in a user's module), or the
-    name of a registered study. Raises ValueError naming what is missing (no such study, a bad file, a module
-    without NAME)."""
-    if spec.endswith(".toml"):
-        from .studyfile import load
-        return dataclasses.replace(load(spec), source=str(Path(spec).resolve()))
-    if ":" in spec and spec.split(":", 1)[0].endswith(".py"):
-        path, name = spec.rsplit(":", 1)
-        return dataclasses.replace(_from_module(path, name), source=f"{Path(path).resolve()}:{name}")
-    from .studies import NAMES, get
-
-    if spec not in NAMES:
-        raise ValueError(f"no study named {spec!r}: give a shipped study ({', '.join(NAMES)}), a study file "
-                         "(path.toml) or path/to/module.py:NAME")
-    return get(spec)
-
-
-def _from_module(path: str, name: str) -> Study:
-    """The Study `name` defined in the Python file `path`, which is run as a module of its own."""
-    import importlib.util
-
-    file = Path(path).resolve()
-    if not file.is_file():
-        raise ValueError(f"study module not found: {file}")
-    module_spec = importlib.util.spec_from_file_location(f"usooc_user_study_{file.stem}", file)
-    module = importlib.util.module_from_spec(module_spec)
-    sys.modules[module_spec.name] = module  # as an import would: its dataclasses and pickling look it up
-    module_spec.loader.exec_module(module)
-    import cloudpickle  # Dask's serialiser: workers cannot import this module by name, so send it by value
-
-    cloudpickle.register_pickle_by_value(module)
-    study = getattr(module, name, None)
-    if not isinstance(study, Study):
-        found = [k for k, v in vars(module).items() if isinstance(v, Study)]
-        raise ValueError(f"{file} has no Study named {name!r}; its Study objects are {found}")
-    return study

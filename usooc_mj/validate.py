@@ -23,9 +23,9 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from .plant import CHUNK, replay_chunked
+from .resolve import resolve
 from .results import StudyResults
 from .solution import Solution
-from .study import resolve
 from .solve_alpha import alpha_seed
 from .sweep import alpha_tag, versions
 

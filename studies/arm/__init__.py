@@ -21,7 +21,8 @@ from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
 from usooc_mj.studies.toy import chebyshev_extrema
-from usooc_mj.study import Outcome, Panel, Study, register
+from usooc_mj.registry import register
+from usooc_mj.study import Outcome, Panel, Study
 
 T = 0.75                 # s, "reach forward to a target (at a distance of 25 cm in 750 ms)" (Fig 3-4 text)
 N = 75                   # trapezoidal intervals: h = 10 ms, 20 MuJoCo steps of 0.5 ms (README, "Grid")

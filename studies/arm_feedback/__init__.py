@@ -23,7 +23,8 @@ from usooc_mj.mjsystem import MjSystem
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Problem
 from usooc_mj.studies import arm, reaching
-from usooc_mj.study import Panel, register
+from usooc_mj.registry import register
+from usooc_mj.study import Panel
 
 # The hand's position (x, y) and velocity (x, y): outputs 2-5 of arm.system(sensed=True), with paper
 # 001's sensory noise on them (Table 4; reaching.SENSORY_NOISE)

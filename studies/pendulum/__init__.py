@@ -21,7 +21,8 @@ from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
 from usooc_mj.studies.toy import chebyshev_extrema
-from usooc_mj.study import Outcome, Panel, Study, register
+from usooc_mj.registry import register
+from usooc_mj.study import Outcome, Panel, Study
 
 T = 5.0                  # s, hold the forearm upright for 5 s (Fig 2 text)
 N = 125                  # trapezoidal intervals: h = 40 ms = ρ, 80 MuJoCo steps of 0.5 ms (grid study: README)

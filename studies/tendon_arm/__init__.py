@@ -21,7 +21,8 @@ from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Problem
 from usooc_mj.studies.arm import HAND, NOISE, guess, keyframe, reach_problem, replay_check
-from usooc_mj.study import Outcome, Study, register
+from usooc_mj.registry import register
+from usooc_mj.study import Outcome, Study
 
 T = 0.6                  # s: 20 cm at the arm study's mean speed (25 cm in 0.75 s, Fig 3-4 text)
 N = 60                   # trapezoidal intervals: h = 10 ms, 20 MuJoCo steps of 0.5 ms (README, "Grid")

@@ -17,7 +17,8 @@ from usooc_mj.dynamics.symbolic import SymbolicDynamics
 from usooc_mj.metrics import time_mean
 from usooc_mj.plant import SymbolicPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
-from usooc_mj.study import Outcome, Panel, Study, register
+from usooc_mj.registry import register
+from usooc_mj.study import Outcome, Panel, Study
 
 T = 5.0               # s (Fig 1 caption)
 Q_F = Q = 1e4         # terminal and running weights on x² (Fig 1 caption)

@@ -17,7 +17,8 @@ from usooc_mj.mjsystem import AffineGainReference, MjSystem
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
-from usooc_mj.study import Outcome, Study, register
+from usooc_mj.registry import register
+from usooc_mj.study import Outcome, Study
 
 T = 0.5                                  # s, movement duration (Methods: ~500 ms)
 N = 50                                   # trapezoidal intervals (h = 10 ms, ≤ ρ/4)

@@ -20,7 +20,8 @@ from usooc_mj.mjsystem import MjSystem
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Problem
 from usooc_mj.studies import wrist
-from usooc_mj.study import Panel, register
+from usooc_mj.registry import register
+from usooc_mj.study import Panel
 
 DEG = np.pi / 180
 # Proprioceptive noise of the joint angle and velocity: paper 001, Table 2 (σ²_p,q = 0.1² (°)²/Hz,
