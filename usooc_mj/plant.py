@@ -11,7 +11,7 @@ from typing import Callable, Dict, Optional, Sequence
 import numpy as np
 
 from . import metrics
-from .mjsystem import MjSystem
+from .mjsystem import MjSystem, use_threads
 from .montecarlo import MonteCarlo, check_replayable, replay_mujoco, replay_symbolic
 from .problem import Problem
 from .solution import Solution
@@ -146,8 +146,6 @@ def _trimmed(mc: MonteCarlo, keep: int) -> MonteCarlo:
 def _replay_part(plant, solution, problem, n, seed, noise_scale, keep):
     """One chunk on a worker (one MuJoCo thread there), its trajectories trimmed to `keep` before
     they travel back."""
-    from .mjsystem import use_threads
-
     use_threads(1)
     return _trimmed(plant.replay(solution, problem, n, seed, noise_scale=noise_scale), keep)
 
