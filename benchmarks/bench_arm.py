@@ -35,8 +35,8 @@ def main():
     problem = arm.problem(args.alpha, nodes=args.nodes)
     dyn = problem.dynamics
     before = dyn.rows_evaluated
-    sol = solve(problem, guess=arm.guess(problem), hessian=args.hessian, ipopt=dict(arm.STUDY.solver_options),
-                coarse_nodes=None if args.no_coarse else arm.STUDY.coarse_nodes)
+    sol = solve(problem, guess=arm.guess(problem), hessian=args.hessian, ipopt=dict(arm.STUDY.solver.solver_options),
+                coarse_nodes=None if args.no_coarse else arm.STUDY.solver.coarse_nodes)
     rows = dyn.rows_evaluated - before
     st = sol.stats
     it = max(sol.iterations, 1)

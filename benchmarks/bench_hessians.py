@@ -39,8 +39,8 @@ def main():
     if args.arm:
         study = arm.STUDY
         problem = study.problem(ARM_ALPHA, "mujoco", None, arm.N, False)
-        cells = [cell(solve(problem, guess=study.guess(problem), hessian=mode, ipopt=dict(study.solver_options),
-                            coarse_nodes=study.coarse_nodes, max_iter=600)) for mode in MODES[:2]]
+        cells = [cell(solve(problem, guess=study.guess(problem), hessian=mode, ipopt=dict(study.solver.solver_options),
+                            coarse_nodes=study.solver.coarse_nodes, max_iter=600)) for mode in MODES[:2]]
         print(f"{'arm':>9} {'mujoco':>8} {ARM_ALPHA:6.4f} | " + " | ".join(cells) + " | " + f"{'—':>35}")
     print("* did not converge")
 

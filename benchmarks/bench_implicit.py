@@ -15,7 +15,7 @@ same load on a shared machine; compare the ratios, the absolute times are noisy.
 Starts: "min-jerk" is the arm study's guess (`arm.guess`; the implicit form adds a = the minimum-
 jerk q̈); "constant" the engine's default (`solver.initial_guess`: the state integrated under a
 constant 5 % command; the implicit form adds a = the forward dynamics' q̈ along it). Ipopt options:
-"study" is the arm's monotone barrier (`arm.STUDY.solver_options`), "default" the package's.
+"study" is the arm's monotone barrier (`arm.STUDY.solver.solver_options`), "default" the package's.
 
 Columns: wall s is Ipopt's solve (as `Solution.solve_time_s`), FD s/it the part of it spent in
 the finite differences (MuJoCo rows: the explicit form's batched mj_forward, the implicit form's
@@ -62,7 +62,7 @@ def run_case(alpha, N, hessian, start, options, max_iter):
     """The forms on one case: three dicts (form, …, cost, x, u): explicit, explicit without P, implicit."""
     problem = arm.problem(alpha, nodes=N, noise_free=True)
     guess = arm.guess(problem) if start == "min-jerk" else None
-    ipopt = dict(arm.STUDY.solver_options) if options == "study" else None
+    ipopt = dict(arm.STUDY.solver.solver_options) if options == "study" else None
     rows = []
     t0 = time.perf_counter()
     sol = solve(problem, guess=guess, ipopt=ipopt, hessian=hessian, max_iter=max_iter, coarse_nodes=None)

@@ -30,16 +30,17 @@ def main():
     if inputs["transcription"] != "usooc":
         raise SystemExit(f"{args.results} is a {inputs['transcription']} sweep; this compares USOOC solves")
     model = None if inputs["model"] is None else Path(inputs["model"])
-    max_iter = inputs["max_iter"] or study.max_iter or 3000
+    settings = study.solver
+    max_iter = inputs["max_iter"] or settings.max_iter or 3000
     print(f"{'α':>8} {'conv':>5} {'it':>5} {'cold cost':>14} {'warm cost':>14} {'warm − cold':>12} {'s':>6}")
     for record in summary["records"]:
         alpha = record["alpha"]
         problem = study.problem(alpha, inputs["backend"], model, inputs["nodes"], inputs["noise_free"])
         start = time.perf_counter()
-        options = dict(max_iter=max_iter, hessian=inputs["hessian"], ipopt=dict(study.solver_options),
-                       coarse_nodes=study.coarse_nodes)
-        from_guess = dict(guess=study.guess(problem) if study.guess else None, covariance=study.cold_covariance)
-        begin, steps = solve_alpha.noise_continuation(solver.solve, problem, study.noise_steps, study.fallback,
+        options = dict(max_iter=max_iter, hessian=inputs["hessian"], ipopt=dict(settings.solver_options),
+                       coarse_nodes=settings.coarse_nodes)
+        from_guess = dict(guess=study.guess(problem) if study.guess else None, covariance=settings.cold_covariance)
+        begin, steps = solve_alpha.noise_continuation(solver.solve, problem, settings.noise_steps, settings.fallback,
                                                       **options, **from_guess)
         cold = solver.solve(problem, **options, **(from_guess if begin is None else {"warm_start": begin}))
         iterations = cold.iterations + sum(step["iterations"] for step in steps)

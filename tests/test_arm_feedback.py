@@ -28,7 +28,7 @@ def test_the_problem_is_the_arm_study_with_the_hand_sensed():
     p, J = arm.hand_kinematics(sys_, x[:, :2])
     np.testing.assert_allclose(y[:, 2:4], p, atol=1e-12)
     np.testing.assert_allclose(y[:, 4:6], np.einsum("kij,kj->ki", J, x[:, 2:4]), atol=1e-10)
-    assert resolve("arm_feedback").gain_start == "regulated"
+    assert resolve("arm_feedback").solver.gain_start == "regulated"
 
 
 @pytest.mark.slow
@@ -38,7 +38,7 @@ def test_feedback_lowers_the_arms_cocontraction():
     (31× less measured, README), at a lower expected cost. (On the coarse grid alone, N = 25, the
     feedback solve did not converge.)"""
     alpha = 0.5
-    options = {"ipopt": dict(arm_feedback.STUDY.solver_options), "max_iter": 600, "coarse_nodes": arm.COARSE_N}
+    options = {"ipopt": dict(arm_feedback.STUDY.solver.solver_options), "max_iter": 600, "coarse_nodes": arm.COARSE_N}
     prob = arm_feedback.problem(alpha)
     with_feedback = solve(prob, guess=arm.guess(prob), gain_start="regulated", **options)
     open_loop = solve(arm.problem(alpha), guess=arm.guess(prob), **options)

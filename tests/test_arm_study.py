@@ -248,7 +248,7 @@ def test_the_first_order_moments_move_a_triggered_trial_as_mujoco_does_only_wher
     for factor in (0.1, 1.0):
         monkeypatch.setattr(arm, "FIELD_GAIN", factor * paper_gain)
         p = arm.problem(alpha, nodes=REDUCED_N)
-        sol = solve(p, guess=arm.guess(p), ipopt=dict(arm.STUDY.solver_options))
+        sol = solve(p, guess=arm.guess(p), ipopt=dict(arm.STUDY.solver.solver_options))
         assert sol.converged
         sys_ = arm.system()
         first_order = triggered.first_order_displacement(sys_, sol, alpha)

@@ -20,6 +20,7 @@ from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import SymbolicPlant
 from usooc_mj.render import resolve_model
 from usooc_mj.results import StudyResults
+from usooc_mj.solver_settings import SolverSettings
 from usooc_mj.studies import toy, wrist
 
 DIGESTS = """
@@ -167,7 +168,7 @@ STUDY_CHANGES = {
     "a cost weight": lambda s: replace(s, problem=_scaled_R(s.problem)),
     "the motor noise": lambda s: replace(s, problem=lambda *args: replace(s.problem(*args),
                                                                           dynamics=toy.dynamics(0.1))),
-    "the solver options": lambda s: replace(s, solver_options={"tol": 1e-9}),
+    "the solver options": lambda s: replace(s, solver=replace(s.solver, solver_options={"tol": 1e-9})),
     "the replay plant": lambda s: replace(s, plant=lambda model_path=None: SymbolicPlant(toy.dynamics(0.1),
                                                                                        toy.measures)),
 }
@@ -218,7 +219,7 @@ def test_the_summary_records_the_resolved_model_and_render_warns_when_it_changed
 
 
 def test_cold_solves_hold_the_covariance_the_study_names_and_warm_ones_hold_it_directly(tmp_path, monkeypatch):
-    """Study.cold_covariance reaches the solver on the α solved from the guess only; the α
+    """SolverSettings.cold_covariance reaches the solver on the α solved from the guess only; the α
     warm-started from it hold P directly (the tendon arm's setting), and the choice is an input."""
     calls = []
 
@@ -227,7 +228,7 @@ def test_cold_solves_hold_the_covariance_the_study_names_and_warm_ones_hold_it_d
         return solver.solve(problem, **kwargs)
 
     monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", recording)
-    study = replace(TOY, alphas=(0.2, 0.4), warm_start=True, cold_covariance="cholesky")
+    study = replace(TOY, alphas=(0.2, 0.4), warm_start=True, solver=SolverSettings(cold_covariance="cholesky"))
     records = sweep.run(study, tmp_path, progress=lambda msg: None)
     assert calls == [(True, "cholesky"), (False, "direct")]
     assert all(r["converged"] for r in records) and records[0]["inputs"]["cold_covariance"] == "cholesky"

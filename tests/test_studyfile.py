@@ -417,6 +417,33 @@ def test_the_solvers_tausmooth_smooths_the_solvers_muscles_and_the_replay_keeps_
     assert abs(smooth / mujoco.mju_muscleDynamics(0.33, 0.3, np.array([0.01, 0.04, 0.0])) - 1) > 0.1
 
 
+def test_the_solver_table_builds_the_studys_solver_settings(slider):
+    """Each key of [solver] lands where the README's [solver] row says: tol joins the Ipopt options,
+    covariance is the cold solves' variable, warm_start and guess stay with the study; the keys a
+    file leaves out keep SolverSettings' defaults (the shipped slider has no [solver] table)."""
+    from usooc_mj.solver_settings import SolverSettings
+    from usooc_mj.studyfile import load, minimum_jerk_guess
+
+    assert load(slider).solver == SolverSettings()
+    slider.write_text(slider.read_text() + textwrap.dedent('''
+        [solver]
+        tol = 1e-7
+        max_iter = 40
+        warm_start = true
+        coarse_nodes = 10
+        noise_steps = [0.2, 0.6]
+        covariance = "cholesky"
+        guess = "minimum_jerk"
+        ipopt = { mu_strategy = "monotone" }
+        fallback = [{ hessian = "lbfgs" }, { tol = 1e-5, max_iter = 100 }]
+        '''))
+    study = load(slider)
+    assert study.solver == SolverSettings(solver_options={"mu_strategy": "monotone", "tol": 1e-7}, coarse_nodes=10,
+                                          noise_steps=(0.2, 0.6), cold_covariance="cholesky",
+                                          fallback=({"hessian": "lbfgs"}, {"tol": 1e-5, "max_iter": 100}), max_iter=40)
+    assert study.warm_start is True and study.guess is minimum_jerk_guess
+
+
 def test_tausmooth_on_a_model_without_a_switching_muscle_is_an_error(slider):
     text = slider.read_text() + '\n[solver]\ntausmooth = 0.2\n'
     slider.write_text(text)

@@ -1,4 +1,4 @@
-"""Study.fallback: an α whose solve fails is solved again in steps, each from the step before it,
+"""SolverSettings.fallback: an α whose solve fails is solved again in steps, each from the step before it,
 and counts as converged only when the last step converges; what it spent and did is recorded."""
 
 from dataclasses import replace
@@ -7,6 +7,7 @@ import pytest
 
 from usooc_mj import solve_alpha, solver, sweep
 from usooc_mj.solution import Solution
+from usooc_mj.solver_settings import SolverSettings
 from usooc_mj.studies import toy
 
 TOY = replace(toy.STUDY, alphas=(0.3, 0.5), rollouts=10, nodes=10, warm_start=True)
@@ -30,7 +31,7 @@ def _failing_first(calls, fail_alpha=0.5, fail_last=False):
 def test_a_failed_alpha_is_solved_again_from_each_step_before(tmp_path, monkeypatch):
     calls = []
     monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", _failing_first(calls))
-    records = sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
+    records = sweep.run(replace(TOY, solver=SolverSettings(fallback=FALLBACK)), tmp_path, progress=lambda msg: None)
     assert [(a, s) for a, s, _ in calls] == [(0.3, 0), (0.5, 0), (0.5, 1), (0.5, 2)]
     first, failed, step1, step2 = (c[2] for c in calls)
     assert failed is not None and step1 is failed  # the first step starts where the failed solve did
@@ -45,24 +46,25 @@ def test_a_failed_alpha_is_solved_again_from_each_step_before(tmp_path, monkeypa
 def test_the_alpha_fails_when_the_last_step_fails(tmp_path, monkeypatch):
     calls = []
     monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", _failing_first(calls, fail_last=True))
-    records = sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
+    records = sweep.run(replace(TOY, solver=SolverSettings(fallback=FALLBACK)), tmp_path, progress=lambda msg: None)
     assert not records[1]["converged"] and records[1]["fallback"][-1]["status"] == "Maximum_Iterations_Exceeded"
 
 
 def test_a_record_made_by_the_fallback_is_reused_only_under_the_same_steps(tmp_path, monkeypatch):
     calls = []
     monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", _failing_first(calls))
-    sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
+    sweep.run(replace(TOY, solver=SolverSettings(fallback=FALLBACK)), tmp_path, progress=lambda msg: None)
     calls.clear()
-    sweep.run(replace(TOY, fallback=FALLBACK), tmp_path, progress=lambda msg: None)
+    sweep.run(replace(TOY, solver=SolverSettings(fallback=FALLBACK)), tmp_path, progress=lambda msg: None)
     assert calls == []  # both reused
-    sweep.run(replace(TOY, fallback=({"tol": 1e-7},) + FALLBACK[1:]), tmp_path, progress=lambda msg: None)
+    changed = SolverSettings(fallback=({"tol": 1e-7},) + FALLBACK[1:])
+    sweep.run(replace(TOY, solver=changed), tmp_path, progress=lambda msg: None)
     assert [(a, s) for a, s, _ in calls] == [(0.5, 0), (0.5, 1), (0.5, 2)]  # α = 0.3 needed no fallback
 
 
 @pytest.mark.parametrize("fallback", [(), FALLBACK])
 def test_without_a_failure_the_fallback_does_nothing(fallback, tmp_path):
-    records = sweep.run(replace(TOY, fallback=fallback), tmp_path, progress=lambda msg: None)
+    records = sweep.run(replace(TOY, solver=SolverSettings(fallback=fallback)), tmp_path, progress=lambda msg: None)
     assert all(r["converged"] and "fallback" not in r for r in records)
 
 
@@ -84,11 +86,12 @@ def test_a_converged_record_is_reused_under_any_limit_it_converged_within(tmp_pa
 
 
 def test_noise_steps_start_the_cold_alpha_and_land_on_its_optimum(tmp_path):
-    """Study.noise_steps: the cold α is first solved at 0.3 of the motor noise (recorded in its
+    """SolverSettings.noise_steps: the cold α is first solved at 0.3 of the motor noise (recorded in its
     solution, its iterations counted), the warm one is not, and both reach the costs of the sweep
     without steps (to 1e-7); steps that differ are another sweep (nothing reused)."""
     plain = sweep.run(TOY, tmp_path / "plain", progress=lambda msg: None)
-    stepped = sweep.run(replace(TOY, noise_steps=(0.3,)), tmp_path / "stepped", progress=lambda msg: None)
+    stepped = sweep.run(replace(TOY, solver=SolverSettings(noise_steps=(0.3,))), tmp_path / "stepped",
+                        progress=lambda msg: None)
     for a, b in zip(plain, stepped):
         assert b["converged"] and abs(a["cost"] - b["cost"]) <= 1e-7 * a["cost"]
     cold = Solution.load(tmp_path / "stepped" / stepped[0]["files"]["solution"])
@@ -98,8 +101,8 @@ def test_noise_steps_start_the_cold_alpha_and_land_on_its_optimum(tmp_path):
     assert stepped[0]["iterations"] > step["iterations"] > 0
     assert "noise_steps" not in warm.info
     messages = []
-    sweep.run(replace(TOY, noise_steps=(0.3,)), tmp_path / "stepped", progress=messages.append)
+    sweep.run(replace(TOY, solver=SolverSettings(noise_steps=(0.3,))), tmp_path / "stepped", progress=messages.append)
     assert sum("reusing" in m for m in messages) == 2
     messages.clear()
-    sweep.run(replace(TOY, noise_steps=(0.5,)), tmp_path / "stepped", progress=messages.append)
+    sweep.run(replace(TOY, solver=SolverSettings(noise_steps=(0.5,))), tmp_path / "stepped", progress=messages.append)
     assert not any("reusing" in m for m in messages) and any("× 0.5 Solve_Succeeded" in m for m in messages)

@@ -110,7 +110,7 @@ def reach():
     """The study's reach at α = 0 on the reduced grid, solved cold from the study's guess with P held
     by its Cholesky factor (as the study's first α is: README, "Start of the solver")."""
     problem = tendon_arm.problem(0.0, nodes=COARSE)
-    solution = solve(problem, guess=tendon_arm.guess(problem), ipopt=dict(tendon_arm.STUDY.solver_options),
+    solution = solve(problem, guess=tendon_arm.guess(problem), ipopt=dict(tendon_arm.STUDY.solver.solver_options),
                      covariance="cholesky", max_iter=500)
     return problem, solution
 

@@ -18,7 +18,8 @@ N = 25
 @pytest.fixture(scope="module")
 def plans():
     problem = wrist_feedback.problem(0.5, nodes=N)
-    closed, _ = solve_with_fallback(solve, problem, wrist_feedback.FALLBACK, max_iter=wrist_feedback.STUDY.max_iter)
+    closed, _ = solve_with_fallback(solve, problem, wrist_feedback.FALLBACK,
+                                    max_iter=wrist_feedback.STUDY.solver.max_iter)
     open_loop = solve(dataclasses.replace(problem, feedback=None))
     assert closed.converged and open_loop.converged
     return problem, closed, open_loop

@@ -33,7 +33,7 @@ def alpha_seed(seed: int, alpha: float) -> int:
 
 def solve_with_fallback(solve, problem, fallback, warm_start=None, **options):
     """solve(problem, warm_start=…, **options), and, if it does not converge, the `fallback` steps
-    (Study.fallback): step i is solve(problem, warm_start=S_{i−1}, **options updated by step i),
+    (SolverSettings.fallback): step i is solve(problem, warm_start=S_{i−1}, **options updated by step i),
     S_0 the failed solve's own start (`warm_start`, or its cold start) and S_i step i's solution
     when it converged (else S_{i−1} again). Returns (the last solution, the steps' record: status,
     iterations, seconds of the first solve and of each step); the solution's iterations and
@@ -119,31 +119,32 @@ class AlphaResult:
 
 def solve_alpha(study: Study, alpha: float, settings: RunSettings, seed: int, warm: Optional[Solution] = None,
                 plant=None, reporter: Optional[Reporter] = None, log: Optional[Path] = None) -> AlphaResult:
-    """Solve α (from `warm` if given, else the study's cold start), with the study's fallback, and
-    replay it `settings.rollouts` times with `seed` when it converged. Touches no results folder: the
-    Ipopt log goes to `log` when given (appended to), else its text comes back in the result. Runs on
-    a Dask worker as well as here (plant and reporter None there)."""
+    """Solve α (from `warm` if given, else the study's cold start) by the study's SolverSettings
+    (`Study.solver`: its Ipopt options, starts and fallback; the limit is `settings.max_iter`), and
+    replay it `settings.rollouts` times with `seed` when it converged. Touches no results folder:
+    the Ipopt log goes to `log` when given (appended to), else its text comes back in the result.
+    Runs on a Dask worker as well as here (plant and reporter None there)."""
     begin = time.perf_counter()
     plant = plant or study.plant(settings.model_path)
     reporter = reporter or Reporter(lambda text: None)
     problem = study.problem(alpha, settings.backend, settings.model_path, settings.nodes, settings.noise_free)
-    usooc = settings.transcription == "usooc"
+    usooc, solver = settings.transcription == "usooc", study.solver
     with (contextlib.nullcontext(log) if log is not None else _temporary_log()) as log_path:
         Path(log_path).unlink(missing_ok=True)
         options = dict(max_iter=settings.max_iter, info={"study": study.name, "alpha": alpha}, hessian=settings.hessian,
-                       ipopt=dict(study.solver_options), coarse_nodes=study.coarse_nodes,
+                       ipopt=dict(solver.solver_options), coarse_nodes=solver.coarse_nodes,
                        monitor=Monitor(log=Path(log_path), on_iteration=reporter.iteration),
-                       **({"gain_start": study.gain_start} if usooc and study.gain_start is not None else {}))
+                       **({"gain_start": solver.gain_start} if usooc and solver.gain_start is not None else {}))
         cold = {} if warm is not None else {"guess": study.guess(problem) if study.guess else None,
-                                            **({"covariance": study.cold_covariance} if usooc else {})}
+                                            **({"covariance": solver.cold_covariance} if usooc else {})}
         start, steps = warm, []
-        if usooc and warm is None and study.noise_steps:
-            start, steps = noise_continuation(TRANSCRIPTIONS["usooc"], problem, study.noise_steps, study.fallback,
+        if usooc and warm is None and solver.noise_steps:
+            start, steps = noise_continuation(TRANSCRIPTIONS["usooc"], problem, solver.noise_steps, solver.fallback,
                                               **options, **cold)
             reporter.message("    steps in the noise: " + ", ".join(
                 f"× {step['noise_scale']:g} {step['status']} in {step['iterations']}" for step in steps))
         sol, fallback = solve_with_fallback(TRANSCRIPTIONS[settings.transcription], problem,
-                                            study.fallback if usooc else (), warm_start=start, **options,
+                                            solver.fallback if usooc else (), warm_start=start, **options,
                                             **(cold if start is None else {}))
         if steps:  # the steps' iterations and seconds count: nothing spent is hidden
             sol.iterations += sum(step["iterations"] for step in steps)

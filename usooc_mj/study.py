@@ -1,12 +1,15 @@
 """A study as data: what a sweep over α solves, replays, measures and plots (`Study`), its task
-variable (`Outcome`), what it sweeps (`Variable`) and its figure's panels (`Panel`).
+variable (`Outcome`), what it sweeps (`Variable`) and its figure's panels (`Panel`); how its
+problems are solved is one usooc_mj.solver_settings.SolverSettings beside them (`Study.solver`).
 
 The studies `usooc study NAME` knows by name are in usooc_mj.registry; usooc_mj.resolve finds a
 study by name, study file or module.
 """
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Optional, Sequence
+from typing import Callable, Mapping, Optional, Sequence
+
+from .solver_settings import SolverSettings
 
 
 @dataclass(frozen=True)
@@ -104,28 +107,9 @@ class Study:
     # more checks of the replay against the prediction: function (plant, Solution, MonteCarlo) → dict,
     # merged into each record's "montecarlo" entry
     replay_check: Optional[Callable] = None
-    # Ipopt options this study's problems need (solver.solve's `ipopt`), part of every α's inputs
-    solver_options: Mapping[str, Any] = field(default_factory=dict)
-    # a solve that is not warm-started first solves on this many intervals and starts from that
-    # (solver.solve's `coarse_nodes`); None: straight from `guess`
-    coarse_nodes: Optional[int] = None
-    # where a feedback problem's gains start (solver.solve's `gain_start`): "regulated", "zero", or
-    # None, the solver's rule (regulated where the problem bounds a spread)
-    gain_start: Optional[str] = None
-    # an α that is not warm-started is first solved under the motor noise scaled by each of these
-    # factors in turn, each from the one before and with the fallback, and then from the last
-    # (`solve_alpha.noise_continuation`); empty: straight from the cold start
-    noise_steps: Sequence[float] = ()
-    # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
-    # "direct" or "cholesky"; a warm-started solve always holds P directly
-    cold_covariance: str = "direct"
-    # what to do when an α's solve fails: steps of solver.solve keyword overrides (tol, ipopt,
-    # max_iter, hessian), each started from the step before it (the first from the failed solve's
-    # start); the α counts as converged when the last step converges (`solve_with_fallback`).
-    # Empty: a failed solve stays failed.
-    fallback: Sequence[Mapping[str, Any]] = ()
-    # Ipopt's iteration limit for this study's solves (run's `max_iter` overrides it); None: 3000
-    max_iter: Optional[int] = None
+    # how its problems are solved: Ipopt options, coarse and noise-stepped starts, covariance
+    # variable, fallback, iteration limit, feedback gains' start (usooc_mj.solver_settings)
+    solver: SolverSettings = SolverSettings()
     # the Monte Carlo replay's seed when the command line gives none (`usooc study --seed`)
     seed: int = 0
     # what the sweep's values (`alphas`, records' "alpha") are: a key of VARIABLES, the field of ξ's
@@ -138,7 +122,5 @@ class Study:
     def __post_init__(self):
         if self.variable not in VARIABLES:
             raise ValueError(f"Study.variable must be one of {list(VARIABLES)}, got {self.variable!r}")
-        from .solver import GAIN_STARTS
-
-        if self.gain_start not in (None, *GAIN_STARTS):
-            raise ValueError(f"Study.gain_start must be one of {list(GAIN_STARTS)} or None, got {self.gain_start!r}")
+        if not isinstance(self.solver, SolverSettings):
+            raise ValueError(f"Study.solver must be a usooc_mj.solver_settings.SolverSettings, got {self.solver!r}")

@@ -28,6 +28,7 @@ from .mjsystem import AffineGainReference, MjSystem, SiteOutput, unsmoothed_musc
 from .noise import MotorNoise
 from .plant import MujocoPlant
 from .problem import DISTRIBUTIONS, Problem, QuadraticCost
+from .solver_settings import SolverSettings
 from .study import IMPEDANCE_PANELS, Outcome, Panel, Study, check_values
 
 GROUPS = ("qpos", "qvel", "act")  # how a study file names the parts of x = (qpos, qvel, act)
@@ -126,7 +127,7 @@ class StudySpec:
     output_weights: Tuple[float, ...] = ()   # per output axis (0 for the outputs only sensed or constrained)
     antagonists: Tuple[Tuple[str, str], ...] = ()
     outcome: Optional[Outcome] = None
-    solver: Mapping[str, Any] = field(default_factory=dict)
+    solver: Mapping[str, Any] = field(default_factory=dict)  # the [solver] table as read, tausmooth apart
     reference: Optional[AffineGainReference] = None
     feedback: Optional[Feedback] = None
     constraints: Tuple[Any, ...] = ()
@@ -173,21 +174,22 @@ class StudySpec:
                            stiffness="activation_sum" if self.antagonists else "joint")
 
     def study(self) -> Study:
-        """The usooc_mj.study.Study of this file."""
-        solver = dict(self.solver)
+        """The usooc_mj.study.Study of this file: of its [solver] table, warm_start and guess in the
+        Study and the rest in its SolverSettings (tausmooth is the solver's model, `system`)."""
+        table = self.solver
         panels = IMPEDANCE_PANELS if self.antagonists else (Panel("mean_joint_stiffness", "mean −∂τ/∂q"),
                                                              Panel("cost", "expected cost"))
+        solver = SolverSettings(
+            solver_options=table.get("ipopt", {}) | ({"tol": table["tol"]} if "tol" in table else {}),
+            coarse_nodes=table.get("coarse_nodes"), noise_steps=tuple(float(v) for v in table.get("noise_steps", ())),
+            cold_covariance=table.get("covariance", "direct"), fallback=tuple(table.get("fallback", ())),
+            max_iter=table.get("max_iter"))
         return Study(name=self.name, alphas=self.alphas, rollouts=self.rollouts, problem=self.problem,
                      plant=self.plant, outcome=self.outcome, nodes=self.nodes,
                      disturbance_onset=self.onset, backends=("mujoco",), variable=SWEEPS[self.distribution][1],
-                     warm_start=solver.pop("warm_start", False), panels=panels,
-                     solver_options=solver.pop("ipopt", {}) | ({"tol": solver.pop("tol")} if "tol" in solver else {}),
-                     coarse_nodes=solver.pop("coarse_nodes", None),
-                     noise_steps=tuple(float(v) for v in solver.pop("noise_steps", ())),
-                     cold_covariance=solver.pop("covariance", "direct"), max_iter=solver.pop("max_iter", None),
-                     guess=minimum_jerk_guess if solver.pop("guess", "constant") == "minimum_jerk" else None,
-                     fallback=tuple(solver.pop("fallback", ())),
-                     seed=self.seed)
+                     warm_start=table.get("warm_start", False), panels=panels,
+                     guess=minimum_jerk_guess if table.get("guess", "constant") == "minimum_jerk" else None,
+                     solver=solver, seed=self.seed)
 
 
 def minimum_jerk_guess(problem: Problem):
@@ -531,7 +533,7 @@ def _constraint(table: _Table, system: MjSystem, output: Optional[int], duration
 
 
 def _fallback_step(step) -> bool:
-    """Whether `step` is one step of Study.fallback: solver.solve overrides of these keys only."""
+    """Whether `step` is one step of SolverSettings.fallback: solver.solve overrides of these keys only."""
     checks = {"tol": lambda v: isinstance(v, float) and 0 < v < 1,
               "max_iter": lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 1,
               "hessian": lambda v: v in HESSIANS, "ipopt": lambda v: isinstance(v, dict)}

@@ -85,7 +85,7 @@ def _write(study, out: Path, alpha: float, result: AlphaResult, plant, fingerpri
                          "saved with converged = false, no Monte Carlo")
     rec = _record(study, alpha, sol, result.montecarlo, plant, result.seed, files)
     if result.fallback is not None:
-        rec["fallback"], rec["fallback_steps"] = result.fallback, list(map(dict, study.fallback))
+        rec["fallback"], rec["fallback_steps"] = result.fallback, list(map(dict, study.solver.fallback))
     rec["wall_time_s"] = result.wall_time_s  # solve, replay and measures
     rec["inputs"] = fingerprint
     save_text(out / f"{tag}.json", json.dumps(rec, indent=2))
@@ -133,7 +133,8 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
     noise_free = noise_free or transcription == "ensemble"
     warm_start = study.warm_start if warm_start is None else bool(warm_start)
     rollouts = study.rollouts if rollouts is None else rollouts
-    max_iter = max_iter if max_iter is not None else study.max_iter if study.max_iter is not None else 3000
+    solver = study.solver
+    max_iter = max_iter if max_iter is not None else solver.max_iter if solver.max_iter is not None else 3000
     nodes = study.nodes if nodes is None else nodes
     for name, value, least in (("rollouts", rollouts, 2), ("nodes", nodes, 1), ("max_iter", max_iter, 1),
                                ("seed", seed, 0)):
@@ -152,10 +153,10 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
               "transcription": transcription, "noise_free": noise_free, "nodes": nodes, "rollouts": rollouts,
               "seed": seed, "max_iter": max_iter, "warm_start": warm_start, "alphas": alphas,
               "outcome": vars(study.outcome), "noise": described_fields(noise), "disturbance_onset_s": study.disturbance_onset,
-              "solver_options": dict(study.solver_options), "hessian": hessian, "coarse_nodes": study.coarse_nodes,
-              "cold_covariance": study.cold_covariance,
-              **({"gain_start": study.gain_start} if study.gain_start is not None else {}),
-              **({"noise_steps": list(study.noise_steps)} if study.noise_steps else {}),
+              "solver_options": dict(solver.solver_options), "hessian": hessian, "coarse_nodes": solver.coarse_nodes,
+              "cold_covariance": solver.cold_covariance,
+              **({"gain_start": solver.gain_start} if solver.gain_start is not None else {}),
+              **({"noise_steps": list(solver.noise_steps)} if solver.noise_steps else {}),
               "problem_sha256": problem_fingerprint(first), "plant_sha256": plant_fingerprint(plant, first.t)}
     settings = RunSettings(backend=backend, transcription=transcription, noise_free=noise_free, nodes=nodes,
                            rollouts=rollouts, max_iter=max_iter, hessian=hessian, model_path=model_path,
@@ -177,7 +178,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
 
     transcription: "usooc" (Problem 1, moments) or "ensemble" (exact, one copy of the system per
     value of ξ; needs noise_free, which it implies). max_iter: Ipopt's iteration limit (default: the
-    study's, else 3000); a converged record is reused under any limit it converged within, as Ipopt's
+    study's `solver.max_iter`, else 3000); a converged record is reused under any limit it converged within, as Ipopt's
     iterates do not depend on it, unless the fallback made it (its first solve stopped at the
     limit). warm_start: start each α from the solution of
     the α solved before it (default: the study's `warm_start`). hessian: one of
@@ -212,7 +213,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
                                                         if k not in ("max_iter", "model_sha256")}):
             return False
         if old.get("fallback") is not None:  # defined by its steps, and by the limit its first solve hit
-            return old.get("fallback_steps") == list(map(dict, study.fallback)) and old_limit == max_iter
+            return old.get("fallback_steps") == list(map(dict, study.solver.fallback)) and old_limit == max_iter
         return old["iterations"] <= max_iter
 
     reporter = reporter or Reporter(progress)

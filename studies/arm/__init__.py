@@ -20,8 +20,9 @@ from usooc_mj.mjsystem import MjSystem, SiteOutput
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
-from usooc_mj.studies.toy import chebyshev_extrema
 from usooc_mj.registry import register
+from usooc_mj.solver_settings import SolverSettings
+from usooc_mj.studies.toy import chebyshev_extrema
 from usooc_mj.study import Outcome, Panel, Study
 
 T = 0.75                 # s, "reach forward to a target (at a distance of 25 cm in 750 ms)" (Fig 3-4 text)
@@ -353,21 +354,22 @@ STUDY = register(Study(
     disturbance_onset=0.0,  # the field acts over the whole reach
     backends=("mujoco",),
     warm_start=True,  # each α from its neighbour's optimum; the first from the N = 25 optimum: README
-    coarse_nodes=COARSE_N,
-    # a monotone barrier from μ = 0.01, lowered less than superlinearly (μ ← μ^1.2 instead of μ^1.5):
-    # from `guess` Ipopt's adaptive rule diverged (N = 15, α = 0.2; 500 iterations without
-    # convergence at N = 25); at N = 25, α = 0.2061 monotone from 0.1 took 229 iterations, from 0.01
-    # 274, with the power 1.2 146 (1.1: 145, 1.3: 158); README, "Start of the solver"
-    solver_options={**BARRIER_OPTIONS, "compl_inf_tol": COMPLEMENTARITY},
-    # a failed α (α = 0.9755: the Gauss–Newton steps cycle near the optimum under the monotone
-    # barrier) is solved at tol 1e-6 from the same start, then from there at the study's 1e-8 with
-    # Ipopt's adaptive barrier: README, "Results". Each step within the study's 600 iterations: the
-    # adaptive step converged in 296 and 327 where it converged at all, and ran out its 3000 (20 min)
-    # in both sweeps where it did not
-    fallback=({"tol": 1e-6}, {"ipopt": {"mu_strategy": "adaptive"}}),
-    # every α converges within 500 iterations but α = 0.9755, whose first solve then fails in 600
-    # rather than 3000 (README, "Results")
-    max_iter=600,
+    solver=SolverSettings(
+        coarse_nodes=COARSE_N,
+        # a monotone barrier from μ = 0.01, lowered less than superlinearly (μ ← μ^1.2 instead of μ^1.5):
+        # from `guess` Ipopt's adaptive rule diverged (N = 15, α = 0.2; 500 iterations without
+        # convergence at N = 25); at N = 25, α = 0.2061 monotone from 0.1 took 229 iterations, from
+        # 0.01 274, with the power 1.2 146 (1.1: 145, 1.3: 158); README, "Start of the solver"
+        solver_options={**BARRIER_OPTIONS, "compl_inf_tol": COMPLEMENTARITY},
+        # a failed α (α = 0.9755: the Gauss–Newton steps cycle near the optimum under the monotone
+        # barrier) is solved at tol 1e-6 from the same start, then from there at the study's 1e-8
+        # with Ipopt's adaptive barrier: README, "Results". Each step within the study's 600
+        # iterations: the adaptive step converged in 296 and 327 where it converged at all, and ran
+        # out its 3000 (20 min) in both sweeps where it did not
+        fallback=({"tol": 1e-6}, {"ipopt": {"mu_strategy": "adaptive"}}),
+        # every α converges within 500 iterations but α = 0.9755, whose first solve then fails in
+        # 600 rather than 3000 (README, "Results")
+        max_iter=600),
     panels=(Panel("mean_stiffness", "stiffness index: mean a_f + a_e (3 pairs)"),
             Panel("mean_cocontraction", "mean co-contraction (3 pairs)"),
             Panel("mean_stiffness", "stiffness index: mean a_f + a_e (3 pairs)", x="variance")),

@@ -32,7 +32,7 @@ def main(argv=None):
         for alpha in alphas:
             p = problem(alpha)
             start = time.perf_counter()
-            sol = solve(p, guess=arm.guess(p), ipopt=dict(arm.STUDY.solver_options), coarse_nodes=arm.COARSE_N,
+            sol = solve(p, guess=arm.guess(p), ipopt=dict(arm.STUDY.solver.solver_options), coarse_nodes=arm.COARSE_N,
                         max_iter=1000)
             seconds = time.perf_counter() - start
             if not sol.converged:

@@ -22,8 +22,8 @@ from usooc_mj.feedback import Feedback
 from usooc_mj.mjsystem import MjSystem
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Problem
-from usooc_mj.studies import arm, reaching
 from usooc_mj.registry import register
+from usooc_mj.studies import arm, reaching
 from usooc_mj.study import Panel
 
 # The hand's position (x, y) and velocity (x, y): outputs 2-5 of arm.system(sensed=True), with paper
@@ -78,9 +78,11 @@ STUDY = register(dataclasses.replace(
     # gains from the regulator of the cost's own weights along it: from K = 0 α = 0 climbed away
     # (cost 0.02 → 0.1 after 170 iterations), from the regulator it reached 0.019253 in 57 (README)
     warm_start=False,
-    gain_start="regulated",
-    # the arm's barrier at the engine's tolerance 1e-8, at which this study was measured (README)
-    solver_options=arm.BARRIER_OPTIONS,
+    solver=dataclasses.replace(
+        arm.STUDY.solver,
+        gain_start="regulated",
+        # the arm's barrier at the engine's tolerance 1e-8, at which this study was measured (README)
+        solver_options=arm.BARRIER_OPTIONS),
     panels=(Panel("mean_stiffness", "stiffness index: mean a_f + a_e (3 pairs)"),
             Panel("mean_cocontraction", "mean co-contraction (3 pairs)"),
             Panel("J_fb", "feedback effort J_fb")),

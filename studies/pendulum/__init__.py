@@ -20,8 +20,8 @@ from usooc_mj.mjsystem import MjSystem
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Bernoulli, Problem, QuadraticCost
-from usooc_mj.studies.toy import chebyshev_extrema
 from usooc_mj.registry import register
+from usooc_mj.studies.toy import chebyshev_extrema
 from usooc_mj.study import Outcome, Panel, Study
 
 T = 5.0                  # s, hold the forearm upright for 5 s (Fig 2 text)

@@ -20,8 +20,9 @@ from usooc_mj.mjsystem import MjSystem, SiteOutput
 from usooc_mj.noise import MotorNoise
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Problem
-from usooc_mj.studies.arm import HAND, NOISE, guess, keyframe, reach_problem, replay_check
 from usooc_mj.registry import register
+from usooc_mj.solver_settings import SolverSettings
+from usooc_mj.studies.arm import HAND, NOISE, guess, keyframe, reach_problem, replay_check
 from usooc_mj.study import Outcome, Study
 
 T = 0.6                  # s: 20 cm at the arm study's mean speed (25 cm in 0.75 s, Fig 3-4 text)
@@ -81,13 +82,16 @@ STUDY = register(Study(
     disturbance_onset=0.0,  # the torque acts over the whole reach
     backends=("mujoco",),
     warm_start=True,  # each α from its neighbour's optimum; the first from the coarse optimum: README
-    coarse_nodes=COARSE_N,
-    # a cold solve holds P by its Cholesky factor: held directly, P turned indefinite and the cost
-    # negative after 400-500 iterations at α = 0 (README, "Start of the solver")
-    cold_covariance="cholesky",
-    # the arm study's barrier settings (monotone from μ = 0.01, μ ← μ^1.2), and a tolerance of 1e-6,
-    # the floor of the dual infeasibility that the finite differences reach here: README, "Start of the solver"
-    solver_options={"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2, "tol": 1e-6},
+    solver=SolverSettings(
+        coarse_nodes=COARSE_N,
+        # a cold solve holds P by its Cholesky factor: held directly, P turned indefinite and the
+        # cost negative after 400-500 iterations at α = 0 (README, "Start of the solver")
+        cold_covariance="cholesky",
+        # the arm study's barrier settings (monotone from μ = 0.01, μ ← μ^1.2), and a tolerance of
+        # 1e-6, the floor of the dual infeasibility that the finite differences reach here: README,
+        # "Start of the solver"
+        solver_options={"mu_strategy": "monotone", "mu_init": 1e-2, "mu_superlinear_decrease_power": 1.2,
+                        "tol": 1e-6}),
     guess=guess,
     replay_check=replay_check,
 ))

@@ -19,8 +19,8 @@ from usooc_mj.feedback import Feedback
 from usooc_mj.mjsystem import MjSystem
 from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Problem
-from usooc_mj.studies import wrist
 from usooc_mj.registry import register
+from usooc_mj.studies import wrist
 from usooc_mj.study import Panel
 
 DEG = np.pi / 180
@@ -72,8 +72,7 @@ STUDY = register(dataclasses.replace(
     plant=plant,
     backends=("mujoco", "symbolic"),
     warm_start=False,
-    fallback=FALLBACK,
-    max_iter=600,
+    solver=dataclasses.replace(wrist.STUDY.solver, fallback=FALLBACK, max_iter=600),
     panels=(Panel("mean_stiffness", "mean stiffness (N·m/rad)"), Panel("mean_cocontraction", "mean co-contraction"),
             Panel("J_fb", "feedback effort J_fb")),
 ))
