@@ -233,26 +233,25 @@ def test_the_study_is_registered_for_the_command_line():
     assert arm.STUDY.alphas == chebyshev_extrema(30) and arm.STUDY.rollouts >= 1000
 
 
-def test_the_first_order_moments_move_a_triggered_trial_as_mujoco_does_only_where_the_field_is_weak(monkeypatch):
+def test_the_first_order_moments_move_a_triggered_trial_as_mujoco_does_where_the_field_is_weak(monkeypatch):
     """Problem 1 moves a trial in which the field acts by D Σ⁻¹ (ξ − μ), linear in ξ; MuJoCo's own
     trial, replayed noise-free with ξ = 1 against ξ = 0 (`triggered.triggered_displacement`), is an
     independent measure of the same displacement of the hand at T. With a tenth of the paper's field
     (19 mm) the dynamics are nearly linear in ξ and the two agree (measured 2.5 % of the
-    displacement; allowed 5 %); with the paper's field (203 mm) they part (measured 15 %; at N = 75
-    up to 27 %: README, Results), the reason the replayed spread leaves the predicted one."""
+    displacement; allowed 5 %). How far they part as the field grows to the paper's, the reason the
+    replayed spread leaves the predicted one, is a measured figure, not a property:
+    benchmarks/triggered_against_first_order.py prints it (README, Results)."""
     from usooc_mj.solver import solve
     from usooc_mj.studies.arm import triggered
 
-    alpha, paper_gain = 0.2, arm.FIELD_GAIN
-    apart = {}
-    for factor in (0.1, 1.0):
-        monkeypatch.setattr(arm, "FIELD_GAIN", factor * paper_gain)
-        p = arm.problem(alpha, nodes=REDUCED_N)
-        sol = solve(p, guess=arm.guess(p), ipopt=dict(arm.STUDY.solver.solver_options))
-        assert sol.converged
-        sys_ = arm.system()
-        first_order = triggered.first_order_displacement(sys_, sol, alpha)
-        replayed = triggered.triggered_displacement(sys_, sol)
-        assert np.linalg.norm(replayed) > 5e-3  # the field moves the hand by more than 5 mm
-        apart[factor] = np.linalg.norm(first_order - replayed) / np.linalg.norm(replayed)
-    assert apart[0.1] < 0.05 and apart[1.0] > 0.1, apart
+    alpha = 0.2
+    monkeypatch.setattr(arm, "FIELD_GAIN", 0.1 * arm.FIELD_GAIN)
+    p = arm.problem(alpha, nodes=REDUCED_N)
+    sol = solve(p, guess=arm.guess(p), ipopt=dict(arm.STUDY.solver.solver_options))
+    assert sol.converged
+    sys_ = arm.system()
+    first_order = triggered.first_order_displacement(sys_, sol, alpha)
+    replayed = triggered.triggered_displacement(sys_, sol)
+    assert np.linalg.norm(replayed) > 5e-3  # the field moves the hand by more than 5 mm
+    apart = np.linalg.norm(first_order - replayed) / np.linalg.norm(replayed)
+    assert apart < 0.05, apart

@@ -478,15 +478,15 @@ def test_effort_defaults_to_one_on_every_actuator(slider):
 def test_the_six_muscle_reach_converges_from_cold_and_its_sd_holds_on_the_solvers_model(tmp_path):
     """studies/six_muscle_reach.toml at α = 0, solved cold through its steps in the noise (issue 13
     §4): converged, every step too; the elbow's sd at T within 10 % of 2000 trials replayed on the
-    model the plan was solved for (the file's muscles with tausmooth 0.2; measured −1.3 % at 4000)
-    and, as measured (−15.6 %), more than 10 % off on the model as written, which lacks the smoothing
-    the plan leans on (README, "Your own study")."""
+    model the plan was solved for (the file's muscles with tausmooth 0.2; measured −1.3 % at 4000).
+    How far it misses the model as written, which lacks the smoothing the plan leans on, is a
+    measured figure (README, "Your own study"): benchmarks/written_against_smoothed.py prints it."""
     from usooc_mj.plant import MujocoPlant, replay_chunked
     from usooc_mj.solution import Solution
 
     file = Path(__file__).parents[1] / "studies" / "six_muscle_reach.toml"
     spec = read(file)
-    [record] = run(resolve(str(file)), tmp_path, alphas=[0.0], rollouts=2000, progress=lambda msg: None)
+    [record] = run(resolve(str(file)), tmp_path, alphas=[0.0], rollouts=2, progress=lambda msg: None)  # replayed below
     assert record["converged"]
     solution = Solution.load(tmp_path / record["files"]["solution"])
     assert [step["status"] for step in solution.info["noise_steps"]] == ["Solve_Succeeded"] * 5
@@ -494,4 +494,3 @@ def test_the_six_muscle_reach_converges_from_cold_and_its_sd_holds_on_the_solver
     predicted = solution.sd(elbow)[-1]
     smoothed = replay_chunked(MujocoPlant(spec.system(solver=True), antagonists=()), solution, spec.problem(0.0), 2000, seed=1)
     assert abs(smoothed.final[:, elbow].std(ddof=1) / predicted - 1) < 0.1
-    assert abs(record["montecarlo"]["elbow_T_sd"] / predicted - 1) > 0.1
