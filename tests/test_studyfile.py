@@ -11,7 +11,7 @@ import pytest
 
 from usooc_mj import mjmodels
 from usooc_mj.cli import main
-from usooc_mj.study import resolve
+from usooc_mj.resolve import resolve
 from usooc_mj.studyfile import StudyFileError, read
 from usooc_mj.sweep import run
 
@@ -469,6 +469,33 @@ def test_the_solvers_tausmooth_smooths_the_solvers_muscles_and_the_replay_keeps_
     assert abs(smooth / mujoco.mju_muscleDynamics(0.33, 0.3, np.array([0.01, 0.04, 0.0])) - 1) > 0.1
 
 
+def test_the_solver_table_builds_the_studys_solver_settings(slider):
+    """Each key of [solver] lands where the README's [solver] row says: tol joins the Ipopt options,
+    covariance is the cold solves' variable, warm_start and guess stay with the study; the keys a
+    file leaves out keep SolverSettings' defaults (the shipped slider has no [solver] table)."""
+    from usooc_mj.solver_settings import SolverSettings
+    from usooc_mj.studyfile import load, minimum_jerk_guess
+
+    assert load(slider).solver == SolverSettings()
+    slider.write_text(slider.read_text() + textwrap.dedent('''
+        [solver]
+        tol = 1e-7
+        max_iter = 40
+        warm_start = true
+        coarse_nodes = 10
+        noise_steps = [0.2, 0.6]
+        covariance = "cholesky"
+        guess = "minimum_jerk"
+        ipopt = { mu_strategy = "monotone" }
+        fallback = [{ hessian = "lbfgs" }, { tol = 1e-5, max_iter = 100 }]
+        '''))
+    study = load(slider)
+    assert study.solver == SolverSettings(solver_options={"mu_strategy": "monotone", "tol": 1e-7}, coarse_nodes=10,
+                                          noise_steps=(0.2, 0.6), cold_covariance="cholesky",
+                                          fallback=({"hessian": "lbfgs"}, {"tol": 1e-5, "max_iter": 100}), max_iter=40)
+    assert study.warm_start is True and study.guess is minimum_jerk_guess
+
+
 def test_tausmooth_on_a_model_without_a_switching_muscle_is_an_error(slider):
     text = slider.read_text() + '\n[solver]\ntausmooth = 0.2\n'
     slider.write_text(text)
@@ -503,15 +530,15 @@ def test_effort_defaults_to_one_on_every_actuator(slider):
 def test_the_six_muscle_reach_converges_from_cold_and_its_sd_holds_on_the_solvers_model(tmp_path):
     """studies/six_muscle_reach.toml at α = 0, solved cold through its steps in the noise (issue 13
     §4): converged, every step too; the elbow's sd at T within 10 % of 2000 trials replayed on the
-    model the plan was solved for (the file's muscles with tausmooth 0.2; measured −1.3 % at 4000)
-    and, as measured (−15.6 %), more than 10 % off on the model as written, which lacks the smoothing
-    the plan leans on (README, "Your own study")."""
+    model the plan was solved for (the file's muscles with tausmooth 0.2; measured −1.3 % at 4000).
+    How far it misses the model as written, which lacks the smoothing the plan leans on, is a
+    measured figure (README, "Your own study"): benchmarks/written_against_smoothed.py prints it."""
     from usooc_mj.plant import MujocoPlant, replay_chunked
     from usooc_mj.solution import Solution
 
     file = Path(__file__).parents[1] / "studies" / "six_muscle_reach.toml"
     spec = read(file)
-    [record] = run(resolve(str(file)), tmp_path, alphas=[0.0], rollouts=2000, progress=lambda msg: None)
+    [record] = run(resolve(str(file)), tmp_path, alphas=[0.0], rollouts=2, progress=lambda msg: None)  # replayed below
     assert record["converged"]
     solution = Solution.load(tmp_path / record["files"]["solution"])
     assert [step["status"] for step in solution.info["noise_steps"]] == ["Solve_Succeeded"] * 5
@@ -519,4 +546,3 @@ def test_the_six_muscle_reach_converges_from_cold_and_its_sd_holds_on_the_solver
     predicted = solution.sd(elbow)[-1]
     smoothed = replay_chunked(MujocoPlant(spec.system(solver=True), antagonists=()), solution, spec.problem(0.0), 2000, seed=1)
     assert abs(smoothed.final[:, elbow].std(ddof=1) / predicted - 1) < 0.1
-    assert abs(record["montecarlo"]["elbow_T_sd"] / predicted - 1) > 0.1

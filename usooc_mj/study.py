@@ -1,19 +1,15 @@
 """A study as data: what a sweep over α solves, replays, measures and plots (`Study`), its task
-variable (`Outcome`) and its figure's panels (`Panel`), and the registry of named studies that
-`usooc study NAME` finds.
+variable (`Outcome`), what it sweeps (`Variable`) and its figure's panels (`Panel`); how its
+problems are solved is one usooc_mj.solver_settings.SolverSettings beside them (`Study.solver`).
 
-A study registers itself where it is defined, as dm_control's suite tasks do:
-
-    STUDY = register(Study(name="wrist", ...))
-
-`usooc_mj.studies` imports every study module beside it, so each shipped study is found by name.
+The studies `usooc study NAME` knows by name are in usooc_mj.registry; usooc_mj.resolve finds a
+study by name, study file or module.
 """
 
-import dataclasses
-import sys
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Callable, Dict, Mapping, Optional, Sequence
+from typing import Callable, Mapping, Optional, Sequence
+
+from .solver_settings import SolverSettings
 
 
 @dataclass(frozen=True)
@@ -111,99 +107,20 @@ class Study:
     # more checks of the replay against the prediction: function (plant, Solution, MonteCarlo) → dict,
     # merged into each record's "montecarlo" entry
     replay_check: Optional[Callable] = None
-    # Ipopt options this study's problems need (solver.solve's `ipopt`), part of every α's inputs
-    solver_options: Mapping[str, Any] = field(default_factory=dict)
-    # a solve that is not warm-started first solves on this many intervals and starts from that
-    # (solver.solve's `coarse_nodes`); None: straight from `guess`
-    coarse_nodes: Optional[int] = None
-    # where a feedback problem's gains start (solver.solve's `gain_start`): "regulated", "zero", or
-    # None, the solver's rule (regulated where the problem bounds a spread)
-    gain_start: Optional[str] = None
-    # an α that is not warm-started is first solved under the motor noise scaled by each of these
-    # factors in turn, each from the one before and with the fallback, and then from the last
-    # (`sweep.noise_continuation`); empty: straight from the cold start
-    noise_steps: Sequence[float] = ()
-    # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
-    # "direct" or "cholesky"; a warm-started solve always holds P directly
-    cold_covariance: str = "direct"
-    # what to do when an α's solve fails: steps of solver.solve keyword overrides (tol, ipopt,
-    # max_iter, hessian), each started from the step before it (the first from the failed solve's
-    # start); the α counts as converged when the last step converges (`solve_with_fallback`).
-    # Empty: a failed solve stays failed.
-    fallback: Sequence[Mapping[str, Any]] = ()
-    # Ipopt's iteration limit for this study's solves (run's `max_iter` overrides it); None: 3000
-    max_iter: Optional[int] = None
+    # how its problems are solved: Ipopt options, coarse and noise-stepped starts, covariance
+    # variable, fallback, iteration limit, feedback gains' start (usooc_mj.solver_settings)
+    solver: SolverSettings = SolverSettings()
     # the Monte Carlo replay's seed when the command line gives none (`usooc study --seed`)
     seed: int = 0
     # what the sweep's values (`alphas`, records' "alpha") are: a key of VARIABLES, the field of ξ's
     # distribution that `problem` sets from them
     variable: str = "alpha"
     # where the study is declared when it is not a registered one: its study file, or module.py:NAME
-    # (`resolve` sets it; results record it so that `usooc validate` can build the study again)
+    # (`usooc_mj.resolve` sets it; results record it so that `usooc validate` can build the study again)
     source: Optional[str] = None
 
     def __post_init__(self):
         if self.variable not in VARIABLES:
             raise ValueError(f"Study.variable must be one of {list(VARIABLES)}, got {self.variable!r}")
-        from .solver import GAIN_STARTS
-
-        if self.gain_start not in (None, *GAIN_STARTS):
-            raise ValueError(f"Study.gain_start must be one of {list(GAIN_STARTS)} or None, got {self.gain_start!r}")
-
-
-_REGISTRY: Dict[str, Study] = {}
-
-
-def register(study: Study) -> Study:
-    """Add `study` to the studies `usooc study NAME` knows, under study.name; returns it. Raises
-    ValueError for a second, different study of the same name."""
-    known = _REGISTRY.get(study.name)
-    if known is not None and known is not study:
-        raise ValueError(f"two studies are named {study.name!r}")
-    _REGISTRY[study.name] = study
-    return study
-
-
-def registered() -> Dict[str, Study]:
-    """name → Study, of every study registered so far (usooc_mj.studies registers the shipped ones)."""
-    return dict(_REGISTRY)
-
-
-def resolve(spec: str) -> Study:
-    """The study `spec` names, as `usooc study SPEC` takes it: a path ending in .toml (a study file,
-    usooc_mj.studyfile), `path/to/module.py:NAME` (the Study named NAME in a user's module), or the
-    name of a registered study. Raises ValueError naming what is missing (no such study, a bad file, a module
-    without NAME)."""
-    if spec.endswith(".toml"):
-        from .studyfile import load
-        return dataclasses.replace(load(spec), source=str(Path(spec).resolve()))
-    if ":" in spec and spec.split(":", 1)[0].endswith(".py"):
-        path, name = spec.rsplit(":", 1)
-        return dataclasses.replace(_from_module(path, name), source=f"{Path(path).resolve()}:{name}")
-    from .studies import NAMES, get
-
-    if spec not in NAMES:
-        raise ValueError(f"no study named {spec!r}: give a shipped study ({', '.join(NAMES)}), a study file "
-                         "(path.toml) or path/to/module.py:NAME")
-    return get(spec)
-
-
-def _from_module(path: str, name: str) -> Study:
-    """The Study `name` defined in the Python file `path`, which is run as a module of its own."""
-    import importlib.util
-
-    file = Path(path).resolve()
-    if not file.is_file():
-        raise ValueError(f"study module not found: {file}")
-    module_spec = importlib.util.spec_from_file_location(f"usooc_user_study_{file.stem}", file)
-    module = importlib.util.module_from_spec(module_spec)
-    sys.modules[module_spec.name] = module  # as an import would: its dataclasses and pickling look it up
-    module_spec.loader.exec_module(module)
-    import cloudpickle  # Dask's serialiser: workers cannot import this module by name, so send it by value
-
-    cloudpickle.register_pickle_by_value(module)
-    study = getattr(module, name, None)
-    if not isinstance(study, Study):
-        found = [k for k, v in vars(module).items() if isinstance(v, Study)]
-        raise ValueError(f"{file} has no Study named {name!r}; its Study objects are {found}")
-    return study
+        if not isinstance(self.solver, SolverSettings):
+            raise ValueError(f"Study.solver must be a usooc_mj.solver_settings.SolverSettings, got {self.solver!r}")

@@ -24,10 +24,11 @@ import numpy as np
 
 from .modelpath import resolve_model
 from .plant import CHUNK, replay_chunked
+from .resolve import resolve
 from .results import StudyResults
 from .solution import Solution
-from .study import resolve
-from .sweep import alpha_seed, alpha_tag, versions
+from .solve_alpha import alpha_seed
+from .sweep import alpha_tag, versions
 
 @dataclass
 class Moments:
