@@ -106,3 +106,37 @@ def test_noise_steps_start_the_cold_alpha_and_land_on_its_optimum(tmp_path):
     messages.clear()
     sweep.run(replace(TOY, solver=SolverSettings(noise_steps=(0.5,))), tmp_path / "stepped", progress=messages.append)
     assert not any("reusing" in m for m in messages) and any("× 0.5 Solve_Succeeded" in m for m in messages)
+
+
+def _failing_cold(calls, fail):
+    """A solve that stops after 2 iterations at the α in `fail` when it starts cold, and solves as
+    usual from a warm start."""
+
+    def solve(problem, **kwargs):
+        alpha = float(problem.xi.alpha)
+        calls.append((alpha, kwargs.get("warm_start")))
+        cold = kwargs.get("warm_start") is None
+        return solver.solve(problem, **{**kwargs, "max_iter": 2 if cold and alpha in fail else kwargs.get("max_iter", 3000)})
+
+    return solve
+
+
+def test_a_failed_alpha_is_solved_again_from_its_nearest_converged_neighbour_either_side(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", _failing_cold(calls, fail=(0.3, 0.5)))
+    study = replace(TOY, alphas=(0.3, 0.5, 0.7), warm_start=False)
+    records = sweep.run(study, tmp_path, progress=lambda msg: None)
+    assert all(r["converged"] for r in records)
+    # 0.3 from the only converged α, 0.7, after it; then 0.5 from 0.3, the nearer one before it
+    assert [r.get("warm_start_from") for r in records] == [0.7, 0.3, None]
+    assert [(a, w is not None) for a, w in calls] == [(0.3, False), (0.5, False), (0.7, False), (0.3, True),
+                                                      (0.5, True)]
+    assert calls[3][1].cost == pytest.approx(records[2]["cost"])  # the start was 0.7's solution
+    reference = sweep.run(replace(study, alphas=(0.3,)), tmp_path / "cold", progress=lambda msg: None)
+    monkeypatch.undo()
+    cold = sweep.run(replace(study, alphas=(0.3,)), tmp_path / "plain", progress=lambda msg: None)
+    assert records[0]["cost"] == pytest.approx(cold[0]["cost"], rel=1e-6)  # the same optimum as a plain cold solve
+    assert not reference[0]["converged"]  # alone, with no neighbour to start from, the failing solve stays failed
+    info = Solution.load(tmp_path / records[0]["files"]["solution"]).info
+    assert info["failed_before"] == {"status": "Maximum_Iterations_Exceeded", "iterations": 2}
+    assert records[0]["iterations"] > 2  # the failed attempt's 2 and the retry's

@@ -67,10 +67,10 @@ def _record(study, alpha, sol: Solution, mc: Optional[MonteCarlo], plant, seed, 
     return rec
 
 
-def _write(study, out: Path, alpha: float, result: AlphaResult, plant, fingerprint, reporter) -> dict:
-    """Write α's solution, replay, Ipopt log (if it came as text) and record to `out`, each file
-    atomically and the record last (a killed sweep leaves no record of an α half written); returns
-    the record."""
+def _write(study, out: Path, alpha: float, result: AlphaResult, plant, fingerprint, reporter, extra=None) -> dict:
+    """Write α's solution, replay, Ipopt log (if it came as text) and record (with the entries of
+    `extra`) to `out`, each file atomically and the record last (a killed sweep leaves no record of
+    an α half written); returns the record."""
     tag = alpha_tag(alpha)
     sol = result.solution
     if result.log_text is not None:
@@ -88,8 +88,55 @@ def _write(study, out: Path, alpha: float, result: AlphaResult, plant, fingerpri
         rec["fallback"], rec["fallback_steps"] = result.fallback, list(map(dict, study.solver.fallback))
     rec["wall_time_s"] = result.wall_time_s  # solve, replay and measures
     rec["inputs"] = fingerprint
+    rec.update(extra or {})
     save_text(out / f"{tag}.json", json.dumps(rec, indent=2))
     return rec
+
+
+def _nearest_converged(alphas, alpha, solved, tried):
+    """The α of `solved` nearest to `alpha` in the sweep's order on either side, the one before it
+    first where both are as near, leaving out those in `tried`; None when there is none."""
+    i = alphas.index(alpha)
+    for step in range(1, len(alphas)):
+        for j in (i - step, i + step):
+            if 0 <= j < len(alphas) and alphas[j] in solved and alphas[j] not in tried:
+                return alphas[j]
+    return None
+
+
+def _retry_from_neighbours(study, out, alphas, done, solved, settings, seed, plant, fingerprint, reporter):
+    """Each α that failed, solved again from the nearest converged α on either side of it in the
+    sweep's order (`_nearest_converged`; each neighbour at most once), as a warm-started sweep
+    would, until no retry converges: a continuation along α from where the sweep succeeded, in
+    either direction. A retry's iterations and seconds include the failed attempts', its record
+    says which α it started from, and it replaces the failed record only when it converged."""
+    tried = {alpha: set() for alpha in alphas}
+    progress = True
+    while progress:
+        progress = False
+        for alpha in alphas:
+            if done[alpha]["converged"]:
+                continue
+            neighbour = _nearest_converged(alphas, alpha, solved, tried[alpha])
+            if neighbour is None:
+                continue
+            tried[alpha].add(neighbour)
+            reporter.message(f"α = {alpha:.4f} failed; solving it again from the converged α = {neighbour:.4f}…")
+            result = solve_alpha(study, alpha, settings, alpha_seed(seed, alpha), solved[neighbour], plant=plant,
+                                 reporter=reporter, log=out / f"{alpha_tag(alpha)}.ipopt.log")
+            sol = result.solution
+            if not sol.converged:
+                reporter.message(f"    from α = {neighbour:.4f}: {sol.solver_status} after {sol.iterations} iterations")
+                continue
+            sol.iterations += done[alpha]["iterations"]
+            sol.solve_time_s += done[alpha]["solve_time_s"]
+            sol.info = dict(sol.info, warm_start_from=neighbour,
+                            failed_before={"status": done[alpha]["solver_status"],
+                                           "iterations": done[alpha]["iterations"]})
+            done[alpha] = _write(study, out, alpha, result, plant, fingerprint, reporter,
+                                 extra={"warm_start_from": neighbour})
+            solved[alpha] = sol
+            progress = True
 
 
 def _reuse(study, out: Path, alpha: float, old: dict, plant, fingerprint):
@@ -231,6 +278,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
                 reporter.alpha_done()
         todo = [a for a in alphas if a not in done]
         label = {a: f"[{alphas.index(a) + 1}/{len(alphas)}] α = {a:.4f}" for a in todo}
+        solved = dict(reused)  # α → its converged solution, a start for a neighbour that failed
         if distributed is None:
             previous = None
             for alpha in alphas:
@@ -242,12 +290,17 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
                                      plant=plant, reporter=reporter, log=out / f"{alpha_tag(alpha)}.ipopt.log")
                 done[alpha] = _write(study, out, alpha, result, plant, fingerprint, reporter)
                 previous = result.next_start(previous)
+                if result.solution.converged:
+                    solved[alpha] = result.solution
                 reporter.alpha_done()
         else:
             for alpha, result in run_chains(distributed, study, alphas, todo, reused, settings, seed, reporter):
                 reporter.message(f"{label[alpha]}: arrived from a worker")
                 done[alpha] = _write(study, out, alpha, result, plant, fingerprint, reporter)
+                if result.solution.converged:
+                    solved[alpha] = result.solution
                 reporter.alpha_done()
+        _retry_from_neighbours(study, out, alphas, done, solved, settings, seed, plant, fingerprint, reporter)
     finally:
         reporter.close()
     records = [done[a] for a in alphas]
