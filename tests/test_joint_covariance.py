@@ -101,6 +101,22 @@ def test_joint_and_direct_reach_the_same_optimum_and_every_joint_iterate_is_a_co
     assert joint.cost == pytest.approx(direct.cost, rel=1e-6)
     np.testing.assert_allclose(joint.P, direct.P, atol=1e-6 * np.abs(direct.P).max())
     np.testing.assert_allclose(joint.D, direct.D, atol=1e-6 * np.abs(direct.D).max())
-    # a command near its lower bound moves by the barrier's slack at Ipopt's tolerance: 1e-4 here
-    np.testing.assert_allclose(joint.u, direct.u, atol=3e-3 * np.abs(direct.u).max())
+    # where one actuator hands over to the other both commands are near their bound 0, and there they
+    # leave it by the barrier's slack at Ipopt's tolerance (3e-4 of 0.064 here)
+    np.testing.assert_allclose(joint.u, direct.u, atol=1e-2 * np.abs(direct.u).max())
     assert len(worst) >= joint.iterations and min(worst) >= -1e-12
+
+
+def test_a_start_without_noise_does_not_leave_the_joint_factor_at_zero():
+    """toy_noisy's engine guess has u = 0, so G = 0 along it and the conditional covariance L Lᵀ = 0:
+    a saddle of the factor (the defects' derivatives in L vanish there). The start's diagonal of L is
+    lifted off zero, and the solve reaches the direct form's optimum."""
+    from usooc_mj.resolve import resolve
+
+    study = resolve("toy_noisy")
+    problem = study.problem(0.5, "symbolic", None, study.nodes, False)
+    m, P, D, u = initial_guess(problem)
+    assert not np.any(u)  # the guess this is about
+    direct, joint = solve(problem, covariance="direct"), solve(problem, covariance="joint", max_iter=500)
+    assert direct.converged and joint.converged, joint.solver_status
+    assert joint.cost == pytest.approx(direct.cost, rel=1e-6)
