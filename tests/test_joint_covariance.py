@@ -120,3 +120,27 @@ def test_a_start_without_noise_does_not_leave_the_joint_factor_at_zero():
     direct, joint = solve(problem, covariance="direct"), solve(problem, covariance="joint", max_iter=500)
     assert direct.converged and joint.converged, joint.solver_status
     assert joint.cost == pytest.approx(direct.cost, rel=1e-6)
+
+
+def test_with_the_joint_factors_the_cost_is_the_gauss_newton_residuals_squared_norm(tendon_reach, rng):
+    """Every term of Eq. 7 (effort, means, tr(W P), the outputs' variance over (x, ξ)) is a squared
+    norm once P and S have factors: the NLP's cost at random points equals Σ_k ‖ρ_k‖², and the
+    Gauss–Newton Hessian built from ρ is positive semidefinite."""
+    import scipy.sparse
+
+    problem, (m, P, D, u) = tendon_reach
+    tr = transcribe(problem, hessian="gauss-newton", probe=(m, u), covariance="joint")
+    nlp = tr.nlp
+    Z = tr.pack(m, P, D, u).reshape(nlp.K, nlp.n)
+    for _ in range(3):
+        W = Z + 0.1 * rng.standard_normal(Z.shape) * np.maximum(np.abs(Z), 1e-3)
+        Zt, Pt, _ = nlp._point(W.ravel(), True)
+        rho = [np.array(nlp.residual(Zt[:, k], Pt[:, k], nlp.q[k], nlp.e[k])).ravel() for k in range(nlp.K)]
+        assert nlp.objective(W.ravel()) == pytest.approx(sum(r @ r for r in rho), rel=1e-10)
+        H = nlp.lagrangian_hessian(W.ravel(), 1.0, rng.standard_normal(nlp.n_con), weights=(0.0, 1.0))
+        upper = scipy.sparse.csc_matrix(np.array(ca.DM(H)))
+        full = (upper + upper.T - scipy.sparse.diags(upper.diagonal())).toarray()
+        assert np.linalg.eigvalsh(full).min() >= -1e-9 * np.abs(full).max()
+        newton = nlp.lagrangian_hessian(W.ravel(), 1.0, rng.standard_normal(nlp.n_con), weights=(1.0, 0.0))
+        upper = np.array(ca.DM(newton))
+        assert np.linalg.eigvalsh(upper + upper.T - np.diag(np.diag(upper))).min() < 0  # the Newton one is not

@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 
 from . import gains, interrupt, moments
-from .dynamics import check_hessian
+from .dynamics import GAUSS_NEWTON, check_hessian
 from .problem import Problem, StationaryProblem
 from .solution import Solution, resample
 from .transcription import transcribe, transcribe_ensemble, transcribe_stationary
@@ -104,7 +104,7 @@ class HessianWeights:
 
     def __init__(self, hessian, violation=1e-4, settle=3, patience=100):
         self.adaptive = hessian == "adaptive"
-        self.newton = hessian not in ("gauss-newton", "adaptive")
+        self.newton = hessian not in GAUSS_NEWTON
         self.violation, self.settle, self.patience = violation, settle, patience
         self.switched, self._calm = None, 0
 
@@ -283,7 +283,7 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     `guess` = (m (K, nx), u (K, nu)) if given, else `initial_guess` under a constant command.
 
     tol: Ipopt's tolerance; by default an Ipopt option "tol" in `ipopt` (a study's own,
-    `Study.solver_options`), else the backend's `tolerance` (1e-8 on both).
+    `SolverSettings.solver_options`), else the backend's `tolerance` (1e-8 on both).
     hessian: one of `dynamics.HESSIANS`; by default the backend's first ("exact" for the symbolic
     backend, "taylor" for MuJoCo's). A solve that fails or stops at max_iter returns a
     Solution with converged=False and the Ipopt status; it never raises for that. ipopt: Ipopt
@@ -295,9 +295,10 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     problem from its optimum, its gains from zero or from a regulator (gain_start "regulated" or
     "zero" chooses; None leaves it to the problem's bounds). The returned iterations and solve time
     include those of these starting solves, and stats["coarse"], stats["open_loop"] describe them.
-    covariance: the variable that holds P, "direct" (vech P; a covariance wherever the defects
-    hold) or "cholesky" (its lower-triangular factor; a covariance at every iterate),
-    `transcription.Transcription`.
+    covariance: the variable that holds P and D, "direct" (vech P, vec D; a covariance wherever
+    the defects hold), "cholesky" (P's lower-triangular factor; P a covariance at every iterate) or
+    "joint" (the factors of the joint covariance of (x, ξ), positive semidefinite at every
+    iterate), `transcription.Transcription`.
     on_iterate(m, P, D, u): called with every iterate Ipopt accepts on the problem's grid. monitor:
     where the Ipopt log goes and who hears of each iteration (`Monitor`; the starting solves too).
     """

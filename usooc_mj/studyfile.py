@@ -31,6 +31,7 @@ from .plant import MujocoPlant
 from .problem import DISTRIBUTIONS, Problem, QuadraticCost
 from .solver_settings import SolverSettings
 from .study import IMPEDANCE_PANELS, Outcome, Panel, Study, check_values
+from .transcription import COVARIANCES
 
 GROUPS = ("qpos", "qvel", "act")  # how a study file names the parts of x = (qpos, qvel, act)
 AXES = {"x": 0, "y": 1, "z": 2}
@@ -38,7 +39,6 @@ PROFILES = ("step", "ramp", "sigmoid", "minimum_jerk", "samples")
 ACTIONS = ("joint_force", "site_force", "velocity_field", "position_field", "parameter")
 # the key of the swept values for each distribution of ξ, and the Study.variable it is
 SWEEPS = {"bernoulli": ("alphas", "alpha"), "gaussian": ("sds", "sd"), "discrete": ("scales", "scale")}
-COVARIANCES = ("direct", "cholesky")
 GUESSES = ("constant", "minimum_jerk")  # [solver] guess: where a solve that is not warm-started starts
 _REQUIRED = object()
 

@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 
 from . import moments
-from .dynamics import check_hessian
+from .dynamics import GAUSS_NEWTON, check_hessian
 from .dynamics.callbacks import CollocationNLP
 from .feedback import ChanceConstraint, window_mask
 from .problem import Problem, StationaryProblem
@@ -422,11 +422,17 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
     cost, residual = _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], covariance, p)
     nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h, covariance, fb), cost,
                          None, parameters, quadrature_weights(problem), path=None if path is None else path[0],
-                         curvature=_third_order(node_model, s), residual=residual)
+                         curvature=_third_order(node_model, s), residual=_if_gauss_newton(hessian, residual))
     lbg, ubg = np.zeros(nlp.nd * N), np.zeros(nlp.nd * N)
     if path is not None:
         lbg, ubg = np.concatenate([lbg, path[1].ravel()]), np.concatenate([ubg, path[2].ravel()])
     return Transcription(nlp, lo.ravel(), hi.ravel(), lbg, ubg, s, problem, p=p, covariance=covariance)
+
+
+def _if_gauss_newton(hessian, residual):
+    """The cost's residual for the NLP where the Hessian mode uses the Gauss–Newton Hessian, else None
+    (the Lagrangian's Hessian then has neither its blocks nor their work)."""
+    return residual if hessian in GAUSS_NEWTON else None
 
 
 def _third_order(node_model, slices):
@@ -490,7 +496,7 @@ def transcribe_stationary(problem: StationaryProblem, hessian=None, probe=None) 
     cost, residual = _node_cost(as_problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], "cholesky", 0)
     nlp = CollocationNLP(interval, cost, None, parameters, quadrature_weights(as_problem),
                          path=None if path is None else path[0], curvature=_third_order(node_model, s),
-                         residual=residual)
+                         residual=_if_gauss_newton(hessian, residual))
     lbg, ubg = np.zeros(nlp.nd), np.zeros(nlp.nd)
     if path is not None:
         lbg, ubg = np.concatenate([lbg, path[1].ravel()]), np.concatenate([ubg, path[2].ravel()])
@@ -572,7 +578,7 @@ def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleT
                               axis=1)
 
     nlp = CollocationNLP(interval, cost, terminal if targets else None, parameters, quadrature_weights(problem),
-                         residual=residual)
+                         residual=_if_gauss_newton(hessian, residual))
     lo, hi = _bounds(problem, s, K, copies)
     g = np.concatenate([np.zeros(nx * len(xi) * N), [problem.terminal_mean[i] for i in targets]])
     return EnsembleTranscription(nlp, lo.ravel(), hi.ravel(), g, g, s, problem, copies=copies, xi=xi, w=w)

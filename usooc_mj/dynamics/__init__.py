@@ -23,6 +23,7 @@ import numpy as np
 #                  (`solver.HessianWeights`);
 #   "lbfgs"        none: Ipopt's limited-memory quasi-Newton update.
 HESSIANS = ("exact", "taylor", "gauss-newton", "adaptive", "lbfgs")
+GAUSS_NEWTON = ("gauss-newton", "adaptive")  # the modes that give Ipopt the Gauss–Newton Hessian
 
 
 class Linearization(NamedTuple):
