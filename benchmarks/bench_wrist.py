@@ -37,9 +37,9 @@ def main():
     args = parser.parse_args()
     alphas = [float(a) for a in args.alpha.split(",")]
 
-    print(f"{'α':>5} | {'MuJoCo GN s':>11} {'it':>4} | {'sym exact s':>11} {'it':>4} | {'wall ratio':>10} "
+    print(f"{'α':>5} | {'MuJoCo tay s':>11} {'it':>4} | {'sym exact s':>11} {'it':>4} | {'wall ratio':>10} "
           f"{'Ipopt ratio':>11} {'it ratio':>8} | {'|Δcost|/cost':>12} | {'MuJoCo L-BFGS s':>15} {'it':>4} | "
-          f"MuJoCo GN: FD / assembly / callbacks / Ipopt s")
+          f"MuJoCo taylor: FD / assembly / callbacks / Ipopt s")
     for a in alphas:
         mj, t_mj = best(lambda: solve(wrist.problem(a, "mujoco")), args.repeat)
         se, t_se = best(lambda: solve(wrist.problem(a, "symbolic")), args.repeat)

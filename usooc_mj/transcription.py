@@ -72,8 +72,9 @@ class Transcription(_Collocated):
         the gains K (K, nu, ns) (zero when None)."""
         D = np.asarray(D, float)[:, :, :self.p]
         if self.covariance == "joint":
+            sd = np.sqrt(np.clip(np.diagonal(np.asarray(P, float), axis1=1, axis2=2), 0.0, None)).max(axis=0)
             P, D = (np.stack(a) for a in zip(*(moments.joint_factors(Pk, Dk, self.Sigma) for Pk, Dk in zip(P, D))))
-            P = _off_zero(P, FACTOR_FLOOR)
+            P = _off_zero(P, FACTOR_FLOOR * sd)
         elif self.covariance == "cholesky":
             P = np.stack([moments.lower_factor(Pk) for Pk in P])
         Pv = np.stack([np.array(moments.vech(ca.DM(Pk))).ravel() for Pk in P])
@@ -110,19 +111,19 @@ class Transcription(_Collocated):
 
 
 # A start's joint factor L has its diagonal at least this fraction of the largest sd of its state over
-# the grid (after node 0, which the bounds fix): at L = 0, where a start without noise leaves it, the
-# defects' derivatives in L vanish (L Lᵀ is quadratic there) and Newton's steps cannot leave it.
+# the grid, √max_k P_k,ii (after node 0, which the bounds fix): at L = 0, where a start without noise
+# leaves it, the defects' derivatives in L vanish (L Lᵀ is quadratic there) and Newton's steps cannot
+# leave it.
 # Measured from the engine's guess (benchmarks/bench_covariance.py): toy_noisy at α = 0.001, 0.05,
-# 0.5, 0.95 takes 18-62 iterations at 0.1, 19-22 at 0.3 (3000 without convergence at 0); the wrist
-# 24-29 at 0.3; the pendulum at α = 0.5 fails at 1 and takes 452 at 0.3
+# 0.5, 0.95 takes 15-70 iterations (3000 without convergence without it), the wrist 17-29 at every
+# α; the pendulum at α = 0.5 converges at no fraction tried (0.03: 735 iterations, 0.1 and 0.3: not
+# in 1000), which is one reason the direct variable stays the default
 FACTOR_FLOOR = 0.3
 
 
-def _off_zero(L, fraction):
-    """The factors L (K, n, n) with diag L_k ≥ fraction · max_k |L_k|'s row norm for k ≥ 1."""
+def _off_zero(L, floor):
+    """The factors L (K, n, n) with |L_k,ii| raised to floor_i (n,) where it is smaller, at k ≥ 1."""
     L = np.array(L, float)
-    sd = np.sqrt(np.einsum("kij,kij->ki", L, L).max(axis=0))  # the largest sd of each state, given ξ
-    floor = fraction * np.where(sd > 0, sd, 1.0)
     i = np.arange(L.shape[1])
     L[1:, i, i] = np.where(np.abs(L[1:, i, i]) < floor, floor, L[1:, i, i])
     return L
