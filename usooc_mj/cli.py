@@ -192,8 +192,11 @@ def main(argv=None):
     p.add_argument("--hessian", choices=HESSIANS,
                    help="what Ipopt gets as the Lagrangian's Hessian: 'exact' (every second derivative: the symbolic "
                         "backend's default; on MuJoCo's, third differences added, several times the time an "
-                        "iteration), 'taylor' (the MuJoCo backend's default: the curvature of f and y, not "
-                        "of A, C, G) or 'lbfgs' (quasi-Newton); default: the backend's first")
+                        "iteration), 'taylor' (the MuJoCo backend's default: the Hessian of each node's "
+                        "second-order Taylor model, the curvature of f and y, not of A, C, G), 'gauss-newton' "
+                        "(positive semidefinite: the cost as a sum of squares, no constraint curvature), "
+                        "'adaptive' (Gauss–Newton until the iterates are feasible, then Newton, in one solve) or "
+                        "'lbfgs' (quasi-Newton); default: the backend's first")
     p.add_argument("--workers", type=int, default=1,
                    help="solve on a local Dask cluster of this many worker processes, the α in contiguous chains "
                         "(default 1: here, one α after another)")
