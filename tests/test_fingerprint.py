@@ -218,9 +218,10 @@ def test_the_summary_records_the_resolved_model_and_render_warns_when_it_changed
     assert "warning" in err and recorded in err and file_sha256(wrist_xml) in err
 
 
-def test_cold_solves_hold_the_covariance_the_study_names_and_warm_ones_hold_it_directly(tmp_path, monkeypatch):
+def test_cold_solves_hold_the_covariance_the_study_names_and_warm_ones_hold_it_directly_but_the_joint_one(tmp_path, monkeypatch):
     """SolverSettings.cold_covariance reaches the solver on the α solved from the guess only; the α
-    warm-started from it hold P directly (the tendon arm's setting), and the choice is an input."""
+    warm-started from it hold P directly (the tendon arm's setting), except under the joint factors,
+    which every solve holds; and the choice is an input."""
     calls = []
 
     def recording(problem, **kwargs):
@@ -232,6 +233,11 @@ def test_cold_solves_hold_the_covariance_the_study_names_and_warm_ones_hold_it_d
     records = sweep.run(study, tmp_path, progress=lambda msg: None)
     assert calls == [(True, "cholesky"), (False, "direct")]
     assert all(r["converged"] for r in records) and records[0]["inputs"]["cold_covariance"] == "cholesky"
+    calls.clear()  # the joint covariance's factors keep P a covariance in every solve, warm ones too
+    joint = replace(study, solver=SolverSettings(cold_covariance="joint"))
+    sweep.run(joint, tmp_path / "joint", progress=lambda msg: None)
+    assert calls[0] == (True, "joint") and len(calls) >= 2 and {c[1] for c in calls} == {"joint"}
+    assert any(not cold for cold, _ in calls)  # a warm solve among them, holding the factors too
 
 
 def test_a_comment_edited_in_the_model_keeps_its_results_and_a_value_edited_solves_again(wrist_xml, tmp_path):

@@ -31,6 +31,13 @@ def alpha_seed(seed: int, alpha: float) -> int:
     return int(np.random.SeedSequence([seed, int(round(alpha * 1e6))]).generate_state(1)[0])
 
 
+def warm_options(options):
+    """The options of a solve that starts warm, from those of a cold one: no guess, and P held directly
+    (the Cholesky factor was measured to converge worse from a warm start) unless the study holds the
+    joint covariance's factors, which keep it positive semidefinite at every iterate of every solve."""
+    return {k: v for k, v in options.items() if k != "guess" and not (k == "covariance" and v != "joint")}
+
+
 def solve_with_fallback(solve, problem, fallback, warm_start=None, **options):
     """solve(problem, warm_start=…, **options), and, if it does not converge, the `fallback` steps
     (SolverSettings.fallback): step i is solve(problem, warm_start=S_{i−1}, **options updated by step i),
@@ -48,8 +55,7 @@ def solve_with_fallback(solve, problem, fallback, warm_start=None, **options):
         if "ipopt" in step:
             merged["ipopt"] = {**(options.get("ipopt") or {}), **step["ipopt"]}
         if start is not None:
-            merged.pop("guess", None)
-            merged.pop("covariance", None)  # a warm-started solve holds P directly
+            merged = warm_options(merged)
         sol = solve(problem, warm_start=start, **merged)
         steps.append({"options": dict(step), "status": sol.solver_status,
                       "iterations": sol.iterations, "solve_time_s": sol.solve_time_s})
@@ -72,7 +78,7 @@ def noise_continuation(solve, problem, noise_steps, fallback, **options):
     start, steps = None, []
     for factor in noise_steps:
         scaled = dataclasses.replace(problem, dynamics=problem.dynamics.with_noise_scaled(factor))
-        step_options = options if start is None else {k: v for k, v in options.items() if k not in ("guess", "covariance")}
+        step_options = options if start is None else warm_options(options)
         sol, _ = solve_with_fallback(solve, scaled, fallback, warm_start=start, **step_options)
         steps.append({"noise_scale": factor, "status": sol.solver_status, "iterations": sol.iterations,
                       "solve_time_s": sol.solve_time_s})
@@ -135,8 +141,8 @@ def solve_alpha(study: Study, alpha: float, settings: RunSettings, seed: int, wa
                        ipopt=dict(solver.solver_options), coarse_nodes=solver.coarse_nodes,
                        monitor=Monitor(log=Path(log_path), on_iteration=reporter.iteration),
                        **({"gain_start": solver.gain_start} if usooc and solver.gain_start is not None else {}))
-        cold = {} if warm is not None else {"guess": study.guess(problem) if study.guess else None,
-                                            **({"covariance": solver.cold_covariance} if usooc else {})}
+        cold = {"guess": study.guess(problem) if study.guess and warm is None else None,
+                **({"covariance": solver.cold_covariance} if usooc else {})}
         start, steps = warm, []
         if usooc and warm is None and solver.noise_steps:
             start, steps = noise_continuation(TRANSCRIPTIONS["usooc"], problem, solver.noise_steps, solver.fallback,
@@ -145,7 +151,7 @@ def solve_alpha(study: Study, alpha: float, settings: RunSettings, seed: int, wa
                 f"× {step['noise_scale']:g} {step['status']} in {step['iterations']}" for step in steps))
         sol, fallback = solve_with_fallback(TRANSCRIPTIONS[settings.transcription], problem,
                                             solver.fallback if usooc else (), warm_start=start, **options,
-                                            **(cold if start is None else {}))
+                                            **(cold if start is None else warm_options(cold)))
         if steps:  # the steps' iterations and seconds count: nothing spent is hidden
             sol.iterations += sum(step["iterations"] for step in steps)
             sol.solve_time_s += sum(step["solve_time_s"] for step in steps)
