@@ -129,3 +129,13 @@ def test_a_chunked_replay_pools_to_the_moments_of_its_chunks(solved):
     assert mc.n == 12000 and mc.kept == KEEP and mc.final.shape == (12000, 4)
     assert np.allclose(mc.mean[-1], mc.final.mean(axis=0), rtol=0, atol=1e-12)
     assert np.allclose(mc.cov[-1], np.cov(mc.final.T), rtol=1e-10, atol=1e-14)
+
+
+def test_validate_on_a_folder_where_nothing_converged_says_so_and_writes_nothing(solved, tmp_path, capsys):
+    """A sweep whose every α failed (here the slider stopped after 2 iterations) has nothing to replay."""
+    failed = tmp_path / "failed"
+    assert main(["study", str(solved.parent / "study.toml"), "--out", str(failed), "--max-iter", "2"]) == 1
+    assert main(["validate", str(failed)]) == 2
+    err = capsys.readouterr().err
+    assert "no α in" in err and "converged, so there is no plan to replay: 0.5 (Maximum_Iterations_Exceeded)" in err
+    assert not (failed / "validation.json").exists()

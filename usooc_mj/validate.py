@@ -129,8 +129,11 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
     done = {r["alpha"]: r for r in results.records if r["converged"]}
     chosen = sorted(done) if alphas is None else [float(a) for a in alphas]
     missing = [a for a in chosen if a not in done]
-    if missing or not chosen:
-        raise ValueError(f"{folder} has no converged plan for α = {missing or chosen}; it has {sorted(done)}")
+    if not done:
+        failed = ", ".join(f"{r['alpha']:g} ({r['solver_status']})" for r in results.records)
+        raise ValueError(f"no α in {folder} converged, so there is no plan to replay: {failed}")
+    if missing:
+        raise ValueError(f"{folder} has no converged plan for α = {missing}; it has {sorted(done)}")
     recorded_model = inputs.get("model")
     model_path = resolve_model(model_path) if model_path else None
     plant = study.plant(model_path or (Path(recorded_model) if recorded_model else None))
