@@ -32,13 +32,20 @@ def test_best_iterate_is_the_least_infeasible_then_the_cheapest():
 
 
 def test_a_failed_solve_returns_its_best_iterate():
-    study = load("studies/slider.toml")
-    problem = study.problem(0.5, "mujoco", None, study.nodes, False)
-    seen = []
-    sol = solve(problem, max_iter=4, monitor=Monitor(on_iteration=lambda k, f, v: seen.append((max(v, 1e-6), f))))
+    """MyoSuite's elbow at N = 10 stopped after 40 iterations: its last iterate is more infeasible
+    than one before it (the solve wanders across the muscles' switch), and that earlier one comes back."""
+    pytest.importorskip("myo_sim")
+    study = load("studies/myo_elbow.toml")
+    problem = study.problem(0.0, "mujoco", None, 10, False)
+    seen, commands = [], []
+    sol = solve(problem, max_iter=40, monitor=Monitor(on_iteration=lambda k, f, v: seen.append((max(v, 1e-6), f))),
+                on_iterate=lambda m, P, D, u: commands.append(u))
     assert not sol.converged
     kept = sol.stats["iterate"]
-    assert (max(kept["violation"], 1e-6), sol.cost) == min(seen)
+    assert kept["best"] and kept["last_violation"] > kept["violation"]  # the case this is about
+    best = min(range(len(seen)), key=seen.__getitem__)
+    assert (max(kept["violation"], 1e-6), sol.cost) == seen[best]
+    np.testing.assert_array_equal(sol.u, commands[best])
 
 
 def test_adaptive_reaches_the_newton_optimum_after_switching():

@@ -315,8 +315,8 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     K = _start_gains(problem, warm_start)
     tr = transcribe(problem, hessian, probe=(m, u), covariance=covariance)
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(m, P, D, u, K), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt, on_iterate,
-        monitor)
+        tr, tr.pack(m, P, D, u, K, lift=warm_start is None), dyn, hessian, max_iter, tol, warm_start is not None,
+        verbose, ipopt, on_iterate, monitor)
     iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
     iterations, elapsed = _count_start("open_loop", open_loop, timing, iterations, elapsed)
     m, P, D, u = tr.unpack(w)

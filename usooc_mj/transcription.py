@@ -67,14 +67,16 @@ class Transcription(_Collocated):
     p: int
     covariance: str = "direct"
 
-    def pack(self, m, P, D, u, K=None):
+    def pack(self, m, P, D, u, K=None, lift=False):
         """w from trajectories m (K, nx), P (K, nx, nx), D (K, nx, ≥p), u (K, nu) and, with feedback,
-        the gains K (K, nu, ns) (zero when None)."""
+        the gains K (K, nu, ns) (zero when None). lift: for the joint factors, raise diag L off zero
+        (`FACTOR_FLOOR`), for a cold start; a warm start (a solution) is packed as it is."""
         D = np.asarray(D, float)[:, :, :self.p]
         if self.covariance == "joint":
             sd = np.sqrt(np.clip(np.diagonal(np.asarray(P, float), axis1=1, axis2=2), 0.0, None)).max(axis=0)
             P, D = (np.stack(a) for a in zip(*(moments.joint_factors(Pk, Dk, self.Sigma) for Pk, Dk in zip(P, D))))
-            P = _off_zero(P, FACTOR_FLOOR * sd)
+            if lift:
+                P = _off_zero(P, FACTOR_FLOOR * sd)
         elif self.covariance == "cholesky":
             P = np.stack([moments.lower_factor(Pk) for Pk in P])
         Pv = np.stack([np.array(moments.vech(ca.DM(Pk))).ravel() for Pk in P])
@@ -110,7 +112,7 @@ class Transcription(_Collocated):
         return np.asarray(self.problem.xi.cov, float)[:self.p, :self.p]
 
 
-# A start's joint factor L has its diagonal at least this fraction of the largest sd of its state over
+# A cold start's joint factor L has its diagonal at least this fraction of the largest sd of its state over
 # the grid, √max_k P_k,ii (after node 0, which the bounds fix): at L = 0, where a start without noise
 # leaves it, the defects' derivatives in L vanish (L Lᵀ is quadratic there) and Newton's steps cannot
 # leave it.
