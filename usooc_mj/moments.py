@@ -163,3 +163,29 @@ def conditional_means(m, D, Sigma, mu, xi):
     """
     gain = np.einsum("kip,pq->kiq", np.asarray(D, float), np.linalg.pinv(np.atleast_2d(Sigma)))
     return np.asarray(m, float)[None] + np.einsum("kiq,jq->jki", gain, np.asarray(xi, float) - np.asarray(mu, float))
+
+
+def conditional_covariance(P, D, Sigma):
+    """Cov[x(t) | ξ] ≈ P − D Σ⁺ Dᵀ on a solved trajectory: array (K, nx, nx), the part of P that ξ
+    does not explain (`conditional_means`), its negative eigenvalues (round-off) set to 0. P (K, nx,
+    nx), D (K, nx, p) and Σ (p, p) are NumPy arrays."""
+    D = np.asarray(D, float)
+    C = np.asarray(P, float) - np.einsum("kip,pq,kjq->kij", D, np.linalg.pinv(np.atleast_2d(Sigma)), D)
+    lam, V = np.linalg.eigh(0.5 * (C + np.swapaxes(C, 1, 2)))
+    return np.einsum("kij,kj,klj->kil", V, np.clip(lam, 0.0, None), V)
+
+
+def mixture_moments(w, xi, mu, M, P):
+    """(m (K, nx), P (K, nx, nx), D (K, nx, p)): the moments of x and (x, ξ) over a mixture of copies
+    j of weight w_j (s,), ξ = ξ_j (s, p), mean M_j (s, K, nx) and covariance P_j (s, K, nx, nx)
+    (Remark after Problem 3, with noise: the law of total variance),
+
+        m = Σ w_j m_j,   P = Σ w_j (P_j + (m_j − m)(m_j − m)ᵀ),   D = Σ w_j (m_j − m)(ξ_j − μ)ᵀ.
+
+    NumPy arrays; μ (p,) is ξ's mean."""
+    w, M = np.asarray(w, float), np.asarray(M, float)
+    m = np.einsum("j,jki->ki", w, M)
+    dev = M - m
+    P = np.einsum("j,jkil->kil", w, np.asarray(P, float)) + np.einsum("j,jki,jkl->kil", w, dev, dev)
+    D = np.einsum("j,jki,jl->kil", w, dev, np.asarray(xi, float) - np.asarray(mu, float))
+    return m, P, D

@@ -44,6 +44,11 @@ class Bernoulli:
         """n draws of ξ, shape (n, 1)."""
         return (rng.random((n, 1)) < self.alpha).astype(float)
 
+    def quadrature(self, points: int = 3):
+        """(values (s, 1), weights (s,)): the mixture's copies (`transcription.transcribe_mixture`),
+        the values of positive probability; `points` is for a Gaussian ξ and is not used."""
+        return _positive(self.support, self.weights)
+
 
 def _finite_array(name, value, ndim):
     a = np.asarray(value, float)
@@ -93,9 +98,26 @@ class Gaussian:
 
     def sample(self, rng: np.random.Generator, n: int):
         """n draws of ξ, shape (n, len(μ)): μ + sd·L z with L Lᵀ = shape, z standard normal."""
-        k = len(self.mean)
-        w, V = np.linalg.eigh(np.eye(k) if self.shape is None else np.asarray(self.shape, float))
-        return self.mean + self.sd * rng.standard_normal((n, k)) @ (V * np.sqrt(np.clip(w, 0, None))).T
+        return self.mean + rng.standard_normal((n, len(self.mean))) @ self._root().T
+
+    def _root(self):
+        """R (n, n) with R Rᵀ = Σ: sd·V √Λ from shape = V Λ Vᵀ."""
+        w, V = np.linalg.eigh(np.eye(len(self.mean)) if self.shape is None else np.asarray(self.shape, float))
+        return self.sd * V * np.sqrt(np.clip(w, 0, None))
+
+    def quadrature(self, points: int = 3):
+        """(values (s, n), weights (s,)): the Gauss–Hermite rule of `points` nodes per dimension, its
+        tensor product over ξ's n dimensions mapped through μ + L z (L Lᵀ = Σ), exact for E[g(ξ)] with
+        g a polynomial of degree ≤ 2·points − 1 in each component. Nodes that coincide (Σ singular,
+        sd = 0) are merged, their weights added."""
+        if not (isinstance(points, (int, np.integer)) and points >= 1):
+            raise ValueError(f"the Gauss–Hermite rule needs a whole number of points ≥ 1, got {points!r}")
+        z, w = np.polynomial.hermite_e.hermegauss(points)  # probabilists' rule: weight exp(−z²/2)
+        w = w / w.sum()
+        n = len(self.mean)
+        grid = np.stack(np.meshgrid(*[z] * n, indexing="ij"), axis=-1).reshape(-1, n)
+        weights = np.prod(np.stack(np.meshgrid(*[w] * n, indexing="ij"), axis=-1).reshape(-1, n), axis=1)
+        return _positive(self.mean + grid @ self._root().T, weights)
 
 
 @dataclass(frozen=True)
@@ -139,6 +161,28 @@ class Discrete:
     def sample(self, rng: np.random.Generator, n: int):
         """n draws of ξ, shape (n, n_ξ)."""
         return self.support[rng.choice(len(self.weights), size=n, p=self.weights)]
+
+    def quadrature(self, points: int = 3):
+        """(values (s, n), weights (s,)): the values of positive probability, equal ones merged
+        (`Bernoulli.quadrature`)."""
+        return _positive(self.support, self.weights)
+
+
+def _positive(values, weights):
+    """(values (s, n), weights (s,)) without the values of weight 0, equal values merged into one
+    whose weight is their sum, in the order of their first appearance."""
+    values, weights = np.asarray(values, float), np.asarray(weights, float)
+    out_v, out_w = [], []
+    for v, w in zip(values, weights):
+        if w <= 0:
+            continue
+        same = [i for i, u in enumerate(out_v) if np.array_equal(u, v)]
+        if same:
+            out_w[same[0]] += w
+        else:
+            out_v.append(v)
+            out_w.append(w)
+    return np.array(out_v).reshape(len(out_v), values.shape[1]), np.array(out_w)
 
 
 # the distributions of ξ, by the name a study file gives them
