@@ -3,7 +3,8 @@
 Saved as one `.npz` (NumPy arrays, loadable without usooc_mj) holding:
 
     t (K,) s · m (K, nx) · P (K, nx, nx) · D (K, nx, nxi) · u (K, nu) · with feedback, the gains
-    K (K, nu, ns) of u = u + K (s(x) − s(m) + w_s) (usooc_mj.feedback)
+    K (K, nu, ns) of u = u + K (s(x) − s(m) + w_s) (usooc_mj.feedback) · for a mixture (solver.solve_mixture),
+    its copies: copy_xi (s, nxi), copy_weights (s,), copy_m (s, K, nx), copy_P (s, K, nx, nx)
     meta: a JSON string with cost, converged, solver_status, iterations, solve_time_s, backend,
           state_names, control_names, any study inputs passed as `info`, and the solver's `stats`.
 """
@@ -42,6 +43,22 @@ def save_text(path, text: str):
 
 
 @dataclass
+class Copies:
+    """The copies of a mixture (solver.solve_mixture): copy j is the system for ξ = xi[j], of
+    probability weights[j], with mean m[j] (K, nx) and covariance P[j] (K, nx, nx) on the grid."""
+
+    xi: np.ndarray
+    weights: np.ndarray
+    m: np.ndarray
+    P: np.ndarray
+
+    def resampled(self, t_from, t_to):
+        """The copies linearly interpolated from the grid t_from onto t_to."""
+        return Copies(self.xi, self.weights, np.stack([resample(t_from, a, t_to) for a in self.m]),
+                      np.stack([resample(t_from, a, t_to) for a in self.P]))
+
+
+@dataclass
 class Solution:
     t: np.ndarray
     m: np.ndarray
@@ -59,6 +76,7 @@ class Solution:
     info: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)  # how the solve went: Hessian mode, time split, oracle calls
     K: Optional[np.ndarray] = None  # feedback gains (K, nu, ns), None for an open-loop plan
+    copies: Optional[Copies] = None  # a mixture's copies (m, P, D above are the whole's), else None
 
     def control(self, t):
         """u(t) (len(t), nu): linear between nodes, as the trapezoidal transcription assumes."""
@@ -81,7 +99,8 @@ class Solution:
         return Solution(t=t, m=m, P=P, D=D, u=u, cost=float("nan"), converged=False,
                         solver_status="resampled", iterations=0, solve_time_s=0.0, backend=self.backend,
                         state_names=list(self.state_names), control_names=list(self.control_names),
-                        info=dict(self.info, resampled_from_nodes=len(self.t) - 1), K=self.gains(t))
+                        info=dict(self.info, resampled_from_nodes=len(self.t) - 1), K=self.gains(t),
+                        copies=None if self.copies is None else self.copies.resampled(self.t, t))
 
     def sd(self, i):
         """Predicted standard deviation of state i on the grid: sqrt(P_ii) (K,)."""
@@ -96,10 +115,14 @@ class Solution:
     def save(self, path):
         """Write the solution to `path` (.npz), atomically (`save_npz`)."""
         gains = {} if self.K is None else {"K": self.K}
-        save_npz(path, t=self.t, m=self.m, P=self.P, D=self.D, u=self.u, meta=json.dumps(self.meta()), **gains)
+        copies = {} if self.copies is None else {f"copy_{k}": v for k, v in vars(self.copies).items()}
+        save_npz(path, t=self.t, m=self.m, P=self.P, D=self.D, u=self.u, meta=json.dumps(self.meta()), **gains,
+                 **copies)
 
     @classmethod
     def load(cls, path):
         with np.load(path) as z:
             meta = json.loads(str(z["meta"]))
-            return cls(t=z["t"], m=z["m"], P=z["P"], D=z["D"], u=z["u"], K=z["K"] if "K" in z else None, **meta)
+            copies = Copies(*(z[f"copy_{k}"] for k in ("xi", "weights", "m", "P"))) if "copy_xi" in z else None
+            return cls(t=z["t"], m=z["m"], P=z["P"], D=z["D"], u=z["u"], K=z["K"] if "K" in z else None,
+                       copies=copies, **meta)

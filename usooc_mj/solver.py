@@ -13,9 +13,9 @@ import numpy as np
 
 from . import gains, interrupt, moments
 from .dynamics import GAUSS_NEWTON, check_hessian
-from .problem import Problem, StationaryProblem
-from .solution import Solution, resample
-from .transcription import transcribe, transcribe_ensemble, transcribe_stationary
+from .problem import Gaussian, Problem, StationaryProblem
+from .solution import Copies, Solution, resample
+from .transcription import _noise_free, transcribe, transcribe_mixture, transcribe_stationary
 
 CONVERGED = ("Solve_Succeeded",)
 # L-BFGS memory (Ipopt's default is 6). Measured on the arm (N = 30, α = 0, from the engine's
@@ -24,7 +24,7 @@ CONVERGED = ("Solve_Succeeded",)
 LBFGS_HISTORY = 30
 
 
-def initial_guess(problem: Problem, substeps: int = 10, xi=None, path=None):
+def initial_guess(problem: Problem, substeps: int = 10, xi=None, path=None, control=None):
     """A start for Ipopt: (m, P, D, u) on the grid, P and D (and m) from the continuous moment
     equations (Eq. 3) integrated by explicit Euler, `substeps` per interval, at ξ = μ (or `xi`).
 
@@ -35,9 +35,13 @@ def initial_guess(problem: Problem, substeps: int = 10, xi=None, path=None):
     u (K, nu)) on the grid, the mean and the control are that path (linear between nodes) and P, D
     are integrated along it: for a movement whose constant-command guess stays put (the arm), a
     path that moves gives Ipopt the scale of the velocities and of the covariance it will meet.
+    With `control` (K, nu) instead, m is integrated under that control (linear between nodes): the
+    system's response to a known plan, such as a mixture's copy for a value of ξ its plan had none for.
     """
     dyn, t = problem.dynamics, problem.t
-    if path is None:
+    if control is not None:
+        U, M_path = np.asarray(control, float), None
+    elif path is None:
         lo, hi = dyn.ctrl_lo, dyn.ctrl_hi
         u = np.zeros(dyn.nu)
         bounded, lower = np.isfinite(lo) & np.isfinite(hi), np.isfinite(lo) & ~np.isfinite(hi)
@@ -339,48 +343,121 @@ def _start_gains(problem, warm_start):
     return np.zeros(shape)
 
 
+# The transcriptions of Problem 1 a study can be solved by (solve_alpha.TRANSCRIPTIONS: their solvers)
+TRANSCRIPTIONS = ("usooc", "mixture", "ensemble")
+
+# The most copies a mixture may have (solve_mixture's max_copies): each copy costs a Problem 1's
+# finite differences, so 27 (3 Gauss–Hermite points in 3 dimensions) is already a slow solve
+MAX_COPIES = 27
+
+
+def mixture_copies(problem: Problem, points: int = 3, max_copies: int = MAX_COPIES):
+    """(values (s, nxi), weights (s,)): the copies of the mixture of `problem` (`transcribe_mixture`).
+    Raises ValueError, naming the cause, for a problem with feedback or chance constraints, a ξ
+    without a quadrature, a Gauss–Hermite rule of fewer than 1 or more than 5 points, or more copies
+    than max_copies."""
+    if problem.feedback is not None or problem.constraints:
+        raise ValueError("the mixture is open-loop: it takes no feedback gains or chance constraints; "
+                         "use the USOOC transcription")
+    if not hasattr(problem.xi, "quadrature"):
+        raise ValueError(f"the mixture takes a Bernoulli, discrete or Gaussian ξ, not {type(problem.xi).__name__}")
+    if not (isinstance(points, (int, np.integer)) and 1 <= points <= 5):
+        raise ValueError(f"the mixture's Gauss–Hermite rule takes 1 to 5 points per dimension of ξ, got {points!r}")
+    xi, w = problem.xi.quadrature(points)
+    if len(xi) > max_copies:
+        raise ValueError(f"this ξ needs {len(xi)} copies in the mixture, more than max_copies = {max_copies}"
+                         + (f" ({points} Gauss–Hermite points in each of its {xi.shape[1]} dimensions)"
+                            if isinstance(problem.xi, Gaussian) else ""))
+    return xi, w
+
+
+def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
+                  tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False, info=None,
+                  ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None, covariance: str = "direct",
+                  monitor: Optional[Monitor] = None, points: int = 3, max_copies: int = MAX_COPIES,
+                  transcription: str = "mixture") -> Solution:
+    """Solve the mixture transcription (`transcription.transcribe_mixture`): one mean and covariance
+    per value ξ_j of ξ (`mixture_copies`: its support, or `points` Gauss–Hermite nodes per dimension).
+
+    The Solution's m, P, D are the mixture's (`moments.mixture_moments`) and `copies` holds each
+    copy's ξ_j, weight, m_j and P_j. The start is `warm_start` (a Solution of the same grid) if
+    given (`_copies_from`): a mixture's copies, or the conditional moments of Problem 1's solution,
+    m + D Σ⁺ (ξ_j − μ) and P − D Σ⁺ Dᵀ under this problem's ξ (`moments.conditional_means`,
+    `conditional_covariance`). Else each copy starts from `initial_guess` at ξ_j
+    along `guess` = (m, u), as in `solve`, with P_j its conditional covariance. tol, hessian, ipopt,
+    coarse_nodes, covariance, monitor: as in `solve`. transcription: the name the Solution records.
+    Raises ValueError for what `mixture_copies` refuses, before anything is solved.
+    """
+    dyn = problem.dynamics
+    hessian = check_hessian(dyn, hessian)
+    xi, _ = mixture_copies(problem, points, max_copies)
+    options = dict(max_iter=max_iter, tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
+                   covariance=covariance, monitor=monitor, points=points, max_copies=max_copies,
+                   transcription=transcription)
+    coarse, warm_start = _coarse_start(solve_mixture, problem, coarse_nodes, warm_start, guess, **options)
+    Sigma, mu = problem.xi.cov, problem.xi.mean
+    if warm_start is not None:
+        M, P = _copies_from(warm_start, problem, xi)
+        u = warm_start.u
+    else:
+        starts = [initial_guess(problem, xi=xj, path=guess) for xj in xi]
+        M, u = np.stack([s[0] for s in starts]), starts[0][3]
+        P = np.stack([moments.conditional_covariance(s[1], s[2], Sigma) for s in starts])
+    tr = transcribe_mixture(problem, hessian, probe=(M, u), covariance=covariance, points=points)
+    w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
+        tr, tr.pack(M, P, u, lift=warm_start is None), dyn, hessian, max_iter, tol, warm_start is not None, verbose,
+        ipopt, monitor=monitor)
+    iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
+    M, P_j, u = tr.unpack(w)
+    m, P, D = moments.mixture_moments(tr.w, tr.xi, mu, M, P_j)
+    return Solution(
+        t=problem.t, m=m, P=P, D=D, u=u, cost=cost, converged=converged, solver_status=status,
+        iterations=iterations, solve_time_s=elapsed, backend=dyn.name, state_names=list(dyn.state_names),
+        control_names=list(dyn.control_names), info=dict(info or {}, transcription=transcription), stats=timing,
+        copies=Copies(xi=tr.xi, weights=tr.w, m=M, P=P_j))
+
+
+def _copies_from(start: Solution, problem: Problem, xi):
+    """(M (s, K, nx), P (s, K, nx, nx)): the copies for the values xi (s, nxi) from a solution of the
+    same grid. A mixture's (`Solution.copies`): its copy of each value, and for a value it had none
+    of (a neighbouring α = 0 has no copy for ξ = 1) the response to its plan, `initial_guess` under
+    its u at that value. Problem 1's: the conditional moments of its m, P, D (`solve_mixture`)."""
+    Sigma, mu = problem.xi.cov, problem.xi.mean
+    if start.copies is None:
+        M = moments.conditional_means(start.m, start.D, Sigma, mu, xi)
+        return M, np.repeat(moments.conditional_covariance(start.P, start.D, Sigma)[None], len(xi), axis=0)
+    M, P = [], []
+    for value in xi:
+        same = [i for i, v in enumerate(start.copies.xi) if np.allclose(v, value)]
+        if same:
+            M.append(start.copies.m[same[0]])
+            P.append(start.copies.P[same[0]])
+        else:
+            m, P_xi, D_xi, _ = initial_guess(problem, xi=value, control=start.u)
+            M.append(m)
+            P.append(moments.conditional_covariance(P_xi, D_xi, Sigma))
+    return np.stack(M), np.stack(P)
+
+
 def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None, max_iter: int = 3000,
                    tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False,
                    info=None, ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None,
                    monitor: Optional[Monitor] = None) -> Solution:
-    """Solve the exact ensemble transcription (G ≡ 0, deterministic x0, discrete ξ).
-
-    The Solution holds the exact moments of the ensemble: m = Σ w_j x_j, P = Σ w_j (x_j − m)(x_j − m)ᵀ,
-    D = Σ w_j (x_j − m)(ξ_j − μ)ᵀ. The start is `warm_start` (a Solution of the same grid, of either
-    transcription) if given: its u, and each copy at `moments.conditional_means`, m + D Σ⁺ (ξ_j − μ)
-    under this problem's ξ (the copies themselves for a Bernoulli ξ and an ensemble solution at the
-    same α). Else each copy starts from `initial_guess` along `guess` = (m, u), as in `solve`.
-    coarse_nodes, ipopt, monitor: as in `solve`.
-    """
-    dyn = problem.dynamics
-    if problem.feedback is not None or problem.constraints:
-        raise ValueError("the exact ensemble is open-loop: it has no feedback gains or chance constraints; "
-                         "use the USOOC transcription (solve)")
-    hessian = check_hessian(dyn, hessian)
-    coarse, warm_start = _coarse_start(solve_ensemble, problem, coarse_nodes, warm_start, guess, max_iter=max_iter,
-                                       tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
-                                       monitor=monitor)
-    keep = problem.xi.weights > 0
-    xi = problem.xi.support[keep]
-    if warm_start is not None:
-        X = moments.conditional_means(warm_start.m, warm_start.D, problem.xi.cov, problem.xi.mean, xi)
-        u = warm_start.u
-    else:
-        starts = [initial_guess(problem, xi=xj, path=guess) for xj in xi]
-        X, u = np.stack([s[0] for s in starts]), starts[0][3]
-    tr = transcribe_ensemble(problem, hessian, probe=(X, u))
-    w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(X, u), dyn, hessian, max_iter, tol, warm_start is not None, verbose, ipopt, monitor=monitor)
-    iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
-    X, u = tr.unpack(w)
-    m = np.einsum("j,jki->ki", tr.w, X)
-    dev = X - m
-    P = np.einsum("j,jki,jkl->kil", tr.w, dev, dev)
-    D = np.einsum("j,jki,jl->kil", tr.w, dev, tr.xi - problem.xi.mean)
-    return Solution(
-        t=problem.t, m=m, P=P, D=D, u=u, cost=cost, converged=converged, solver_status=status,
-        iterations=iterations, solve_time_s=elapsed, backend=dyn.name, state_names=list(dyn.state_names),
-        control_names=list(dyn.control_names), info=dict(info or {}, transcription="ensemble"), stats=timing)
+    """Solve the exact ensemble (the Remark after Problem 3): for G ≡ 0, a deterministic x0 and a
+    discrete ξ the expected cost is exactly Σ_j w_j J(x_j), x_j the system driven by the common u(t)
+    with ξ = ξ_j: the mixture (`solve_mixture`) whose copies have no covariance, P_j ≡ 0. The
+    Solution's moments are the ensemble's exact ones, m = Σ w_j x_j, P = Σ w_j (x_j − m)(x_j − m)ᵀ,
+    D = Σ w_j (x_j − m)(ξ_j − μ)ᵀ. Raises ValueError for noise, a random x0 or a Gaussian ξ."""
+    if not _noise_free(problem.dynamics):
+        raise ValueError(f"the exact ensemble needs G ≡ 0, but the dynamics have noise {problem.dynamics.noise}")
+    if np.any(np.asarray(problem.P0) != 0):
+        raise ValueError("the exact ensemble needs a deterministic initial state (P0 = 0)")
+    if isinstance(problem.xi, Gaussian):
+        raise ValueError("a Gaussian ξ has no finite support: the exact ensemble needs a discrete ξ "
+                         "(Bernoulli or Discrete); the mixture takes it by Gauss–Hermite copies")
+    return solve_mixture(problem, warm_start=warm_start, guess=guess, max_iter=max_iter, tol=tol, hessian=hessian,
+                         verbose=verbose, info=info, ipopt=ipopt, coarse_nodes=coarse_nodes, monitor=monitor,
+                         transcription="ensemble")
 
 
 def stationary_covariance(problem: StationaryProblem, x, u, K=None):

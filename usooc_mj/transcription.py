@@ -1,5 +1,6 @@
-"""Trapezoidal collocation of Problem 1, and of the exact ensemble, as a `CollocationNLP`; and the
-stationary problem in the same machinery.
+"""Trapezoidal collocation of Problem 1, and of the mixture (one copy of the moments per value of ξ;
+without noise, the exact ensemble), as a `CollocationNLP`; and the stationary problem in the same
+machinery.
 
 Node k (t_k = k·h, h = T/N) holds z_k = (m_k (nx), vech P_k (nx(nx+1)/2), vec D_k (nx·p), u_k (nu))
 and, when the problem has feedback, vec K_k (nu·ns). On every interval: the trapezoidal defect of m
@@ -79,7 +80,7 @@ class Transcription(_Collocated):
                 P = _off_zero(P, FACTOR_FLOOR * sd)
         elif self.covariance == "cholesky":
             P = np.stack([moments.lower_factor(Pk) for Pk in P])
-        Pv = np.stack([np.array(moments.vech(ca.DM(Pk))).ravel() for Pk in P])
+        Pv = _vech_rows(P)
         Dv = D.reshape(len(D), -1, order="F")
         nK = self.slices["K"].stop - self.slices["K"].start
         Kv = np.zeros((len(m), nK)) if K is None else np.asarray(K, float).reshape(len(m), -1, order="F")
@@ -425,7 +426,8 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
     cost, residual = _node_cost(problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], covariance, p)
     nlp = CollocationNLP(interval_defects(node_model, nx, p, nu, Sigma[:p, :p], h, covariance, fb), cost,
                          None, parameters, quadrature_weights(problem), path=None if path is None else path[0],
-                         curvature=_third_order(node_model, s), residual=_if_gauss_newton(hessian, residual))
+                         curvature=_third_order([node_model], [s["m"]], s["u"]),
+                         residual=_if_gauss_newton(hessian, residual))
     lbg, ubg = np.zeros(nlp.nd * N), np.zeros(nlp.nd * N)
     if path is not None:
         lbg, ubg = np.concatenate([lbg, path[1].ravel()]), np.concatenate([ubg, path[2].ravel()])
@@ -436,16 +438,6 @@ def _if_gauss_newton(hessian, residual):
     """The cost's residual for the NLP where the Hessian mode uses the Gauss–Newton Hessian, else None
     (the Lagrangian's Hessian then has neither its blocks nor their work)."""
     return residual if hessian in GAUSS_NEWTON else None
-
-
-def _third_order(node_model, slices):
-    """The `CollocationNLP` curvature of a node model whose parameters carry curvature of their own
-    (`NodeModel.third_order`: MuJoCo's "exact" Hessian), in a node's (m, u); None otherwise."""
-    if not node_model.third_order:
-        return None
-    m, u = slices["m"], slices["u"]
-    index = np.r_[np.arange(m.start, m.stop), np.arange(u.start, u.stop)]
-    return (lambda Z, W: node_model.third_order_curvature(Z[m].T, Z[u].T, W)), index
 
 
 def _check_sensed_outputs(dyn, problem, probe):
@@ -498,7 +490,7 @@ def transcribe_stationary(problem: StationaryProblem, hessian=None, probe=None) 
     path = path_constraints(as_problem, node_model, s, "cholesky", 0)
     cost, residual = _node_cost(as_problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], "cholesky", 0)
     nlp = CollocationNLP(interval, cost, None, parameters, quadrature_weights(as_problem),
-                         path=None if path is None else path[0], curvature=_third_order(node_model, s),
+                         path=None if path is None else path[0], curvature=_third_order([node_model], [s["m"]], s["u"]),
                          residual=_if_gauss_newton(hessian, residual))
     lbg, ubg = np.zeros(nlp.nd), np.zeros(nlp.nd)
     if path is not None:
@@ -517,71 +509,156 @@ def _vech_diagonal(n):
 
 
 @dataclass
-class EnsembleTranscription(_Collocated):
-    """The exact ensemble NLP: node k holds z_k = (x_1k, …, x_sk, u_k), copy j the system for
-    ξ = xi[j], of weight w[j]; `copies` holds the slice of each copy in z."""
+class MixtureTranscription(_Collocated):
+    """The mixture NLP: node k holds z_k = (m_1k, Pv_1k, …, m_sk, Pv_sk, u_k), copy j the system for
+    ξ = xi[j], of probability w[j], with its own mean m_j and covariance P_j; `means` and
+    `covariances` hold each copy's slices in z (a covariance slice is None where P_j ≡ 0: the exact
+    ensemble). Pv_j holds vech P_j under covariance "direct", else vech of its lower factor L_j,
+    P_j = L_j L_jᵀ (given ξ, x has no cross-covariance with it: the joint factor is L_j alone)."""
 
-    copies: list
+    means: list
+    covariances: list
     xi: np.ndarray
     w: np.ndarray
+    covariance: str = "direct"
 
-    def pack(self, X, u):
-        """w from copies X (s, K, nx) and u (K, nu)."""
-        return np.concatenate([*X, u], axis=1).ravel()
+    def pack(self, M, P, u, lift=False):
+        """w from the copies' means M (s, K, nx), covariances P (s, K, nx, nx) and u (K, nu). lift: as
+        `Transcription.pack`, for the joint factors of a cold start."""
+        parts = []
+        for Mj, Pj, Ps in zip(M, P, self.covariances):
+            parts.append(Mj)
+            if Ps is not None:
+                parts.append(_covariance_rows(Pj, self.covariance, lift))
+        return np.concatenate(parts + [u], axis=1).ravel()
 
     def unpack(self, w):
-        """(X (s, K, nx), u (K, nu)) from w."""
+        """(M (s, K, nx), P (s, K, nx, nx), u (K, nu)) from w; P_j = 0 where the copies hold none."""
+        nx = self.problem.dynamics.nx
         Z = np.asarray(w, float).reshape(self.problem.N + 1, -1)
-        return np.stack([Z[:, c] for c in self.copies]), Z[:, self.slices["u"]]
+        P = np.zeros((len(self.means), len(Z), nx, nx))
+        for j, Ps in enumerate(self.covariances):
+            if Ps is not None:
+                P[j] = [np.array(_copy_covariance(ca.DM(v), nx, self.covariance)) for v in Z[:, Ps]]
+        return np.stack([Z[:, ms] for ms in self.means]), P, Z[:, self.slices["u"]]
 
 
-def transcribe_ensemble(problem: Problem, hessian=None, probe=None) -> EnsembleTranscription:
-    """The Remark after Problem 3: for G ≡ 0, a deterministic x0 and a discrete ξ, the expected cost
-    is exactly Σ_j w_j J(x_j), x_j the system driven by the common u(t) with ξ = ξ_j.
+def _covariance_rows(P, covariance, lift=False):
+    """(K, nx(nx+1)/2): vech of each P_k (K, nx, nx), or of its lower factor where `covariance` is
+    not "direct"; lift: a joint factor's diagonal raised off zero (`FACTOR_FLOOR`)."""
+    P = np.asarray(P, float)
+    if covariance != "direct":
+        sd = np.sqrt(np.clip(np.diagonal(P, axis1=1, axis2=2), 0.0, None)).max(axis=0)
+        P = np.stack([moments.lower_factor(Pk) for Pk in P])
+        if lift and covariance == "joint":
+            P = _off_zero(P, FACTOR_FLOOR * sd)
+    return _vech_rows(P)
 
-    Each copy is collocated by the same trapezoidal rule; the terminal constraints act on the mean
-    Σ_j w_j x_j(T). Copies of probability 0 are left out. probe: the copies' start (X (s, K, nx),
-    u (K, nu)), near which each copy's model is detected. Its defects and cost hold f and y alone,
-    never A, so the "taylor" Hessian is exact here and "exact" adds nothing to it.
-    """
+
+def _vech_rows(P):
+    """(K, n(n+1)/2): vech of each matrix of P (K, n, n)."""
+    return np.stack([np.array(moments.vech(ca.DM(Pk))).ravel() for Pk in P])
+
+
+def _copy_covariance(Pv, n, covariance):
+    """A copy's P (n, n) from its variables Pv: unvech Pv ("direct"), else L Lᵀ with L = lower Pv."""
+    return node_moments(Pv, ca.DM.zeros(0), n, 0, np.zeros((0, 0)), "direct" if covariance == "direct" else "cholesky")[0]
+
+
+def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="direct", points=3) -> MixtureTranscription:
+    """The mixture NLP (Remark after Problem 3, with internal noise): for the values ξ_j of ξ and their
+    probabilities w_j (`quadrature(points)` of ξ's distribution: its support for a discrete ξ, a
+    Gauss–Hermite rule for a Gaussian one; values of probability 0 left out), one copy of Problem 1's
+    moments per value, each linearised about its own mean with the noise G and ξ fixed at ξ_j:
+
+        m_j' = f(m_j, u, t; ξ_j),   P_j' = A_j P_j + P_j A_jᵀ + G_j G_jᵀ,   m_j(0) = m0, P_j(0) = P0,
+
+    A_j, G_j at (m_j, u, t; ξ_j), driven by the common u (collocated as Problem 1, `interval_defects`
+    without D). The expected cost is Σ_j w_j E_j[·] of Eq. 7 exactly for a mixture: every running and
+    terminal term, the outputs' variances and accelerations of each copy. The terminal constraints
+    act on the mixture's mean Σ_j w_j m_j(T). Without noise and from a deterministic start, P_j ≡ 0
+    and the copies hold no covariance: the exact ensemble (for which "taylor" is exact, as its defects
+    hold no A). probe: the copies' start (M (s, K, nx), u (K, nu)), near which each copy's model is
+    detected. covariance: as `transcribe`'s ("joint" holds P_j's factor, there being no D).
+    Raises ValueError for feedback or chance constraints, which the mixture does not take."""
     dyn = problem.dynamics
+    if problem.feedback is not None or problem.constraints:
+        raise ValueError("the mixture is open-loop: it takes no feedback gains or chance constraints; "
+                         "use the USOOC transcription")
+    if covariance not in COVARIANCES:
+        raise ValueError(f"unknown covariance variable {covariance!r}; use one of {list(COVARIANCES)}")
     hessian = check_hessian(dyn, hessian)
-    if not _noise_free(dyn):
-        raise ValueError(f"the exact ensemble needs G ≡ 0, but the dynamics have noise {dyn.noise}")
-    if np.any(np.asarray(problem.P0) != 0):
-        raise ValueError("the exact ensemble needs a deterministic initial state (P0 = 0)")
-    keep = problem.xi.weights > 0
-    xi, w = problem.xi.support[keep], problem.xi.weights[keep]
+    xi, w = problem.xi.quadrature(points)
     nx, nu, N, K = dyn.nx, dyn.nu, problem.N, problem.N + 1
     h, t = problem.T / N, problem.t
-    X0, u0 = probe
-    models = [dyn.node_model(t, xj, hessian, (Xj, u0)) for xj, Xj in zip(xi, X0)]
-    size = models[0].size
-    s = _slices([(f"x{j}", nx) for j in range(len(xi))] + [("u", nu)])
-    copies = [s[f"x{j}"] for j in range(len(xi))]
+    M0, u0 = probe
+    models = [dyn.node_model(t, xj, hessian, (Mj, u0)) for xj, Mj in zip(xi, M0)]
+    held = bool(np.any(problem.P0)) or not _noise_free(dyn)  # else P_j ≡ 0
+    nP = nx * (nx + 1) // 2 if held else 0
+    s = _slices([item for j in range(len(xi)) for item in ((f"m{j}", nx), (f"Pv{j}", nP))] + [("u", nu)])
+    means = [s[f"m{j}"] for j in range(len(xi))]
+    covariances = [s[f"Pv{j}"] if held else None for j in range(len(xi))]
+    copy_cov = "direct" if covariance == "direct" else "cholesky"
 
     z0, z1 = ca.SX.sym("z0", s["u"].stop), ca.SX.sym("z1", s["u"].stop)
-    p0, p1 = ca.SX.sym("p0", size * len(xi)), ca.SX.sym("p1", size * len(xi))
+    sizes = np.cumsum([0] + [model.size for model in models])
+    p0, p1 = ca.SX.sym("p0", sizes[-1]), ca.SX.sym("p1", sizes[-1])
+    none, empty = ca.DM.zeros(nx, 0), ca.DM.zeros(0, 0)
     defects = []
-    for j, (c, model) in enumerate(zip(copies, models)):
-        ps = slice(j * size, (j + 1) * size)
-        f0 = model.expressions(z0[c], z0[s["u"]], p0[ps]).f
-        f1 = model.expressions(z1[c], z1[s["u"]], p1[ps]).f
-        defects.append(moments.mean_defect(z0[c], z1[c], f0, f1, h))
-    interval = ca.Function("ensemble_defects", [z0, z1, p0, p1], [ca.vertcat(*defects)])
+    for j, (ms, Ps, model) in enumerate(zip(means, covariances, models)):
+        ps = slice(sizes[j], sizes[j + 1])
+        lin0, lin1 = (model.expressions(z[ms], z[s["u"]], q[ps]) for z, q in ((z0, p0), (z1, p1)))
+        defects.append(moments.mean_defect(z0[ms], z1[ms], lin0.f, lin1.f, h))
+        if Ps is not None:
+            P0, P1 = (_copy_covariance(z[Ps], nx, covariance) for z in (z0, z1))
+            dP, _ = moments.covariance_defect(P0, none, lin0.A, lin0.C[:, :0], lin0.G, P1, none, lin1.A,
+                                              lin1.C[:, :0], lin1.G, empty, h)
+            defects.append(moments.vech(dP))
+    interval = ca.Function("mixture_defects", [z0, z1, p0, p1], [ca.vertcat(*defects)])
 
     zT = ca.SX.sym("z", s["u"].stop)
     targets = sorted(problem.terminal_mean)
-    terminal = ca.Function("terminal_means", [zT],
-                           [ca.vertcat(*[sum(wj * zT[c][i] for wj, c in zip(w, copies)) for i in targets])])
-    cost, residual = _node_cost(problem, s, [(wj, model, c, None, None) for wj, model, c in zip(w, models, copies)])
+    terminal = ca.Function("terminal_means", [zT], [ca.vertcat(*[sum(wj * zT[ms][i] for wj, ms in zip(w, means))
+                                                                 for i in targets])])
+    cost, residual = _node_cost(problem, s, [(wj, model, ms, Ps, None)
+                                             for wj, model, ms, Ps in zip(w, models, means, covariances)], copy_cov)
 
     def parameters(Z, second_order):
-        return np.concatenate([m.parameters(Z[c].T, Z[s["u"]].T, second_order) for m, c in zip(models, copies)],
-                              axis=1)
+        return np.concatenate([model.parameters(Z[ms].T, Z[s["u"]].T, second_order)
+                               for model, ms in zip(models, means)], axis=1)
 
+    curvature = _third_order(models, means, s["u"]) if held else None
     nlp = CollocationNLP(interval, cost, terminal if targets else None, parameters, quadrature_weights(problem),
-                         residual=_if_gauss_newton(hessian, residual))
-    lo, hi = _bounds(problem, s, K, copies)
-    g = np.concatenate([np.zeros(nx * len(xi) * N), [problem.terminal_mean[i] for i in targets]])
-    return EnsembleTranscription(nlp, lo.ravel(), hi.ravel(), g, g, s, problem, copies=copies, xi=xi, w=w)
+                         curvature=curvature, residual=_if_gauss_newton(hessian, residual))
+    lo, hi = _bounds(problem, s, K, means)
+    if held:
+        P0 = problem.P0 if covariance == "direct" else moments.lower_factor(problem.P0)
+        positive = np.all(np.linalg.eigvalsh(problem.P0) > 0)
+        for Ps in covariances:
+            lo[0, Ps] = hi[0, Ps] = np.array(moments.vech(ca.DM(P0))).ravel()
+            if positive:  # as in `transcribe`
+                diagonal = Ps.start + np.array(_vech_diagonal(nx))
+                lo[1:, diagonal] = np.maximum(lo[1:, diagonal], 0.0)
+    g = np.concatenate([np.zeros(nlp.nd * N), [problem.terminal_mean[i] for i in targets]])
+    return MixtureTranscription(nlp, lo.ravel(), hi.ravel(), g, g, s, problem, means=means, covariances=covariances,
+                                xi=xi, w=w, covariance=covariance)
+
+
+def _third_order(models, means, u):
+    """The `CollocationNLP` curvature of node models whose parameters carry curvature of their own
+    (`NodeModel.third_order`: MuJoCo's "exact" Hessian), each model in its own mean's slice of a
+    node and the shared u, summed where they share it; None when no model carries any."""
+    if not any(model.third_order for model in models):
+        return None
+    nx, nu = means[0].stop - means[0].start, u.stop - u.start
+    index = np.concatenate([np.arange(ms.start, ms.stop) for ms in means] + [np.arange(u.start, u.stop)])
+    sizes = np.cumsum([0] + [model.size for model in models])
+
+    def curve(Z, W):
+        out = np.zeros((Z.shape[1], len(index), len(index)))
+        for j, (model, ms) in enumerate(zip(models, means)):
+            rows = np.r_[np.arange(j * nx, (j + 1) * nx), len(means) * nx + np.arange(nu)]
+            out[:, rows[:, None], rows[None, :]] += model.third_order_curvature(Z[ms].T, Z[u].T, W[:, sizes[j]:sizes[j + 1]])
+        return out
+
+    return curve, index
