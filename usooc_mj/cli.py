@@ -1,7 +1,7 @@
 """The `usooc` command line.
 
     usooc study NAME|FILE.toml|MODULE.py:NAME [--alpha 0,0.5,1] [--rollouts N] [--seed S] [--model FILE.xml] [--out DIR]
-                     [--backend mujoco|symbolic] [--transcription usooc|ensemble] [--noise-free]
+                     [--backend mujoco|symbolic] [--transcription usooc|mixture|ensemble] [--noise-free]
                      [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet]
     usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
     usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
@@ -19,6 +19,7 @@ from .errors import ModelError, SimulationError
 from .interrupt import Interrupted, catching_sigint
 from .modelpath import resolve_model
 from .progress import reporter_for
+from .solver import TRANSCRIPTIONS
 
 
 def _alphas(text):
@@ -130,6 +131,14 @@ def cmd_validate(args):
         print(f"{'':6} largest |z| at T: mean {worst['terminal_mean']:.2f}, sd {worst['terminal_sd']:.2f}, "
               f"covariance {worst['terminal_cov']:.2f}; over time: mean {worst['mean_over_time']:.2f}, "
               f"sd {worst['sd_over_time']:.2f}")
+        for copy in entry.get("copies", []):
+            xi = ", ".join(f"{v:g}" for v in copy["xi"])
+            if "max_abs_z" not in copy:
+                print(f"{'':6} copy ξ = {xi} (weight {copy['weight']:.3g}): {copy['n']} trials drew it, none compared")
+                continue
+            cz = {k: "—" if v is None else f"{v:.2f}" for k, v in copy["max_abs_z"].items()}
+            print(f"{'':6} copy ξ = {xi} (weight {copy['weight']:.3g}), its {copy['n']} trials: largest |z| at T "
+                  f"mean {cz['terminal_mean']}, sd {cz['terminal_sd']}")
     print(f"\nreport: {args.results}/validation.json, figure: {args.results}/validation.png")
     return 0
 
@@ -180,9 +189,10 @@ def main(argv=None):
     p.add_argument("--out", help="output folder (default results/NAME)")
     p.add_argument("--backend", choices=("mujoco", "symbolic"),
                    help="dynamics from MuJoCo finite differences or CasADi expressions (default: the study's)")
-    p.add_argument("--transcription", choices=("usooc", "ensemble"), default="usooc",
-                   help="Problem 1's moment equations (default) or the exact ensemble, one system per ξ value "
-                        "(implies --noise-free)")
+    p.add_argument("--transcription", choices=TRANSCRIPTIONS,
+                   help="Problem 1's moment equations ('usooc'), the mixture (one mean and covariance per value of "
+                        "ξ, Gauss–Hermite values for a Gaussian ξ) or the exact ensemble (the mixture without "
+                        "noise; implies --noise-free); default: the study's, else 'usooc'")
     p.add_argument("--noise-free", action="store_true",
                    help="switch motor noise off and start from x0 = m0 exactly (the ensemble's setting)")
     p.add_argument("--nodes", type=int, help="collocation intervals N (default: the study's)")

@@ -20,10 +20,10 @@ from .montecarlo import MonteCarlo
 from .plant import replay_chunked
 from .progress import Reporter
 from .solution import Solution
-from .solver import Monitor, solve, solve_ensemble
+from .solver import Monitor, solve, solve_ensemble, solve_mixture
 from .study import Study
 
-TRANSCRIPTIONS = {"usooc": solve, "ensemble": solve_ensemble}
+TRANSCRIPTIONS = {"usooc": solve, "mixture": solve_mixture, "ensemble": solve_ensemble}
 
 
 def alpha_seed(seed: int, alpha: float) -> int:
@@ -134,23 +134,26 @@ def solve_alpha(study: Study, alpha: float, settings: RunSettings, seed: int, wa
     plant = plant or study.plant(settings.model_path)
     reporter = reporter or Reporter(lambda text: None)
     problem = study.problem(alpha, settings.backend, settings.model_path, settings.nodes, settings.noise_free)
-    usooc, solver = settings.transcription == "usooc", study.solver
+    name, solver = settings.transcription, study.solver
+    usooc, moments = name == "usooc", name in ("usooc", "mixture")  # moments: P and D, or P_j, are variables
     with (contextlib.nullcontext(log) if log is not None else _temporary_log()) as log_path:
         Path(log_path).unlink(missing_ok=True)
         options = dict(max_iter=settings.max_iter, info={"study": study.name, "alpha": alpha}, hessian=settings.hessian,
                        ipopt=dict(solver.solver_options), coarse_nodes=solver.coarse_nodes,
                        monitor=Monitor(log=Path(log_path), on_iteration=reporter.iteration),
-                       **({"gain_start": solver.gain_start} if usooc and solver.gain_start is not None else {}))
+                       **({"gain_start": solver.gain_start} if usooc and solver.gain_start is not None else {}),
+                       **({"points": solver.mixture_points, "max_copies": solver.max_copies}
+                          if name == "mixture" else {}))
         cold = {"guess": study.guess(problem) if study.guess and warm is None else None,
-                **({"covariance": solver.cold_covariance} if usooc else {})}
+                **({"covariance": solver.cold_covariance} if moments else {})}
         start, steps = warm, []
-        if usooc and warm is None and solver.noise_steps:
-            start, steps = noise_continuation(TRANSCRIPTIONS["usooc"], problem, solver.noise_steps, solver.fallback,
+        if moments and warm is None and solver.noise_steps:
+            start, steps = noise_continuation(TRANSCRIPTIONS[name], problem, solver.noise_steps, solver.fallback,
                                               **options, **cold)
             reporter.message("    steps in the noise: " + ", ".join(
                 f"× {step['noise_scale']:g} {step['status']} in {step['iterations']}" for step in steps))
-        sol, fallback = solve_with_fallback(TRANSCRIPTIONS[settings.transcription], problem,
-                                            solver.fallback if usooc else (), warm_start=start, **options,
+        sol, fallback = solve_with_fallback(TRANSCRIPTIONS[name], problem,
+                                            solver.fallback if moments else (), warm_start=start, **options,
                                             **(cold if start is None else warm_options(cold)))
         if steps:  # the steps' iterations and seconds count: nothing spent is hidden
             sol.iterations += sum(step["iterations"] for step in steps)

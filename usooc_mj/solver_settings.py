@@ -8,7 +8,7 @@ among each α's inputs, so that an α solved otherwise is solved again (usooc_mj
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Optional, Sequence
 
-from .solver import GAIN_STARTS
+from .solver import GAIN_STARTS, MAX_COPIES, TRANSCRIPTIONS
 
 
 @dataclass(frozen=True)
@@ -41,8 +41,19 @@ class SolverSettings:
     # where a feedback problem's gains start (solver.solve's `gain_start`): "regulated", "zero", or
     # None, the solver's rule (regulated where the problem bounds a spread)
     gain_start: Optional[str] = None
+    # the transcription a run uses unless it names one (`sweep.run`'s transcription): "usooc"
+    # (Problem 1's moments), "mixture" (one mean and covariance per value of ξ, solver.solve_mixture)
+    # or "ensemble" (the mixture without noise)
+    transcription: str = "usooc"
+    # the mixture's Gauss–Hermite points per dimension of a Gaussian ξ (1-5), and the most copies it
+    # may have (solver.mixture_copies); a discrete ξ has one copy per value of positive probability
+    mixture_points: int = 3
+    max_copies: int = MAX_COPIES
 
     def __post_init__(self):
+        if self.transcription not in TRANSCRIPTIONS:
+            raise ValueError(f"SolverSettings.transcription must be one of {list(TRANSCRIPTIONS)}, "
+                             f"got {self.transcription!r}")
         if self.gain_start not in (None, *GAIN_STARTS):
             raise ValueError(f"SolverSettings.gain_start must be one of {list(GAIN_STARTS)} or None, "
                              f"got {self.gain_start!r}")

@@ -29,6 +29,7 @@ from .modelpath import resolve_model
 from .noise import MotorNoise
 from .plant import MujocoPlant
 from .problem import DISTRIBUTIONS, Problem, QuadraticCost
+from .solver import MAX_COPIES, TRANSCRIPTIONS
 from .solver_settings import SolverSettings
 from .study import IMPEDANCE_PANELS, Outcome, Panel, Study, check_values
 from .transcription import COVARIANCES
@@ -184,7 +185,8 @@ class StudySpec:
             solver_options=table.get("ipopt", {}) | ({"tol": table["tol"]} if "tol" in table else {}),
             coarse_nodes=table.get("coarse_nodes"), noise_steps=tuple(float(v) for v in table.get("noise_steps", ())),
             cold_covariance=table.get("covariance", "direct"), fallback=tuple(table.get("fallback", ())),
-            max_iter=table.get("max_iter"))
+            max_iter=table.get("max_iter"), transcription=table.get("transcription", "usooc"),
+            mixture_points=table.get("mixture_points", 3), max_copies=table.get("max_copies", MAX_COPIES))
         return Study(name=self.name, alphas=self.alphas, rollouts=self.rollouts, problem=self.problem,
                      plant=self.plant, outcome=self.outcome, nodes=self.nodes,
                      disturbance_onset=self.onset, backends=("mujoco",), variable=SWEEPS[self.distribution][1],
@@ -712,6 +714,9 @@ def read(path) -> StudySpec:
             ("warm_start", bool, None, ""),
             ("coarse_nodes", int, lambda v: 1 <= v < nodes, f"an integer in [1, nodes = {nodes})"),
             ("covariance", str, lambda v: v in COVARIANCES, f"one of {list(COVARIANCES)}"),
+            ("transcription", str, lambda v: v in TRANSCRIPTIONS, f"one of {list(TRANSCRIPTIONS)}"),
+            ("mixture_points", int, lambda v: 1 <= v <= 5, "an integer in [1, 5]: Gauss–Hermite points per dimension"),
+            ("max_copies", int, lambda v: v >= 1, "an integer ≥ 1: the most copies of the mixture"),
             ("guess", str, lambda v: v in GUESSES, f"one of {list(GUESSES)}"),
             ("noise_steps", list, _increasing_fractions,
              "a list of increasing numbers in (0, 1): the motor noise's scale at each starting solve"),

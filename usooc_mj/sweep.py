@@ -34,6 +34,7 @@ from .fingerprint import described_fields, file_sha256, plant_fingerprint, probl
 from .montecarlo import MonteCarlo
 from .progress import Reporter
 from .solution import Solution, save_text
+from .solver import mixture_copies
 from .solve_alpha import TRANSCRIPTIONS, AlphaResult, RunSettings, alpha_seed, solve_alpha
 from .study import Study, check_values
 
@@ -165,7 +166,7 @@ def _check_writable(out: Path):
 
 
 def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model_path=None, backend=None,
-             nodes=None, max_iter=None, transcription: str = "usooc", noise_free: bool = False, warm_start=None,
+             nodes=None, max_iter=None, transcription: Optional[str] = None, noise_free: bool = False, warm_start=None,
              hessian=None):
     """Every input of `run` checked and given its default, nothing written: (alphas, out, plant,
     settings, inputs)."""
@@ -175,12 +176,13 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
     backend = backend or study.backends[0]
     if backend not in study.backends:
         raise ValueError(f"the {study.name} study offers the backends {list(study.backends)}, not {backend!r}")
+    solver = study.solver
+    transcription = transcription or solver.transcription
     if transcription not in TRANSCRIPTIONS:
         raise ValueError(f"unknown transcription {transcription!r}; use one of {list(TRANSCRIPTIONS)}")
     noise_free = noise_free or transcription == "ensemble"
     warm_start = study.warm_start if warm_start is None else bool(warm_start)
     rollouts = study.rollouts if rollouts is None else rollouts
-    solver = study.solver
     max_iter = max_iter if max_iter is not None else solver.max_iter if solver.max_iter is not None else 3000
     nodes = study.nodes if nodes is None else nodes
     for name, value, least in (("rollouts", rollouts, 2), ("nodes", nodes, 1), ("max_iter", max_iter, 1),
@@ -193,6 +195,12 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
     first = study.problem(alphas[0], backend, model_path, nodes, noise_free)
     plant.check_replay(first)  # e.g. a grid the model's timestep does not divide: fail now, not after a solve
     hessian = check_hessian(first.dynamics, hessian)
+    mixture = {}
+    if transcription == "mixture":  # a ξ or a problem it cannot take: fail now, not after a solve (the
+        # first and the last α: the copies are fewer only where a value's probability or scale is 0)
+        mixture = {"mixture_points": solver.mixture_points, "max_copies": solver.max_copies}
+        for problem in (first, study.problem(alphas[-1], backend, model_path, nodes, noise_free)):
+            mixture_copies(problem, solver.mixture_points, solver.max_copies)
     noise = first.dynamics.noise
     model = None if plant.model_path is None else Path(plant.model_path).resolve()
     inputs = {"study": study.name, "model": None if model is None else str(model),
@@ -203,7 +211,7 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
               "solver_options": dict(solver.solver_options), "hessian": hessian, "coarse_nodes": solver.coarse_nodes,
               "cold_covariance": solver.cold_covariance,
               **({"gain_start": solver.gain_start} if solver.gain_start is not None else {}),
-              **({"noise_steps": list(solver.noise_steps)} if solver.noise_steps else {}),
+              **({"noise_steps": list(solver.noise_steps)} if solver.noise_steps else {}), **mixture,
               "problem_sha256": problem_fingerprint(first), "plant_sha256": plant_fingerprint(plant, first.t)}
     settings = RunSettings(backend=backend, transcription=transcription, noise_free=noise_free, nodes=nodes,
                            rollouts=rollouts, max_iter=max_iter, hessian=hessian, model_path=model_path,
@@ -218,13 +226,14 @@ def check(study: Study, out, **options) -> None:
 
 def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: Optional[int] = None,
         seed: int = 0, model_path=None, backend: Optional[str] = None, nodes: Optional[int] = None,
-        max_iter: Optional[int] = None, transcription: str = "usooc", noise_free: bool = False,
+        max_iter: Optional[int] = None, transcription: Optional[str] = None, noise_free: bool = False,
         warm_start: Optional[bool] = None, hessian: Optional[str] = None,
         progress: Callable[[str], None] = print, reporter: Optional[Reporter] = None, distributed=None):
     """Run the sweep and write its outputs to `out`; returns the list of per-α records.
 
-    transcription: "usooc" (Problem 1, moments) or "ensemble" (exact, one copy of the system per
-    value of ξ; needs noise_free, which it implies). max_iter: Ipopt's iteration limit (default: the
+    transcription: "usooc" (Problem 1, moments), "mixture" (one mean and covariance per value of ξ,
+    `solver.solve_mixture`) or "ensemble" (exact, one copy of the system per value of ξ; needs
+    noise_free, which it implies); default: the study's (`SolverSettings.transcription`). max_iter: Ipopt's iteration limit (default: the
     study's `solver.max_iter`, else 3000); a converged record is reused under any limit it converged within, as Ipopt's
     iterates do not depend on it, unless the fallback made it (its first solve stopped at the
     limit). warm_start: start each α from the solution of
@@ -232,7 +241,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
     `dynamics.HESSIANS` (default: the backend's first). The α are the values of the study's
     `variable` (a disturbance probability, or the sd or scale of ξ). Raises ValueError for an empty
     or repeated list or a value the variable cannot take (an α outside [0, 1]), an unknown backend
-    or transcription, a count that is not a positive integer (rollouts ≥ 2, nodes, max_iter ≥ 1,
+    or transcription, a ξ or a problem the mixture cannot take (`solver.mixture_copies`), a count that is not a positive integer (rollouts ≥ 2, nodes, max_iter ≥ 1,
     seed ≥ 0), an output folder that cannot be written, and ModelError for a grid the plant cannot
     replay (`check_replay`), before anything is solved or written.
 

@@ -62,6 +62,35 @@ def _z(sampled, predicted, se):
 def compare(solution: Solution, moments: Moments) -> dict:
     """Per state and time, predicted against sampled mean and sd with standard errors and z-scores;
     and the terminal covariance entries with theirs. Arrays as nested lists, NaN for "no spread"."""
+    return _compare(solution.t, solution.m, solution.P, solution.state_names, moments)
+
+
+def compare_copies(solution: Solution, final, xi) -> list:
+    """Per copy j of a mixture (`Solution.copies`), the trials that drew its ξ_j (trials split by ξ:
+    `final` (n, nx) their states at T, `xi` (n, nxi) their ξ): their sample mean and sd of every
+    state at T against the copy's m_j(T) and √P_j,ii(T), with standard errors and z-scores
+    (`compare` at T alone). A copy that no trial drew (a Gauss–Hermite node of a Gaussian ξ) has
+    n = 0 and no comparison; [] for a solution without copies."""
+    if solution.copies is None:
+        return []
+    out, final, xi = [], np.asarray(final, float), np.asarray(xi, float)
+    c = solution.copies
+    for value, weight, m, P in zip(c.xi, c.weights, c.m, c.P):
+        drew = np.all(xi == value, axis=1)
+        entry = {"xi": value.tolist(), "weight": float(weight), "n": int(drew.sum())}
+        if entry["n"] >= 2:
+            d = final[drew] - m[-1]
+            sums = np.stack([np.sum(d ** p, axis=0) for p in range(1, 5)])[:, None, :]
+            report = _compare(solution.t[-1:], m[-1:], P[-1:], solution.state_names,
+                              Moments(n=entry["n"], center=m[-1:], sums=sums, final=final[drew]))
+            entry.update(terminal=report["terminal"], max_abs_z={k: report["max_abs_z"][k]
+                                                                 for k in ("terminal_mean", "terminal_sd")})
+        out.append(entry)
+    return out
+
+
+def _compare(t, m, P, state_names, moments: Moments) -> dict:
+    """`compare` of the predicted mean m (K, nx) and covariance P (K, nx, nx) on the grid t."""
     n = moments.n
     mean, mu2, mu4 = moments.central()
     s2 = mu2 * n / (n - 1)
@@ -69,17 +98,17 @@ def compare(solution: Solution, moments: Moments) -> dict:
     se_mean = np.sqrt(s2 / n)
     se_s2 = np.sqrt(np.maximum(mu4 - mu2 ** 2 * (n - 3) / (n - 1), 0.0) / n)
     se_sd = np.where(sd > 0, se_s2 / (2 * np.where(sd > 0, sd, 1.0)), 0.0)
-    pred_sd = np.sqrt(np.maximum(np.einsum("kii->ki", solution.P), 0.0))
-    z_mean, z_sd = _z(mean, solution.m, se_mean), _z(sd, pred_sd, se_sd)
+    pred_sd = np.sqrt(np.maximum(np.einsum("kii->ki", P), 0.0))
+    z_mean, z_sd = _z(mean, m, se_mean), _z(sd, pred_sd, se_sd)
     d = moments.final - moments.final.mean(axis=0)
     products = np.einsum("ni,nj->nij", d, d)
     cov = products.sum(axis=0) / (n - 1)
     se_cov = products.std(axis=0, ddof=1) / np.sqrt(n)
-    z_cov = _z(cov, solution.P[-1], se_cov)
+    z_cov = _z(cov, P[-1], se_cov)
     states = {}
-    for i, name in enumerate(solution.state_names):
+    for i, name in enumerate(state_names):
         states[name] = {
-            "predicted_mean": solution.m[:, i], "sampled_mean": mean[:, i], "se_mean": se_mean[:, i],
+            "predicted_mean": m[:, i], "sampled_mean": mean[:, i], "se_mean": se_mean[:, i],
             "z_mean": z_mean[:, i], "predicted_sd": pred_sd[:, i], "sampled_sd": sd[:, i], "se_sd": se_sd[:, i],
             "z_sd": z_sd[:, i]}
     terminal = {name: {k: float(v[-1]) for k, v in entry.items()} for name, entry in states.items()}
@@ -87,8 +116,8 @@ def compare(solution: Solution, moments: Moments) -> dict:
     worst = {"terminal_mean": _max(finite(z_mean[-1])), "terminal_sd": _max(finite(z_sd[-1])),
              "terminal_cov": _max(finite(z_cov[np.tril_indices(len(cov))])),
              "mean_over_time": _max(finite(z_mean)), "sd_over_time": _max(finite(z_sd))}
-    return {"n": n, "t": solution.t, "states": states, "terminal": terminal,
-            "terminal_cov": {"predicted": solution.P[-1], "sampled": cov, "se": se_cov, "z": z_cov},
+    return {"n": n, "t": t, "states": states, "terminal": terminal,
+            "terminal_cov": {"predicted": P[-1], "sampled": cov, "se": se_cov, "z": z_cov},
             "max_abs_z": worst}
 
 
@@ -112,7 +141,7 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
              model_path=None, noise_scale: float = 1.0, chunk: int = CHUNK, client=None,
              progress: Callable[[str], None] = print) -> dict:
     """Replay the converged plans of the study in `folder` (those α, default all) and compare
-    (`compare`); writes validation.json and validation.png there and returns the report. The plan is
+    (`compare`; a mixture's copies too, each with the trials that drew its ξ: `compare_copies`); writes validation.json and validation.png there and returns the report. The plan is
     replayed on `model_path` when given (an edited MJCF: a plan's robustness to a model error), with
     every noise intensity scaled by noise_scale, in chunks (plant.replay_chunked) on the Dask
     `client`'s workers when one is given. ValueError for bad input, before any replay."""
@@ -150,7 +179,8 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
         progress(f"α = {alpha:.4f}: {rollouts} trials in chunks of {chunk}…")
         mc = replay_chunked(plant, solution, problem, rollouts, replay_seed, noise_scale, chunk, keep=0, client=client)
         moments = Moments.of(mc, solution)
-        report["alphas"][alpha_tag(alpha)] = {"alpha": alpha, "seed": replay_seed, **compare(solution, moments)}
+        report["alphas"][alpha_tag(alpha)] = {"alpha": alpha, "seed": replay_seed, **compare(solution, moments),
+                                              "copies": compare_copies(solution, mc.final, mc.xi)}
     report["wall_time_s"] = time.perf_counter() - start
     out = Path(folder)
     tmp = out / "validation.json.tmp"
