@@ -41,8 +41,7 @@ def check_increasing_and_concave(records, key, slack=0.1):
     var = np.array([a * (1 - a) for a in inner])
     y = np.array([rec[a][key] for a in inner])
     _, b, r2_log = arm.log_fit(var, y)
-    slope, intercept = np.polyfit(var, y, 1)
-    r2_line = 1 - np.sum((y - intercept - slope * var) ** 2) / np.sum((y - y.mean()) ** 2)
+    r2_line = arm.line_fit(var, y)[2]
     assert b > 0 and r2_log > r2_line, (key, b, r2_log, r2_line)
     return b, r2_log, r2_line
 
@@ -235,7 +234,7 @@ def test_the_study_is_registered_for_the_command_line():
 
 def test_the_first_order_moments_move_a_triggered_trial_as_mujoco_does_where_the_field_is_weak(monkeypatch):
     """Problem 1 moves a trial in which the field acts by D Σ⁻¹ (ξ − μ), linear in ξ; MuJoCo's own
-    trial, replayed noise-free with ξ = 1 against ξ = 0 (`triggered.triggered_displacement`), is an
+    trial, replayed noise-free with ξ = 1 against ξ = 0 (`triggered.triggered_hands`), is an
     independent measure of the same displacement of the hand at T. With a tenth of the paper's field
     (19 mm) the dynamics are nearly linear in ξ and the two agree (measured 2.5 % of the
     displacement; allowed 5 %). How far they part as the field grows to the paper's, the reason the
@@ -251,7 +250,7 @@ def test_the_first_order_moments_move_a_triggered_trial_as_mujoco_does_where_the
     assert sol.converged
     sys_ = arm.system()
     first_order = triggered.first_order_displacement(sys_, sol, alpha)
-    replayed = triggered.triggered_displacement(sys_, sol)
+    replayed = np.subtract(*triggered.triggered_hands(sys_, sol))
     assert np.linalg.norm(replayed) > 5e-3  # the field moves the hand by more than 5 mm
     apart = np.linalg.norm(first_order - replayed) / np.linalg.norm(replayed)
     assert apart < 0.05, apart

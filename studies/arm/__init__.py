@@ -222,7 +222,17 @@ def replay_check(plant: MujocoPlant, solution, montecarlo):
 
 def log_fit(variance, stiffness):
     """Least-squares fit K = a + b·ln(α(1 − α)) over 0 < α < 1 (Fig 4C): (a, b, R²)."""
-    x, y = np.log(np.asarray(variance, float)), np.asarray(stiffness, float)
+    return _line(np.log(np.asarray(variance, float)), stiffness)
+
+
+def line_fit(variance, stiffness):
+    """Least-squares fit K = a + b·α(1 − α), the alternative to Fig 4C's log: (a, b, R²)."""
+    return _line(np.asarray(variance, float), stiffness)
+
+
+def _line(x, y):
+    """(a, b, R²) of the least-squares line y ≈ a + b x."""
+    y = np.asarray(y, float)
     b, a = np.polyfit(x, y, 1)
     residual = y - (a + b * x)
     return float(a), float(b), float(1 - residual @ residual / np.sum((y - y.mean()) ** 2))

@@ -1,11 +1,13 @@
-"""Where the first-order moments part from the replay: the hand of a trial in which the field acts.
+"""Where the moments part from the replay: the hand of a trial in which the field acts.
 
     python -m usooc_mj.studies.arm.triggered RESULTS_FOLDER
 
 For every converged interior α of an arm sweep, replays its plan in MuJoCo without noise from m0
-with ξ = 1 and with ξ = 0, and prints the difference of the two hands at T (mm) beside Problem 1's
-first-order one, J_h D(T) / (α(1 − α)) (the conditional mean m + D Σ⁻¹ (ξ − μ) at ξ = 1 minus that
-at ξ = 0), and the ratio of the Monte Carlo sd of the hand at T to the predicted one, with a 90 %
+with ξ = 1 and with ξ = 0, and prints the difference of the two hands at T (mm) beside the predicted
+one: Problem 1's first-order J_h D(T) / (α(1 − α)) (the conditional mean m + D Σ⁻¹ (ξ − μ) at ξ = 1
+minus that at ξ = 0), or for a mixture (`--transcription mixture`) the hand at its ξ = 1 copy's mean
+m_1(T) minus that at m_0(T); how far the noise-free ξ = 1 trial's hand ends from the predicted hand
+given ξ = 1, as a fraction of the replayed displacement; and the ratio of the Monte Carlo sd of the hand at T to the predicted one, with a 90 %
 bootstrap interval of the lateral ratio (400 resamples of the sweep's trials, seed 0). For small α
 the lateral sd is about √(α(1 − α)) times the triggered displacement, so the sd ratio follows the
 ratio of the MuJoCo displacement to the first-order one; near α = 0.5 the linearisation sits
@@ -33,13 +35,25 @@ def first_order_displacement(system, solution, alpha: float):
     return J @ solution.D[-1, :nq, 0] / (alpha * (1 - alpha))
 
 
-def triggered_displacement(system, solution):
-    """Hand at T with ξ = 1 minus with ξ = 0, noise-free from m(0), replayed in MuJoCo (m, (2,))."""
+def predicted_hands(system, solution, alpha: float):
+    """The predicted hand at T given ξ = 1 and given ξ = 0 (m, (2, 2)): a mixture's copies, the hand at
+    m_1(T) and at m_0(T); else Problem 1's first order, p(m(T)) + J_h D(T) (ξ − α) / (α(1 − α))."""
+    nq = system.nq
+    if solution.copies is not None:
+        xi = list(solution.copies.xi[:, 0])
+        return arm.hand_kinematics(system, np.stack([solution.copies.m[xi.index(v)][-1, :nq] for v in (1.0, 0.0)]))[0]
+    (p,), _ = arm.hand_kinematics(system, solution.m[-1, :nq])
+    shift = first_order_displacement(system, solution, alpha)
+    return np.stack([p + (1 - alpha) * shift, p - alpha * shift])
+
+
+def triggered_hands(system, solution):
+    """Hand at T with ξ = 1 and with ξ = 0, noise-free from m(0), replayed in MuJoCo (m, (2, 2))."""
     nq, zero = system.nq, np.zeros((system.nx, system.nx))
     hands = [arm.hand_kinematics(system, replay_mujoco(system, MotorNoise(), solution, Bernoulli(xi),
                                                        solution.m[0], zero, 2, 0).final[:1, :nq])[0][0]
              for xi in (1.0, 0.0)]
-    return hands[0] - hands[1]
+    return np.stack(hands)
 
 
 def main(argv=None):
@@ -49,23 +63,25 @@ def main(argv=None):
     results = StudyResults(args.folder)
     system = arm.system(results.model_path if results.model_path.is_file() else None)
     rng = np.random.default_rng(0)
-    print("| α | ξ = 1 minus ξ = 0, hand at T, MuJoCo: x, y (mm) | first order J_h D / α(1 − α) (mm) "
-          "| MC / predicted sd x, y | 90 % bootstrap, x |")
-    print("|---|---|---|---|---|")
+    print("| α | ξ = 1 minus ξ = 0, hand at T, MuJoCo: x, y (mm) | predicted (mm) | ξ = 1 trial from predicted, "
+          "of the displacement | MC / predicted sd x, y | 90 % bootstrap, x |")
+    print("|---|---|---|---|---|---|")
     for alpha in results.alphas:
         record = results.record(alpha)
         if not 0 < alpha < 1 or not record["converged"]:
             continue
         sol = results.solution(alpha)
-        first_order, replayed = first_order_displacement(system, sol, alpha), triggered_displacement(system, sol)
+        predicted, replayed = predicted_hands(system, sol, alpha), triggered_hands(system, sol)
+        shift, apart = predicted[0] - predicted[1], replayed[0] - replayed[1]
+        miss = np.linalg.norm(replayed[0] - predicted[0]) / np.linalg.norm(apart)
         hands = arm.hand_kinematics(system, results.montecarlo(alpha).final[:, :system.nq])[0]
         sd_predicted = 1e-3 * np.array(record["montecarlo"]["hand_T_sd_predicted_mm"])  # `arm.replay_check`
         ratio = hands.std(axis=0, ddof=1) / sd_predicted
         boot = [hands[rng.integers(0, len(hands), len(hands)), 0].std(ddof=1) / sd_predicted[0]
                 for _ in range(BOOTSTRAP)]
         lo, hi = np.percentile(boot, [5, 95])
-        print(f"| {alpha:.4f} | {1e3 * replayed[0]:.0f}, {1e3 * replayed[1]:.0f} | {1e3 * first_order[0]:.0f}, "
-              f"{1e3 * first_order[1]:.0f} | {ratio[0]:.2f}, {ratio[1]:.2f} | {lo:.2f}-{hi:.2f} |", flush=True)
+        print(f"| {alpha:.4f} | {1e3 * apart[0]:.0f}, {1e3 * apart[1]:.0f} | {1e3 * shift[0]:.0f}, {1e3 * shift[1]:.0f} "
+              f"| {100 * miss:.1f} % | {ratio[0]:.2f}, {ratio[1]:.2f} | {lo:.2f}-{hi:.2f} |", flush=True)
 
 
 if __name__ == "__main__":

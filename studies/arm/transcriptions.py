@@ -1,0 +1,81 @@
+"""Fig 4 both ways: the stiffness index and the co-contraction against α under Problem 1 and under
+the mixture (one mean and covariance per value of ξ), side by side, with the R² of Fig 4C's log fit
+and of a straight line in α(1 − α) for each.
+
+    python -m usooc_mj.studies.arm.transcriptions PROBLEM1_FOLDER MIXTURE_FOLDER [--out FILE.png]
+
+PROBLEM1_FOLDER from `usooc study arm`, MIXTURE_FOLDER from `usooc study arm --transcription
+mixture`. Writes fig4_transcriptions.png in MIXTURE_FOLDER by default, and prints per transcription
+and measure the converged α, the log fit a + b ln α(1 − α) and both R² over the interior α.
+Whether Fig 4C's log shape appears is a result to read, not a target (README, "Mixture").
+"""
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from usooc_mj.results import StudyResults
+from usooc_mj.studies import arm
+
+MEASURES = (("mean_stiffness", "stiffness index: mean a_f + a_e"),
+            ("mean_cocontraction", "co-contraction: mean min(a_f, a_e)"))
+
+
+def fits(results: StudyResults, key: str):
+    """(α (n,), values (n,), log fit (a, b, R²), line fit (a, b, R²)) of the record key over the
+    converged α, the fits over the interior ones (`arm.log_fit`, `arm.line_fit`)."""
+    done = sorted((r for r in results.records if r["converged"]), key=lambda r: r["alpha"])
+    alphas, y = np.array([r["alpha"] for r in done]), np.array([r[key] for r in done])
+    inner = (alphas > 0) & (alphas < 1)
+    var = alphas[inner] * (1 - alphas[inner])
+    return alphas, y, arm.log_fit(var, y[inner]), arm.line_fit(var, y[inner])
+
+
+def draw(sweeps, path):
+    """Two panels per measure of `MEASURES`: against α, and against α(1 − α) with each sweep's log
+    fit; sweeps: (label, StudyResults) pairs."""
+    plt = arm._pyplot()
+    fig, axes = plt.subplots(2, len(MEASURES), figsize=(6.2 * len(MEASURES), 8), layout="constrained", squeeze=False)
+    for col, (key, label) in enumerate(MEASURES):
+        for (name, results), color in zip(sweeps, ("C0", "C3")):
+            alphas, y, (a, b, r2_log), (_, _, r2_line) = fits(results, key)
+            axes[0, col].plot(alphas, y, "o-", ms=4, color=color, label=name)
+            var = alphas * (1 - alphas)
+            axes[1, col].scatter(var, y, color=color, s=16, label=f"{name}: R² log {r2_log:.3f}, line {r2_line:.3f}")
+            xs = np.linspace(var[var > 0].min(), 0.25, 200)
+            axes[1, col].plot(xs, a + b * np.log(xs), color=color, lw=1)
+        for row, xlabel in enumerate(("disturbance probability α", "α(1 − α)")):
+            ax = axes[row, col]
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+        axes[0, col].set_title("AB"[col], loc="left", fontweight="bold")
+        axes[1, col].set_title("CD"[col] + "  with the log fit a + b ln α(1 − α)", loc="left", fontweight="bold")
+    fig.suptitle("Planar arm: impedance against α under Problem 1 and under the mixture (Fig 4A-C both ways)")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("problem1", type=Path, help="the arm sweep's folder under Problem 1")
+    parser.add_argument("mixture", type=Path, help="the arm sweep's folder under the mixture")
+    parser.add_argument("--out", type=Path, help="the figure (default MIXTURE/fig4_transcriptions.png)")
+    args = parser.parse_args(argv)
+    sweeps = (("Problem 1", StudyResults(args.problem1)), ("mixture", StudyResults(args.mixture)))
+    print("| transcription | measure | converged | log fit a, b | R² log | R² line |")
+    print("|---|---|---|---|---|---|")
+    for name, results in sweeps:
+        for key, _ in MEASURES:
+            alphas, _, (a, b, r2_log), (_, _, r2_line) = fits(results, key)
+            print(f"| {name} | {key} | {len(alphas)}/{len(results.records)} | {a:.4g}, {b:.4g} | {r2_log:.3f} "
+                  f"| {r2_line:.3f} |")
+    out = args.out or args.mixture / "fig4_transcriptions.png"
+    draw(sweeps, out)
+    print(f"figure: {out}")
+
+
+if __name__ == "__main__":
+    main()
