@@ -122,6 +122,27 @@ def test_each_copy_holds_the_trials_that_drew_its_value(tmp_path):
     assert record["predicted"]["x_T_sd"] == pytest.approx(np.sqrt(sol.P[-1, 0, 0]))
 
 
+def test_compare_sets_problem_1_beside_the_mixture(tmp_path, capsys):
+    """`usooc compare` of the toy solved both ways: costs and predicted sd at T equal (Problem 1 is
+    exact there), each replayed sd the one its record holds."""
+    folders = {name: tmp_path / name for name in ("usooc", "mixture")}
+    for name, out in folders.items():
+        assert main(["study", "toy_noisy", "--transcription", name, "--alpha", "0.3", "--rollouts", "200",
+                     "--out", str(out), "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["compare", str(folders["usooc"]), str(folders["mixture"]), "--names", "usooc,mixture",
+                 "--measure", "mean_k"]) == 0
+    header, _, row = capsys.readouterr().out.strip().splitlines()
+    assert "mixture sd at T, predicted / replayed" in header
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert float(cells[1]) == pytest.approx(float(cells[2]), rel=1e-6)
+    (p1, r1), (p2, r2) = (map(float, cell.split(" / ")) for cell in cells[-2:])
+    assert p1 == pytest.approx(p2, rel=1e-4)
+    for (predicted, replayed), out in zip(((p1, r1), (p2, r2)), folders.values()):
+        record = json.loads((out / "summary.json").read_text())["records"][0]
+        assert replayed == pytest.approx(record["montecarlo"]["x_T_sd"], rel=1e-3)
+
+
 def test_a_mixture_starts_from_problem_1_and_from_a_neighbour():
     """With no iteration allowed, a mixture started from Problem 1's solution returns that solution's
     moments (m_j = m + D Σ⁻¹ (ξ_j − μ), P_j = P − D Σ⁻¹ Dᵀ recombine to m, P, D exactly for a

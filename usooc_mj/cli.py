@@ -164,14 +164,17 @@ def cmd_compare(args):
     a, b, key = *names, args.measure
     fmt = lambda v, spec: "—" if v is None else format(v, spec)  # noqa: E731
     rows = compare_sweeps(args.a, args.b, names, measures=(key,))  # read both before printing anything
-    print(f"| α | {a} cost | {b} cost | relative cost difference | {a} {key} | {b} {key} | {key} difference |")
-    print("|---|---|---|---|---|---|---|")
+    print(f"| α | {a} cost | {b} cost | relative cost difference | {a} {key} | {b} {key} | {key} difference "
+          f"| {a} sd at T, predicted / replayed | {b} sd at T, predicted / replayed |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         costs = [fmt(row[f"{n}_cost"], ".6g") + ("" if row[f"{n}_converged"] else f" ({row[f'{n}_status']})")
                  for n in names]
         print(f"| {row['alpha']:.4f} | {costs[0]} | {costs[1]} | {fmt(row['relative_cost_difference'], '.2e')} "
               f"| {fmt(row[f'{a}_{key}'], '.4g')} | {fmt(row[f'{b}_{key}'], '.4g')} "
-              f"| {fmt(row[f'{key}_difference'], '+.3g')} |")
+              f"| {fmt(row[f'{key}_difference'], '+.3g')} | "
+              + " | ".join(f"{fmt(row[f'{n}_predicted_sd'], '.4g')} / {fmt(row[f'{n}_sampled_sd'], '.4g')}" for n in names)
+              + " |")
     return 0
 
 

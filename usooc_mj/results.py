@@ -61,10 +61,13 @@ def compare_sweeps(folder_a, folder_b, names=("a", "b"), measures=("mean_stiffne
     name, `<name>_converged`, `<name>_status`, `<name>_cost` and `<name>_<measure>` for each of
     `measures` (record keys, e.g. mean stiffness in N·m/rad; None where not converged), and
     relative_cost_difference = (J_a − J_b)/J_b and `<measure>_difference` = a − b (None unless both
-    converged). ValueError, naming the measures there are, for a measure a sweep does not record.
+    converged); and `<name>_predicted_sd`, `<name>_sampled_sd`, the outcome's sd at T as predicted
+    and as replayed (None where not converged). ValueError, naming the measures there are, for a
+    measure a sweep does not record.
 
-    Used for the exact ensemble against noise-free Problem 1 (names ("usooc", "ensemble")) and for
-    the sweep order (hysteresis: names ("ascending", "descending")).
+    Used for the exact ensemble against noise-free Problem 1 (names ("usooc", "ensemble")), for the
+    mixture against Problem 1 (("usooc", "mixture")) and for the sweep order (hysteresis: names
+    ("ascending", "descending")).
     """
     a, b = StudyResults(folder_a), StudyResults(folder_b)
     for results in (a, b):
@@ -85,6 +88,9 @@ def compare_sweeps(folder_a, folder_b, names=("a", "b"), measures=("mean_stiffne
             row.update({f"{name}_converged": r["converged"], f"{name}_status": r["solver_status"],
                         f"{name}_cost": r["cost"]})
             row.update({f"{name}_{key}": r[key] if r["converged"] else None for key in measures})
+            sd = {part: next((v for k, v in r.get(part, {}).items() if k.endswith("_T_sd")), None)
+                  for part in ("predicted", "montecarlo")}
+            row.update({f"{name}_predicted_sd": sd["predicted"], f"{name}_sampled_sd": sd["montecarlo"]})
         both = ra["converged"] and rb["converged"]
         row["relative_cost_difference"] = (ra["cost"] - rb["cost"]) / rb["cost"] if both and rb["cost"] else None
         row.update({f"{key}_difference": ra[key] - rb[key] if both else None for key in measures})
