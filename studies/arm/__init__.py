@@ -205,15 +205,31 @@ def plant(model_path: Optional[Path] = None) -> MujocoPlant:
     return MujocoPlant(system(model_path), antagonists=PAIRS, stiffness="activation_sum", extra=extra_measures)
 
 
+def predicted_hand(system: MjSystem, solution):
+    """The predicted mean (2,) and covariance (2, 2) of the hand at T (m, m²): to first order about
+    m(T), p(m_q(T)) and J P_qq Jᵀ; for a mixture (`solution.copies`), the mixture of each copy's,
+    p̄ = Σ w_j p(m_j(T)) and Σ w_j (J_j P_j,qq J_jᵀ + (p(m_j(T)) − p̄)(p(m_j(T)) − p̄)ᵀ), each copy's
+    hand taken through the kinematics at its own mean (the copies end centimetres apart, where the
+    hand's arc bends: at the whole's mean J maps their spread onto the wrong axis)."""
+    nq = system.nq
+    if solution.copies is None:
+        weights, means, P = np.ones(1), solution.m[-1:, :nq], solution.P[-1:, :nq, :nq]
+    else:
+        c = solution.copies
+        weights, means, P = c.weights, c.m[:, -1, :nq], c.P[:, -1, :nq, :nq]
+    p, J = hand_kinematics(system, means)
+    mean = weights @ p
+    cov = np.einsum("j,jab->ab", weights, J @ P @ np.swapaxes(J, 1, 2) + np.einsum("ja,jb->jab", p - mean, p - mean))
+    return mean, cov
+
+
 def replay_check(plant: MujocoPlant, solution, montecarlo):
-    """The hand at T, predicted against replayed: hand_T_error_mm, the distance between the sampled
-    mean hand position and the predicted one p(m(T)) (mm); the predicted and sampled sd of the hand's
-    x (lateral) and y (forward) position at T (mm), predicted as √(J P_qq Jᵀ) at m(T)."""
+    """The hand at T, predicted (`predicted_hand`) against replayed: hand_T_error_mm, the distance
+    between the sampled mean hand position and the predicted one (mm); the predicted and sampled sd
+    of the hand's x (lateral) and y (forward) position at T (mm)."""
     sys_ = plant.system
-    nq = sys_.nq
-    (p_pred,), (J,) = hand_kinematics(sys_, solution.m[-1, :nq])
-    cov = J @ solution.P[-1, :nq, :nq] @ J.T
-    p_mc = hand_kinematics(sys_, montecarlo.final[:, :nq])[0]
+    p_pred, cov = predicted_hand(sys_, solution)
+    p_mc = hand_kinematics(sys_, montecarlo.final[:, :sys_.nq])[0]
     return {"hand_T_error_mm": 1e3 * float(np.linalg.norm(p_mc.mean(axis=0) - p_pred)),
             "hand_T_predicted_mm": (1e3 * p_pred).tolist(), "hand_T_mean_mm": (1e3 * p_mc.mean(axis=0)).tolist(),
             "hand_T_sd_predicted_mm": (1e3 * np.sqrt(np.maximum(np.diag(cov), 0))).tolist(),  # P ≈ 0 noise-free
