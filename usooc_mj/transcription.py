@@ -74,13 +74,10 @@ class Transcription(_Collocated):
         (`FACTOR_FLOOR`), for a cold start; a warm start (a solution) is packed as it is."""
         D = np.asarray(D, float)[:, :, :self.p]
         if self.covariance == "joint":
-            sd = np.sqrt(np.clip(np.diagonal(np.asarray(P, float), axis1=1, axis2=2), 0.0, None)).max(axis=0)
-            P, D = (np.stack(a) for a in zip(*(moments.joint_factors(Pk, Dk, self.Sigma) for Pk, Dk in zip(P, D))))
-            if lift:
-                P = _off_zero(P, FACTOR_FLOOR * sd)
-        elif self.covariance == "cholesky":
-            P = np.stack([moments.lower_factor(Pk) for Pk in P])
-        Pv = _vech_rows(P)
+            L, D = (np.stack(a) for a in zip(*(moments.joint_factors(Pk, Dk, self.Sigma) for Pk, Dk in zip(P, D))))
+            Pv = _factor_rows(L, P, lift)
+        else:
+            Pv = _covariance_rows(P, self.covariance)
         Dv = D.reshape(len(D), -1, order="F")
         nK = self.slices["K"].stop - self.slices["K"].start
         Kv = np.zeros((len(m), nK)) if K is None else np.asarray(K, float).reshape(len(m), -1, order="F")
@@ -490,8 +487,8 @@ def transcribe_stationary(problem: StationaryProblem, hessian=None, probe=None) 
     path = path_constraints(as_problem, node_model, s, "cholesky", 0)
     cost, residual = _node_cost(as_problem, s, [(1.0, node_model, s["m"], s["Pv"], s["Dv"])], "cholesky", 0)
     nlp = CollocationNLP(interval, cost, None, parameters, quadrature_weights(as_problem),
-                         path=None if path is None else path[0], curvature=_third_order([node_model], [s["m"]], s["u"]),
-                         residual=_if_gauss_newton(hessian, residual))
+                         path=None if path is None else path[0],
+                         curvature=_third_order([node_model], [s["m"]], s["u"]), residual=_if_gauss_newton(hessian, residual))
     lbg, ubg = np.zeros(nlp.nd), np.zeros(nlp.nd)
     if path is not None:
         lbg, ubg = np.concatenate([lbg, path[1].ravel()]), np.concatenate([ubg, path[2].ravel()])
@@ -544,15 +541,20 @@ class MixtureTranscription(_Collocated):
 
 
 def _covariance_rows(P, covariance, lift=False):
-    """(K, nx(nx+1)/2): vech of each P_k (K, nx, nx), or of its lower factor where `covariance` is
-    not "direct"; lift: a joint factor's diagonal raised off zero (`FACTOR_FLOOR`)."""
-    P = np.asarray(P, float)
-    if covariance != "direct":
-        sd = np.sqrt(np.clip(np.diagonal(P, axis1=1, axis2=2), 0.0, None)).max(axis=0)
-        P = np.stack([moments.lower_factor(Pk) for Pk in P])
-        if lift and covariance == "joint":
-            P = _off_zero(P, FACTOR_FLOOR * sd)
-    return _vech_rows(P)
+    """(K, nx(nx+1)/2): vech of each P_k (K, nx, nx) under covariance "direct", else of its lower
+    factor (`_factor_rows`, lifted off zero for a "joint" cold start when `lift`)."""
+    if covariance == "direct":
+        return _vech_rows(P)
+    return _factor_rows(np.stack([moments.lower_factor(Pk) for Pk in P]), P, lift and covariance == "joint")
+
+
+def _factor_rows(L, P, lift):
+    """(K, n(n+1)/2): vech of each factor L_k (K, n, n) of P_k, its diagonal raised to `FACTOR_FLOOR`
+    of the state's largest sd over the grid where `lift` (`_off_zero`)."""
+    if lift:
+        sd = np.sqrt(np.clip(np.diagonal(np.asarray(P, float), axis1=1, axis2=2), 0.0, None)).max(axis=0)
+        L = _off_zero(L, FACTOR_FLOOR * sd)
+    return _vech_rows(L)
 
 
 def _vech_rows(P):
@@ -562,10 +564,12 @@ def _vech_rows(P):
 
 def _copy_covariance(Pv, n, covariance):
     """A copy's P (n, n) from its variables Pv: unvech Pv ("direct"), else L Lᵀ with L = lower Pv."""
-    return node_moments(Pv, ca.DM.zeros(0), n, 0, np.zeros((0, 0)), "direct" if covariance == "direct" else "cholesky")[0]
+    form = "direct" if covariance == "direct" else "cholesky"
+    return node_moments(Pv, ca.DM.zeros(0), n, 0, np.zeros((0, 0)), form)[0]
 
 
-def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="direct", points=3) -> MixtureTranscription:
+def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="direct",
+                       points=3) -> MixtureTranscription:
     """The mixture NLP (Remark after Problem 3, with internal noise): for the values ξ_j of ξ and their
     probabilities w_j (`quadrature(points)` of ξ's distribution: its support for a discrete ξ, a
     Gauss–Hermite rule for a Gaussian one; values of probability 0 left out), one copy of Problem 1's
