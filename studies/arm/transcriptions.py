@@ -6,7 +6,9 @@ and of a straight line in α(1 − α) for each.
 
 PROBLEM1_FOLDER from `usooc study arm`, MIXTURE_FOLDER from `usooc study arm --transcription
 mixture`. Writes fig4_transcriptions.png in MIXTURE_FOLDER by default, and prints per transcription
-and measure the converged α, the log fit a + b ln α(1 − α) and both R² over the interior α.
+and measure the converged α, the log fit a + b ln α(1 − α) and both R² over the interior α; then per
+α both sweeps' iterations, solve time, cost, the two measures, and the hand's sd at T predicted
+against replayed (x lateral, y forward; `arm.replay_check`).
 Whether Fig 4C's log shape appears is a result to read, not a target (README, "Mixture").
 """
 
@@ -20,6 +22,25 @@ from usooc_mj.studies import arm
 
 MEASURES = (("mean_stiffness", "stiffness index: mean a_f + a_e"),
             ("mean_cocontraction", "co-contraction: mean min(a_f, a_e)"))
+
+
+# the per-α table's columns: each a record's key and its format, "A / B" for the two sweeps
+COLUMNS = (("iterations", "d"), ("solve_time_s", ".0f"), ("cost", ".6g"), ("mean_stiffness", ".4f"),
+           ("mean_cocontraction", ".4f"))
+
+
+def _cell(record, column):
+    """A record's value of `column` (key, format), or — where the α did not converge."""
+    key, spec = column
+    return format(record[key], spec) if record["converged"] else "—"
+
+
+def _hand_sd(record, axis):
+    """The hand's sd at T on `axis` (0: x, 1: y) as "predicted / replayed" in mm, or —."""
+    if not record["converged"]:
+        return "—"
+    mc = record["montecarlo"]
+    return f"{mc['hand_T_sd_predicted_mm'][axis]:.1f} / {mc['hand_T_sd_mm'][axis]:.1f}"
 
 
 def fits(results: StudyResults, key: str):
@@ -72,6 +93,15 @@ def main(argv=None):
             alphas, _, (a, b, r2_log), (_, _, r2_line) = fits(results, key)
             print(f"| {name} | {key} | {len(alphas)}/{len(results.records)} | {a:.4g}, {b:.4g} | {r2_log:.3f} "
                   f"| {r2_line:.3f} |")
+    print()
+    print("| α | iterations | solve s | cost | index a_f + a_e | co-contraction | hand sd x predicted / replayed (mm) "
+          "| hand sd y predicted / replayed (mm) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for alpha in sweeps[0][1].alphas:
+        records = [results.record(alpha) for _, results in sweeps]
+        cells = [" / ".join(_cell(r, column) for r in records) for column in COLUMNS]
+        cells += ["; ".join(_hand_sd(r, axis) for r in records) for axis in (0, 1)]
+        print(f"| {alpha:.4f} | " + " | ".join(cells) + " |")
     out = args.out or args.mixture / "fig4_transcriptions.png"
     draw(sweeps, out)
     print(f"figure: {out}")
