@@ -138,8 +138,8 @@ def test_render_settings_come_from_the_mjcf():
         '<mujoco><custom><text name="usooc_render" data="camera=top speed=2"/></custom><worldbody/></mujoco>')
     with pytest.raises(ModelError, match="speed"):
         R.model_settings(bad)
-    plain = R.model_settings(mujoco.MjModel.from_xml_string(SLIDER))  # no custom block: first camera and site
-    assert (plain.camera, tuple(plain.sites), plain.fps) == ("oblique", ("tip",), R.DEFAULT_FPS)
+    plain = R.model_settings(mujoco.MjModel.from_xml_string(SLIDER))  # no custom block: framed view, first site
+    assert (plain.camera, tuple(plain.sites), plain.fps) == (None, ("tip",), R.DEFAULT_FPS)
 
 
 def test_unknown_camera_or_site_names_what_the_model_has(tmp_path):
@@ -286,12 +286,12 @@ def test_cli_grid_and_slow_motion(wrist_results, tmp_path, capsys):
 
     # α = 0: no trial was struck (blue ghosts); α = 0.5: some were (orange). Between the caption and
     # the time bar of the last frame, the right panel is much more orange (R − B) than the left in places,
-    # and nowhere much less.
+    # and much less in a few times fewer (where its blue ghosts cover the skin-coloured hand).
     band = slice(int(0.25 * H), int(0.8 * H))
     redness = video[-1, band].astype(int)
     redness = redness[..., 0] - redness[..., 2]
     d = redness[:, W:] - redness[:, :W]
-    assert (d > 60).sum() > 50 > (d < -60).sum()
+    assert (d > 60).sum() > max(50, 4 * (d < -60).sum())
 
 
 @needs_gl
@@ -415,3 +415,159 @@ def test_mediapy_reads_a_clip_with_no_ffmpeg_set_up_by_hand(tmp_path):
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "(3, 16, 16, 3)"
 
+
+
+# ---------------------------------------------------------------------------------------------
+# Views that frame any model
+# ---------------------------------------------------------------------------------------------
+
+BACKDROP = textwrap.dedent("""\
+    <mujoco model="backdrop">
+      <worldbody>
+        <light pos="0 0 2" dir="0 0 -1" directional="true"/>
+        <geom name="wall" type="box" pos="0 0.6 0.5" size="2 0.02 1.5" rgba="0.9 0.9 0.2 1"/>
+        <body name="arm" pos="0 0 0.5">
+          <joint name="elbow" type="hinge" axis="0 1 0" range="-1 1"/>
+          <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" rgba="0.3 0.3 0.3 1"/>
+          <site name="tip" pos="0.3 0 0" size="0.01"/>
+        </body>
+      </worldbody>
+    </mujoco>
+    """)
+
+
+def _swing(path, n=4):
+    return R.demo_panel(path, n=n, T=0.5, K=21)
+
+
+def test_the_bodies_that_move_are_the_subtree_of_the_joints_that_move():
+    import mujoco
+
+    from usooc_mj.render.framing import moving_bodies
+
+    model = mujoco.MjModel.from_xml_string(SLIDER)
+    still = np.zeros((5, 2))
+    hinge_only = np.column_stack([np.zeros(5), np.linspace(0, 1, 5)])
+    slide = np.column_stack([np.linspace(0, 0.1, 5), np.zeros(5)])
+    names = lambda mask: {model.body(i).name for i in np.flatnonzero(mask)}  # noqa: E731
+    assert names(moving_bodies(model, [still])) == set()
+    assert names(moving_bodies(model, [still, hinge_only])) == {"pole"}
+    assert names(moving_bodies(model, [slide])) == {"cart", "pole"}
+
+
+@needs_gl
+def test_the_default_view_frames_myosuites_forearm(tmp_path):
+    """MyoSuite's elbow has no camera and a whole skeleton around its one moving forearm. In the
+    default still the forearm, measured from its mesh vertices posed by MuJoCo and projected with
+    the still's camera, spans at least a third of the frame's width or height, inside the frame."""
+    import mujoco
+
+    from usooc_mj.modelpath import resolve_model
+
+    try:
+        path = resolve_model("myo_sim:models/legacy/elbow/myoelbow_1dof6muscles.xml")
+    except (FileNotFoundError, ValueError) as err:
+        pytest.skip(f"MyoSuite's models are not installed (pip install --no-deps myo-sim==0.2.4): {err}")
+    panel = _swing(path, n=6)
+    r = R.Renderer(path, W, H)
+    try:
+        image = next(R.iter_frames(path, panel, [0.45], renderer=r))
+        model = mujoco.MjModel.from_xml_path(str(path))
+        data = mujoco.MjData(model)
+        data.qpos[:] = R.interpolate(panel.t, panel.nominal_qpos[None], [0.45])[0, 0]
+        mujoco.mj_kinematics(model, data)
+        forearm = model.body("r_ulna_radius_hand").id
+        points = []
+        for g in np.flatnonzero(model.geom_bodyid == forearm):
+            mid = model.geom_dataid[g]
+            v = model.mesh_vert[model.mesh_vertadr[mid]:model.mesh_vertadr[mid] + model.mesh_vertnum[mid]]
+            points.append(v @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g])
+        px = r.project(np.concatenate(points))
+    finally:
+        r.close()
+    span = px.max(axis=0) - px.min(axis=0)
+    assert max(span[0] / W, span[1] / H) >= 1 / 3, f"the forearm spans {span} px of {W}×{H}"
+    assert np.all(px.min(axis=0) >= -1) and np.all(px.max(axis=0) <= (W + 1, H + 1)), "the forearm leaves the frame"
+    assert image.var() > NOT_BLANK_VAR
+
+
+@needs_gl
+def test_hide_static_leaves_out_the_bodies_that_never_move(tmp_path):
+    """A yellow wall fixed to the world behind a swinging arm: drawn by default, gone with
+    hide_static, while the arm's traced tip stays in the picture."""
+    xml = tmp_path / "backdrop.xml"
+    xml.write_text(BACKDROP)
+    panel = _swing(xml)
+    rgb = lambda img: img.astype(int).transpose(2, 0, 1)  # noqa: E731
+    yellow = lambda img: (lambda r, g, b: (r > 80) & (abs(r - g) < 20) & (2 * b < r))(*rgb(img))  # noqa: E731
+    frames = {}
+    for hide in (False, True):
+        with R.Renderer(xml, W, H, hide_static=hide, traces=False) as r:
+            frames[hide] = next(R.iter_frames(xml, panel, [0.25], renderer=r))
+            tip = r.project(r.site_positions(panel.nominal_qpos[5]))
+            assert np.all((0 <= tip) & (tip < (W, H)))
+    assert yellow(frames[False]).mean() > 0.2 and yellow(frames[True]).mean() == 0
+
+
+@needs_gl
+def test_a_free_camera_looks_where_it_is_told(tmp_path):
+    """--lookat projects to the middle of the frame, and the camera sits --distance from it along the
+    direction of --azimuth and --elevation (MuJoCo's free camera as OpenGL draws it)."""
+    xml = tmp_path / "backdrop.xml"
+    xml.write_text(BACKDROP)
+    free = R.FreeCamera(azimuth=30.0, elevation=-20.0, distance=1.5, lookat=[0.1, 0.0, 0.5])
+    with R.Renderer(xml, W, H, free=free) as r:
+        next(R.iter_frames(xml, _swing(xml), [0.25], renderer=r))
+        assert (r.cam.azimuth, r.cam.elevation, r.cam.distance) == (30.0, -20.0, 1.5)
+        assert np.allclose(r.project(np.array([0.1, 0.0, 0.5])), (W / 2, H / 2), atol=1.0)
+        forward, _, _ = R.camera_axes(30.0, -20.0)
+        eye = np.array([0.1, 0.0, 0.5]) - 1.5 * forward
+        import mujoco
+
+        mean_eye = mujoco.mjv_averageCamera(r._scene.camera[0], r._scene.camera[1])  # the two eyes' mean
+        assert np.allclose(mean_eye.pos, eye, atol=1e-3) and np.allclose(mean_eye.forward, forward, atol=1e-4)
+
+
+def test_a_model_camera_and_a_free_camera_are_one_or_the_other(wrist_results, capsys):
+    assert main(["render", str(wrist_results), "--alpha", "0.5", "--camera", "top", "--azimuth", "30",
+                 "--still", "never.png"]) == 2
+    assert "free camera" in capsys.readouterr().err
+
+
+def test_the_ghosts_coarse_mesh_lies_on_the_body_as_written(tmp_path):
+    """A body's ghost mesh (its meshes merged and simplified) posed by GhostBody.pose lies within a
+    few mm of the mesh as written, posed by MuJoCo, on an off-centre, turned, elongated mesh."""
+    import mujoco
+
+    from usooc_mj.render.ghostmesh import with_ghost_meshes
+
+    u, v = np.meshgrid(np.linspace(0, np.pi, 16), np.linspace(0, 2 * np.pi, 25, endpoint=False))
+    sphere = np.stack([0.15 * np.sin(u) * np.cos(v), 0.04 * np.sin(u) * np.sin(v), 0.06 * np.cos(u)], -1).reshape(-1, 3)
+    import scipy.spatial
+
+    hull = scipy.spatial.ConvexHull(sphere)
+    xml = tmp_path / "mesh.xml"
+    xml.write_text(textwrap.dedent(f"""\
+        <mujoco><asset><mesh name="blob" vertex="{' '.join(map(str, sphere.ravel()))}"
+                             face="{' '.join(map(str, hull.simplices.ravel()))}"/></asset>
+          <worldbody><body name="arm"><joint name="j" type="hinge" axis="0 0 1"/>
+            <geom type="mesh" mesh="blob" pos="0.3 0.1 0" euler="20 40 10"/>
+            <geom type="mesh" mesh="blob" pos="-0.2 0 0.1"/></body></worldbody></mujoco>"""))
+    model = mujoco.MjModel.from_xml_path(str(xml))
+    coarse, ghosts = with_ghost_meshes(xml, model, budget=120)
+    ghost = ghosts[model.body("arm").id]
+    cid = ghost.dataid // 2
+    assert coarse.mesh_facenum[cid] <= 130 < 2 * model.mesh_facenum[0]
+    data = mujoco.MjData(model)
+    data.qpos[0] = 0.7
+    mujoco.mj_kinematics(model, data)
+    b = model.body("arm").id
+    pos, mat = ghost.pose(data.xpos[b], data.xmat[b].reshape(3, 3))
+    c = coarse.mesh_vert[coarse.mesh_vertadr[cid]:coarse.mesh_vertadr[cid] + coarse.mesh_vertnum[cid]]
+    drawn = c @ mat.T + pos
+    written = np.concatenate([model.mesh_vert[:model.mesh_vertnum[0]] @ data.geom_xmat[g].reshape(3, 3).T
+                              + data.geom_xpos[g] for g in range(2)])
+    near = scipy.spatial.cKDTree(written).query(drawn)[0]
+    assert near.max() < 0.02, near.max()
+    assert np.allclose(drawn.min(axis=0), written.min(axis=0), atol=0.02)
+    assert np.allclose(drawn.max(axis=0), written.max(axis=0), atol=0.02)

@@ -4,6 +4,7 @@
                      [--backend mujoco|symbolic] [--transcription usooc|ensemble] [--noise-free]
                      [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet]
     usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
+                 [--camera NAME | --azimuth DEG --elevation DEG --distance M --lookat X,Y,Z] [--hide-static]
     usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
     usooc check MODEL.xml|PACKAGE:PATH [--duration T --nodes N]
     usooc compare RESULTS_A RESULTS_B [--names usooc,ensemble] [--measure mean_stiffness]
@@ -26,6 +27,16 @@ def _alphas(text):
         return [float(a) for a in text.split(",") if a.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"--alpha takes comma-separated numbers in [0, 1], got {text!r}")
+
+
+def _point(text):
+    try:
+        point = [float(v) for v in text.split(",")]
+    except ValueError:
+        point = []
+    if len(point) != 3:
+        raise argparse.ArgumentTypeError(f"takes a point x,y,z in m, got {text!r}")
+    return point
 
 
 def _print_table(records, key, measures):
@@ -222,10 +233,20 @@ def main(argv=None):
     r.add_argument("--spread", type=float,
                    help="draw each trial's deviation from the mean K times larger (default: the factor that makes "
                         "the spread at T at least 10 px, 1 if it is already; stated in the caption)")
-    r.add_argument("--camera", help="MJCF camera name (default: the model's render camera)")
+    r.add_argument("--camera", help="an MJCF camera of the model to film with (default: the camera the model's "
+                                    "usooc_render settings name, else a free camera framing the bodies that move)")
+    r.add_argument("--azimuth", type=float, help="free camera: azimuth in degrees (default: framed, looking across "
+                                                 "the plane in which the moving bodies move)")
+    r.add_argument("--elevation", type=float, help="free camera: elevation in degrees, < 0 looking down (default: framed)")
+    r.add_argument("--distance", type=float, help="free camera: distance in m from the point looked at (default: "
+                                                  "the nearest that holds every moving body over the whole replay)")
+    r.add_argument("--lookat", type=_point, help="free camera: the point looked at, x,y,z in m (default: the centre "
+                                                 "of the moving bodies over the whole replay)")
+    r.add_argument("--hide-static", action="store_true",
+                   help="leave out the geoms of the bodies that never move (a skeleton around one moving limb)")
     r.add_argument("--samples", type=int,
-                   help="multisamples per pixel (default: the MJCF's <visual><quality offsamples>, 4 if unset; "
-                        "0 renders about twice as fast without a GPU)")
+                   help="multisamples per pixel (default: 0 on a software renderer such as Mesa's llvmpipe, where 4 "
+                        "costs 2-2.5x the time; else the MJCF's <visual><quality offsamples>, 4 if unset)")
     r.set_defaults(func=lambda args: __import__("usooc_mj.render", fromlist=["cmd_render"]).cmd_render(args))
 
     v = sub.add_parser("validate", help="replay a study's saved plans again (chunked) and compare the moments, with z-scores")

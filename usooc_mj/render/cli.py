@@ -11,6 +11,7 @@ import numpy as np
 from .. import modelpath
 from ..sweep import alpha_tag
 from .encoding import write_still, write_video
+from .framing import FreeCamera
 from .scene import MIN_SPREAD_PX, Panel, Renderer, auto_spread, default_slowmo, demo_panel, frame_times, iter_frames
 from .settings import RenderError
 
@@ -141,8 +142,12 @@ def cmd_render(args) -> int:
     ts = t1 if args.time is None else args.time
     if not t0 - 1e-9 <= ts <= t1 + 1e-9:
         raise RenderError(f"--time {ts} is outside the movement, [{t0:g}, {t1:g}] s")
-    with Renderer(model_path, args.width, args.height, camera=args.camera, fps=args.fps,
-                  samples=getattr(args, "samples", None)) as renderer:
+    free = FreeCamera(args.azimuth, args.elevation, args.distance, args.lookat)
+    if args.distance is not None and not args.distance > 0:
+        raise RenderError(f"--distance must be > 0, got {args.distance}")
+    with Renderer(model_path, args.width, args.height, camera=args.camera, fps=args.fps, samples=args.samples,
+                  free=free, hide_static=args.hide_static) as renderer:
+        renderer.frame(panels)  # the camera and the moving bodies, over the whole replay of every panel
         fps = renderer.settings.fps
         spread = args.spread if args.spread is not None else max(auto_spread(renderer, p) for p in panels)
         panels = [p.enlarged(spread) for p in panels]

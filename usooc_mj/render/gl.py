@@ -6,6 +6,7 @@ import os
 from .settings import RenderError
 
 
+SOFTWARE_GL = ("llvmpipe", "softpipe", "swrast")  # Mesa's CPU renderers, as GL_RENDERER names them
 APT_EGL = "apt-get install -y --no-install-recommends libegl1 libgl1-mesa-dri"
 APT_OSMESA = "apt-get install -y --no-install-recommends libosmesa6"
 _GL = {"backend": None, "context": None, "size": (0, 0)}
@@ -58,3 +59,20 @@ def gl_context(width: int, height: int):
         raise _gl_error(backend, err) from err
     _GL.update(backend=backend, context=ctx, size=size)
     return ctx
+
+
+def gl_renderer() -> str:
+    """GL_RENDERER of the current context (e.g. 'llvmpipe (LLVM 15.0.6, 256 bits)'); '' if unknown."""
+    try:
+        from OpenGL import GL
+
+        name = GL.glGetString(GL.GL_RENDERER)
+    except Exception:  # PyOpenGL missing or no current context: the renderer is unknown
+        return ""
+    return name.decode(errors="replace") if isinstance(name, bytes) else str(name or "")
+
+
+def software_gl() -> bool:
+    """Whether the current context renders on the CPU (Mesa's llvmpipe, softpipe or swrast)."""
+    name = gl_renderer().lower()
+    return any(s in name for s in SOFTWARE_GL)

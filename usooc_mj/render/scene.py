@@ -12,7 +12,9 @@ import mujoco
 import numpy as np
 
 from ..profiles import minimum_jerk
-from .gl import gl_context
+from .framing import FreeCamera, fit, moving_bodies, swept_points, view_direction
+from .ghostmesh import GHOST_FACES, with_ghost_meshes
+from .gl import gl_context, software_gl
 from .settings import (CALM_RGB, FAST_SLICES, GHOST_SHRINK, GHOST_TRACE_BUDGET, MAX_TRACE_POINTS, MIN_TRACE_POINTS,
                        NOMINAL_TRACE_LIFT, NOMINAL_TRACE_ON_DARK, NOMINAL_TRACE_RGBA, STRUCK_RGB, _RENDER_FLAGS_OFF,
                        _SHRINK, RenderError, _camera_id, _site_ids, load_model, model_settings)
@@ -113,9 +115,11 @@ class Renderer:
 
     def __init__(self, model_path, width: int = 640, height: int = 480, camera: Optional[str] = None,
                  sites: Optional[Sequence[str]] = None, fps: Optional[float] = None, traces: bool = True,
-                 samples: Optional[int] = None):
+                 samples: Optional[int] = None, free: Optional[FreeCamera] = None, hide_static: bool = False,
+                 ghost_faces: int = GHOST_FACES):
         self.model_path = Path(model_path)
         model = load_model(self.model_path)
+        model, self.ghost_meshes = with_ghost_meshes(self.model_path, model, ghost_faces)
         source = str(self.model_path)
         self.settings = model_settings(model, source)
         if camera is not None:
@@ -134,10 +138,8 @@ class Renderer:
         q = model.vis.quality
         if (q.numslices, q.numstacks) == (28, 16):
             q.numslices, q.numstacks = FAST_SLICES
-        if samples is not None:
-            if samples < 0:
-                raise RenderError(f"the multisample count must be ≥ 0, got {samples}")
-            model.vis.quality.offsamples = int(samples)
+        if samples is not None and samples < 0:
+            raise RenderError(f"the multisample count must be ≥ 0, got {samples}")
         if self.settings.headlight is not None:
             model.vis.headlight.diffuse[:] = self.settings.headlight
             model.vis.headlight.specular[:] = self.settings.headlight
@@ -152,15 +154,29 @@ class Renderer:
         self.ghost_opt.sitegroup[:] = 0
         self.pert = mujoco.MjvPerturb()
         self.cam = mujoco.MjvCamera()
+        self.free = free if free is not None else FreeCamera()
+        if self.free.given() and self.camera_id >= 0:
+            raise RenderError(f"--camera {self.settings.camera} is a camera of the model; --azimuth, --elevation, "
+                              "--distance and --lookat set a free camera instead: give one or the other")
         if self.camera_id >= 0:
             self.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
             self.cam.fixedcamid = self.camera_id
         else:
             mujoco.mj_forward(model, self.data)
             mujoco.mjv_defaultFreeCamera(model, self.cam)
+        self.hide_static = bool(hide_static)
+        self._static_rgba = np.array(model.geom_rgba, copy=True)  # the geoms' colours as written
+        self.moving = None        # (nbody,) bool, the bodies the replay moves: set by frame()
+        self._framed_on = None    # "caller" once frame() is called, else the Panel last framed
+        self._still_geoms = self._ghostless_geoms = np.zeros(0, int)
+        self._carriers = {ghost.carrier: ghost for ghost in self.ghost_meshes.values()}
         self._scene = None
         self._scene_size = 0
         self.gl = gl_context(self.width, self.height)
+        if samples is not None:
+            model.vis.quality.offsamples = int(samples)
+        elif software_gl():  # on the CPU, 4× multisampling costs 2-2.5× the frame (bench_render.py)
+            model.vis.quality.offsamples = 0
         scale = (mujoco.mjtFontScale.mjFONTSCALE_100 if self.height < 400 else
                  mujoco.mjtFontScale.mjFONTSCALE_150 if self.height < 900 else mujoco.mjtFontScale.mjFONTSCALE_200)
         self.context = mujoco.MjrContext(model, scale)
@@ -169,6 +185,65 @@ class Renderer:
         self._pixels = np.empty((self.height, self.width, 3), np.uint8)
         self._trace_cache = {}
         self._nominal_trace_rgba = None  # chosen against the background at the first frame
+
+    # -- camera and what moves ----------------------------------------------------------------------
+
+    def frame(self, panels) -> None:
+        """Find the bodies that the Panels' trajectories move (mean motion and every trial, over the
+        whole replay) and, unless the model's camera is used, point the free camera at them: the
+        FreeCamera's given values, the others framed (framing.view_direction, framing.fit). With
+        hide_static the geoms of the bodies that never move are not drawn; ghosts are drawn of the
+        moving bodies only. The view then holds for every frame drawn after; without a call, each
+        new Panel that `render` gets is framed on its own."""
+        self._frame(panels)
+        self._framed_on = "caller"
+
+    def _frame(self, panels) -> None:
+        panels = [panels] if isinstance(panels, Panel) else list(panels)
+        m = self.model
+        trajectories = [q for p in panels for q in [p.nominal_qpos] + list(p.trial_qpos if p.trial_qpos is not None
+                                                                             else [])]
+        self.moving = moving_bodies(m, trajectories)
+        self._still_geoms = np.flatnonzero(~self.moving[m.geom_bodyid])
+        others = [g for ghost in self.ghost_meshes.values() for g in ghost.others]
+        self._ghostless_geoms = np.union1d(self._still_geoms, np.asarray(others, int))
+        self._show_still_geoms()
+        if self.camera_id >= 0:
+            return
+        f = self.free
+        azimuth, elevation = f.azimuth, f.elevation
+        lookat, distance = f.lookat, f.distance
+        if None in (azimuth, elevation, lookat, distance):
+            bodies = self.moving if self.moving.any() else np.arange(m.nbody) > 0
+            points = swept_points(m, trajectories, bodies)
+            if points.shape[1] == 0:  # nothing to frame: MuJoCo's view of the whole model
+                points = None
+            if points is not None and (azimuth is None or elevation is None):
+                still = swept_points(m, trajectories[:1], ~bodies, samples=1)
+                still = still.reshape(-1, 3).mean(axis=0) if still.shape[1] else None
+                az, el = view_direction(points, still)
+                azimuth = az if azimuth is None else azimuth
+                elevation = el if elevation is None else elevation
+            if points is not None and (lookat is None or distance is None):
+                centre, reach = fit(points, azimuth if azimuth is not None else self.cam.azimuth,
+                                    elevation if elevation is not None else self.cam.elevation,
+                                    float(m.vis.global_.fovy), self.width / self.height)
+                lookat = centre if lookat is None else lookat
+                distance = reach if distance is None else distance
+        self.cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        for name, value in (("azimuth", azimuth), ("elevation", elevation), ("distance", distance)):
+            if value is not None:
+                setattr(self.cam, name, float(value))
+        if lookat is not None:
+            self.cam.lookat[:] = np.asarray(lookat, float)
+
+    def _show_still_geoms(self):
+        """The geoms of the bodies that do not move drawn as written, or not at all with hide_static
+        (MuJoCo's scene leaves out a geom whose alpha is 0)."""
+        self.model.geom_rgba[self._ghostless_geoms, 3] = self._static_rgba[self._ghostless_geoms, 3]
+        still = self._still_geoms
+        if self.hide_static and self.moving is not None and self.moving.any():
+            self.model.geom_rgba[still, 3] = 0
 
     # -- scene ------------------------------------------------------------------------------------
 
@@ -221,6 +296,9 @@ class Renderer:
     def render(self, panel: Panel, tf: float, total_time: Optional[float] = None, slowmo: float = 1.0,
                panel_key=None) -> np.ndarray:
         """One frame (height, width, 3) uint8 of `panel` (a checked Panel) at time tf s."""
+        if self._framed_on != "caller" and self._framed_on is not panel:
+            self._frame(panel)
+            self._framed_on = panel
         m, d, scn_alpha = self.model, self.data, self.settings.ghost_alpha
         n = len(panel.trial_qpos)
         ntrace = len(self.site_ids) * (MAX_TRACE_POINTS + GHOST_TRACE_BUDGET + (n + 1) * (MIN_TRACE_POINTS + 2)) \
@@ -235,7 +313,9 @@ class Renderer:
         mujoco.mjv_updateScene(m, d, self.opt, self.pert, self.cam, mujoco.mjtCatBit.mjCAT_ALL, scn)
         for flag in _RENDER_FLAGS_OFF:
             scn.flags[flag] = 0
-        # ghosts: the moving bodies' geoms at each trial's pose, recoloured and see-through
+        # ghosts: the moving bodies' geoms at each trial's pose, recoloured and see-through, each
+        # body's meshes as its one coarse mesh (ghostmesh); bodies the replay does not move left out
+        m.geom_rgba[self._ghostless_geoms, 3] = 0
         for i in range(n):
             self._kinematics(self.ghost, q[1 + i])
             start = scn.ngeom
@@ -245,12 +325,19 @@ class Renderer:
                 g = scn.geoms[j]
                 if int(g.type) in _SHRINK:  # just inside the mean's surface where they coincide
                     g.size[:] = np.asarray(g.size) * GHOST_SHRINK
+                coarse = self._carriers.get(g.objid) if int(g.objtype) == int(mujoco.mjtObj.mjOBJ_GEOM) else None
+                if coarse is not None:
+                    b = m.geom_bodyid[g.objid]
+                    pos, mat = coarse.pose(self.ghost.xpos[b], self.ghost.xmat[b].reshape(3, 3))
+                    g.pos[:], g.mat[:] = pos, mat
+                    g.dataid = coarse.dataid
                 g.rgba[:] = rgba
                 g.transparent = 1
                 g.specular = 0.2
                 g.emission = 0.15
                 g.texid = -1
                 g.matid = -1
+        self._show_still_geoms()
         # traces of the traced sites up to tf
         if self.traces and self.site_ids:
             if self._nominal_trace_rgba is None:
@@ -389,6 +476,8 @@ def iter_frames(model_path, panels, times=None, *, fps=None, slowmo=1.0, width=6
     if not panels:
         raise RenderError("nothing to render: no panel")
     panels = [p.checked(r.model.nq, str(r.model_path)) for p in panels]
+    if r._framed_on != "caller":
+        r.frame(panels)
     r._trace_cache.clear()
     t0 = min(p.t[0] for p in panels)
     t1 = max(p.t[-1] for p in panels)

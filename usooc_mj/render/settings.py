@@ -80,8 +80,6 @@ def model_settings(model: mujoco.MjModel, source: str = "the model") -> RenderSe
         raise ModelError(f"{source}: <text name=\"{RENDER_TEXT}\"> needs fps > 0 and 0 ≤ ghost_alpha ≤ 1")
     if "camera" in given:
         s.camera = given["camera"] or None
-    elif model.ncam:
-        s.camera = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, 0)
     if "site" in given:
         s.sites = tuple(n for n in given["site"].split(",") if n)
     elif model.nsite:
