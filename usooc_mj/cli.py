@@ -6,6 +6,7 @@
     usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
                  [--camera NAME | --azimuth DEG --elevation DEG --distance M --lookat X,Y,Z] [--hide-static]
     usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
+    usooc report RESULTS [--out FILE.html] [--no-stills]
     usooc check MODEL.xml|PACKAGE:PATH [--duration T --nodes N]
     usooc compare RESULTS_A RESULTS_B [--names usooc,ensemble] [--measure mean_stiffness]
 """
@@ -96,14 +97,24 @@ def cmd_study(args):
         return 130
     print()
     _print_table(records, study.outcome.key, list(dict.fromkeys(p.key for p in study.panels)))
-    if any(r["converged"] for r in records):
+    written = []
+    if any(r["converged"] for r in records):  # a figure of nothing converged would be empty
         results = StudyResults(out)
-        study_figure(results, out / "figure.png", study.panels, study.outcome.state, study.outcome.label,
-                     variable=study.variable)
-        for name, draw in study.figures.items():
-            draw(results, out / f"{name}.png")
-    extra = "".join(f", {out}/{name}.png" for name in study.figures)
-    print(f"\nresults: {out}/summary.json, figure: {out}/figure.png{extra}")
+        drawn = [(out / "figure.png", lambda path: study_figure(results, path, study.panels, study.outcome.state,
+                                                                study.outcome.label, variable=study.variable))]
+        drawn += [(out / f"{name}.png", lambda path, draw=draw: draw(results, path)) for name, draw in study.figures.items()]
+        for path, draw in drawn:
+            before = path.stat().st_mtime_ns if path.is_file() else None
+            draw(path)
+            if path.is_file() and path.stat().st_mtime_ns != before:
+                written.append(str(path))
+    converged = any(r["converged"] for r in records)
+    figures = f", figure: {', '.join(written)}" if written else "" if converged else ", no figure: no α converged"
+    print(f"\nresults: {out}/summary.json{figures}")
+    if args.report:
+        from .report import write_report
+
+        print(f"report: {write_report(out)}")
     failed = [r["alpha"] for r in records if not r["converged"]]
     if failed:
         print(f"error: the solve did not converge for α = {failed}", file=sys.stderr)
@@ -142,6 +153,15 @@ def cmd_validate(args):
               f"covariance {worst['terminal_cov']:.2f}; over time: mean {worst['mean_over_time']:.2f}, "
               f"sd {worst['sd_over_time']:.2f}")
     print(f"\nreport: {args.results}/validation.json, figure: {args.results}/validation.png")
+    return 0
+
+
+def cmd_report(args):
+    """Write the HTML page of a results folder (usooc_mj.report) and print its path."""
+    from .report import write_report
+
+    page = write_report(args.results, args.out, stills=not args.no_stills, log=lambda msg: print(msg, flush=True))
+    print(f"report: {page}")
     return 0
 
 
@@ -215,6 +235,8 @@ def main(argv=None):
     p.add_argument("--quiet", action="store_true", help="print no progress (the table and errors only)")
     p.add_argument("--reverse", action="store_true",
                    help="solve the α in reverse order (with warm starts, a check for hysteresis)")
+    p.add_argument("--report", action="store_true", help="also write the results' HTML page, OUT/report.html "
+                                                         "(`usooc report`)")
     p.set_defaults(func=cmd_study)
 
     r = sub.add_parser("render", help="render a study's Monte Carlo replay as a video or a still")
@@ -261,6 +283,13 @@ def main(argv=None):
     v.add_argument("--workers", type=int, default=1, help="replay the chunks on a local Dask cluster of this many workers")
     v.add_argument("--scheduler", help="replay the chunks on the Dask cluster at this address instead")
     v.set_defaults(func=cmd_validate)
+
+    h = sub.add_parser("report", help="one HTML page of a study's results: inputs, every α, figures, stills, videos")
+    h.add_argument("results", help="a study's output folder (from `usooc study`)")
+    h.add_argument("--out", help="the page to write (default RESULTS/report.html); figures and stills are embedded, "
+                                 "videos linked relatively")
+    h.add_argument("--no-stills", action="store_true", help="draw no still of the replay (no OpenGL needed)")
+    h.set_defaults(func=cmd_report)
 
     k = sub.add_parser("check", help="what a study would see of an MJCF model: states, controls, warnings")
     k.add_argument("model", help="the MJCF file, or PACKAGE:PATH for a file of an installed package "

@@ -62,6 +62,29 @@ def panel_from_results(results, alpha: float, trials: int, title: Optional[str] 
                  title or f"{results.study}   alpha = {alpha:g}", onset)
 
 
+RENDERS = "renders.json"  # in a results folder: what `usooc render` wrote of it, read by `usooc report`
+
+
+def record_render(folder: Path, kind: str, path: Path, alphas) -> None:
+    """Add {kind: "video" | "still", path (absolute), alphas} to the folder's renders.json (one
+    entry per path, the latest kept), atomically; a folder that cannot be written is left as it is."""
+    import json
+
+    from ..solution import save_text
+
+    record = Path(folder) / RENDERS
+    try:
+        entries = json.loads(record.read_text()) if record.is_file() else []
+    except (OSError, ValueError):
+        entries = []
+    path = str(Path(path).resolve())
+    entries = [e for e in entries if e.get("path") != path] + [{"kind": kind, "path": path, "alphas": list(alphas)}]
+    try:
+        save_text(record, json.dumps(entries, indent=1))
+    except OSError:
+        print(f"note: could not record the render in {record}; `usooc report` will not link it", file=sys.stderr)
+
+
 def _check_writable(path: Path, kinds: Sequence[str], what: str):
     if path.suffix.lower() not in kinds:
         raise RenderError(f"{what} {path} must end in {' or '.join(kinds)}")
@@ -157,11 +180,13 @@ def cmd_render(args) -> int:
         if still is not None:
             image = next(iter_frames(model_path, panels, [ts], slowmo=slowmo, renderer=renderer))
             write_still(still, image)
+            record_render(folder, "still", still, alphas)
             print(f"still: {still} ({image.shape[1]}×{image.shape[0]}, t = {ts:.3f} s)")
         if out is not None:
             times = frame_times(t0, t1, fps, slowmo)
             frames = iter_frames(model_path, panels, times, slowmo=slowmo, renderer=renderer)
             n = write_video(out, frames, fps, _Progress(f"rendering {out.name}"), len(times))
+            record_render(folder, "video", out, alphas)
             print(f"video: {out} ({n} frames at {fps:g} fps, {n / fps:.2f} s"
                   + (f", {slowmo:g}x slow motion" if slowmo != 1 else "") + ")")
     return 0

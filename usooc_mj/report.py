@@ -1,0 +1,223 @@
+"""`usooc report`: one HTML page of a study's results folder, read as the sweep saved it.
+
+The page (report.html.j2, through Jinja2) shows the inputs (model and its SHA-256, backend,
+transcription, grid, noise, disturbance, cost weights, solver options, versions), a table of every
+α (an α that failed with its status, never left out), every figure in the folder (the study's,
+`usooc validate`'s), a still of the replay per converged α and the videos `usooc render` wrote
+(renders.json in the folder). Figures and stills are embedded as base64 PNG, so the page opens
+offline and can be moved alone; a video is linked relatively to where the page is written.
+
+Keys are read defensively: a folder from another version or transcription may lack some or have
+more, and the page shows what it finds.
+"""
+
+import base64
+import io
+import json
+import os
+from pathlib import Path
+from typing import Callable, List, Optional
+
+import numpy as np
+
+from .render.cli import RENDERS
+from .results import StudyResults
+
+STILL_SIZE = (480, 360)           # px of a still per α in the page
+STILL_TRIALS = 20
+_NOT_MEASURES = {"alpha", "cost", "converged", "solver_status", "iterations", "solve_time_s", "backend", "seed",
+                 "files", "predicted", "montecarlo", "wall_time_s", "inputs", "fallback", "fallback_steps",
+                 "warm_start_from", "transcription"}
+
+
+def _png_data(path: Path) -> str:
+    """A data: URL of the PNG file at `path`."""
+    return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode()
+
+
+def _array_png_data(image: np.ndarray) -> str:
+    """A data: URL of an RGB image (H, W, 3) uint8 as PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    plt.imsave(buf, image, format="png")
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
+
+
+def _fmt(value, spec=".4g") -> str:
+    """A number formatted by `spec`, text as it is, '—' for None or NaN."""
+    if value is None or (isinstance(value, float) and value != value):
+        return "—"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return str(value)
+    return format(value, spec)
+
+
+def measures_of(records) -> List[str]:
+    """The numeric per-α measures the converged records hold (mean_stiffness, …), in record order."""
+    keys = {}
+    for r in records:
+        if r.get("converged"):
+            for k, v in r.items():
+                if k not in _NOT_MEASURES and isinstance(v, (int, float)) and not isinstance(v, bool):
+                    keys[k] = None
+    return list(keys)
+
+
+def alpha_rows(records, outcome_key: Optional[str]) -> List[dict]:
+    """One row per record, in α order: α, converged, status, iterations, solve time (s), cost,
+    `measures` (key → value), and the outcome at T predicted against sampled (mean, sd) where the
+    record holds them."""
+    rows = []
+    for r in sorted(records, key=lambda r: r.get("alpha", float("inf"))):
+        p, mc = r.get("predicted") or {}, r.get("montecarlo") or {}
+        key = outcome_key or next((k[:-7] for k in p if k.endswith("_T_mean")), None)
+        rows.append({"alpha": r.get("alpha"), "converged": bool(r.get("converged")),
+                     "status": r.get("solver_status", "—"), "iterations": r.get("iterations"),
+                     "solve_time_s": r.get("solve_time_s"), "cost": r.get("cost"),
+                     "measures": {k: r.get(k) for k in measures_of(records)},
+                     "predicted_mean": p.get(f"{key}_T_mean"), "predicted_sd": p.get(f"{key}_T_sd"),
+                     "sampled_mean": mc.get(f"{key}_T_mean"), "sampled_sd": mc.get(f"{key}_T_sd"),
+                     "trials": mc.get("n"), "warm_start_from": r.get("warm_start_from")})
+    return rows
+
+
+def _weights(matrix, names) -> str:
+    """The non-zero entries of a weight matrix (or vector) by the names of its rows: 'a: 1, b: 0.1'."""
+    if matrix is None:
+        return "—"
+    a = np.asarray(matrix, float)
+    diag = np.diag(a) if a.ndim == 2 else a
+    off = a.ndim == 2 and np.any(a - np.diag(diag))
+    items = [f"{n}: {v:g}" for n, v in zip(names, diag) if v]
+    return (", ".join(items) or "0") + (" (and off-diagonal terms)" if off else "")
+
+
+def describe(value) -> str:
+    """A disturbance, profile or constraint in words: a dataclass as Name(field=value, …) with
+    functions by their name and numbers to 4 significant digits."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        fields = ", ".join(f"{f.name}={describe(getattr(value, f.name))}" for f in dataclasses.fields(value))
+        return f"{type(value).__name__}({fields})"
+    if callable(value):
+        return getattr(value, "__name__", type(value).__name__)
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(describe(v) for v in value) + "]"
+    return repr(value)
+
+
+def problem_inputs(results: StudyResults) -> dict:
+    """What the recorded inputs leave out, from the study's problem built again for the first α:
+    ξ's distribution, what ξ does (the disturbances), T and the cost weights by state and control
+    name; {"unavailable": reason} when the study cannot be built here."""
+    from .resolve import resolve
+
+    summary, inputs = results.summary, results.summary.get("inputs", {})
+    records = results.records
+    try:
+        study = resolve(summary.get("source") or summary["study"])
+        model = inputs.get("model")
+        alpha = records[0]["alpha"]
+        problem = study.problem(alpha, inputs.get("backend", study.backends[0]), Path(model) if model else None,
+                                inputs.get("nodes", study.nodes), inputs.get("noise_free", False))
+    except Exception as err:  # any failure only means the page shows less; say why
+        return {"unavailable": f"the study could not be built again here ({type(err).__name__}: {err})"}
+    sol = results.solution(alpha)
+    cost = problem.cost
+    system = getattr(problem.dynamics, "system", None)
+    disturbances = [describe(d) for d in getattr(system, "disturbances", ())] or ["— (symbolic model: its own equations)"]
+    return {"xi": f"{type(problem.xi).__name__} (the swept value: {getattr(problem.xi, 'swept', 'alpha')})",
+            "disturbances": disturbances, "T": float(problem.T), "N": int(problem.N),
+            "effort R": _weights(cost.R, sol.control_names), "terminal Qf": _weights(cost.Qf, sol.state_names),
+            "running Q": _weights(cost.Q, sol.state_names), "target r": _weights(cost.r, sol.state_names),
+            "outputs Wy": "—" if cost.Wy is None else _weights(cost.Wy, [f"y{i}" for i in range(len(cost.Wy))]),
+            "feedback": "none (open loop)" if problem.feedback is None else "planned gains K (usooc_mj.feedback)",
+            "constraints": [describe(c) for c in problem.constraints]}
+
+
+def _stills(results: StudyResults, rows, log: Callable[[str], None]):
+    """(α → data URL of a still at T, a note) for the converged α, drawn by usooc_mj.render; no
+    stills and a note saying why when the model cannot be drawn here (no OpenGL, no model file)."""
+    try:
+        from . import render as R
+
+        path = R.resolve_model(results)
+        stills = {}
+        with R.Renderer(path, *STILL_SIZE) as renderer:
+            done = [row["alpha"] for row in rows if row["converged"]]
+            panels = [R.panel_from_results(results, a, min(STILL_TRIALS, results.montecarlo(a).n)) for a in done]
+            if panels:
+                renderer.frame(panels)
+            for alpha, panel in zip(done, panels):
+                log(f"still: α = {alpha:g}")
+                stills[alpha] = _array_png_data(next(R.iter_frames(path, panel, [float(panel.t[-1])],
+                                                                   renderer=renderer)))
+        return stills, ""
+    except Exception as err:  # no GL, no model, a symbolic study: the page says so instead
+        return {}, f"no stills: {type(err).__name__}: {err}"
+
+
+def _figures(folder: Path) -> List[dict]:
+    """Every PNG figure in the folder: the study's figure first, `usooc validate`'s last."""
+    order = lambda p: (p.name != "figure.png", p.name.startswith("validation"), p.name)  # noqa: E731
+    return [{"name": p.name, "src": _png_data(p)} for p in sorted(folder.glob("*.png"), key=order)]
+
+
+def _videos(folder: Path, page: Path) -> List[dict]:
+    """The videos `usooc render` recorded in renders.json that still exist, linked relatively to `page`."""
+    record = folder / RENDERS
+    try:
+        entries = json.loads(record.read_text()) if record.is_file() else []
+    except json.JSONDecodeError:
+        entries = []
+    out = []
+    for entry in entries:
+        path = Path(entry.get("path", ""))
+        if entry.get("kind") == "video" and path.is_file():
+            out.append({"href": os.path.relpath(path.resolve(), page.resolve().parent),
+                        "alphas": entry.get("alphas", []), "name": path.name})
+    return out
+
+
+def write_report(folder, out=None, stills: bool = True, log: Callable[[str], None] = lambda msg: None) -> Path:
+    """Write the HTML page of the results folder `folder` to `out` (default FOLDER/report.html);
+    returns its path. FileNotFoundError when the folder holds no summary.json; ValueError when `out`
+    does not end in .html or cannot be written."""
+    import jinja2
+
+    import usooc_mj
+
+    results = StudyResults(folder)
+    folder = results.folder
+    page = Path(out) if out is not None else folder / "report.html"
+    if page.suffix.lower() not in (".html", ".htm"):
+        raise ValueError(f"the report {page} must end in .html")
+    summary = results.summary
+    inputs = summary.get("inputs", {})
+    outcome = inputs.get("outcome") or {}
+    rows = alpha_rows(results.records, outcome.get("key"))
+    log("rebuilding the problem for its inputs…")
+    problem = problem_inputs(results)
+    pictures, still_note = _stills(results, rows, log) if stills else ({}, "stills not drawn (--no-stills)")
+    env = jinja2.Environment(loader=jinja2.PackageLoader("usooc_mj", "templates"),
+                             autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined)
+    env.filters["num"] = _fmt
+    text = env.get_template("report.html.j2").render(
+        study=summary.get("study", folder.name), folder=str(folder.resolve()), inputs=inputs, problem=problem,
+        versions=summary.get("versions", {}), wall_time_s=summary.get("wall_time_s"), rows=rows,
+        measures=measures_of(results.records), outcome=outcome, figures=_figures(folder), stills=pictures,
+        still_note=still_note, videos=_videos(folder, page), failed=[r for r in rows if not r["converged"]],
+        version=usooc_mj.__version__)
+    try:
+        page.parent.mkdir(parents=True, exist_ok=True)
+        page.write_text(text, encoding="utf-8")
+    except OSError as err:
+        raise ValueError(f"cannot write the report {page}: {err.strerror or err}") from None
+    return page
