@@ -13,15 +13,44 @@ from .results import StudyResults  # noqa: E402
 from .study import VARIABLES  # noqa: E402
 
 
+ACTIVATION_SUM_LABEL = "mean activation sum a_f + a_e (stiffness index)"
+
+
+def axis_label(panel, records) -> str:
+    """What a panel's axis plots: its label, unless it claims a joint stiffness in N·m/rad for
+    `mean_stiffness` while the records' mean_stiffness is the antagonists' activation sum (a plant
+    with stiffness="activation_sum" copies mean_activation_sum into it), then ACTIVATION_SUM_LABEL."""
+    done = [r for r in records if r.get("converged")]
+    if panel.key == "mean_stiffness" and "N·m/rad" in panel.label and done and all(
+            r.get("mean_activation_sum") == r.get("mean_stiffness") != r.get("mean_joint_stiffness") for r in done):
+        return ACTIVATION_SUM_LABEL
+    return panel.label
+
+
+def mark_failed(ax, failed, x=lambda a: a) -> None:
+    """Mark each α of `failed` (records that did not converge) on an axis against α (or x(α)): a red
+    cross on the axis' floor with the solver's status in the legend, so that a failed α is seen."""
+    if not failed:
+        return
+    xs = [x(r["alpha"]) for r in failed]
+    ax.plot(xs, [0.0] * len(xs), "x", color="C3", ms=9, mew=2, clip_on=False, transform=ax.get_xaxis_transform(),
+            label="not converged: " + ", ".join(f"{r['alpha']:g}" for r in failed))
+    ax.legend(fontsize=7)
+
+
 def study_figure(results: StudyResults, path, panels, outcome_state: str, label: str, max_columns: int = 6,
                  variable: str = "alpha"):
     """Write the figure to `path` (PNG): top row the `panels` (usooc_mj.study.Panel: a record key
-    against the swept value or ξ's variance, `variable` a key of study.VARIABLES) over the converged α; below, for up to `max_columns` α spread over the
-    sweep, predicted m ± sd (line, band) against Monte Carlo mean ± sd (dashed, dotted) of
-    `outcome_state` over time, and the two standard deviations themselves, with the disturbance's
-    onset marked; the title names the study and its model file (an edited model's own name)."""
+    against the swept value or ξ's variance, `variable` a key of study.VARIABLES) over the converged
+    α, each α that failed marked on the axis (`mark_failed`), each axis named by `axis_label`; below,
+    for up to `max_columns` converged α spread over the sweep, in α order, predicted m ± sd (line,
+    band) against Monte Carlo mean ± sd (dashed, dotted) of `outcome_state` over time, and the two
+    standard deviations themselves, with the disturbance's onset marked; the title names the study
+    and its model file (an edited model's own name)."""
     var = VARIABLES[variable]
-    done = [r for r in results.records if r["converged"]]
+    records = sorted(results.records, key=lambda r: r["alpha"])  # α order, whatever the solve order
+    done = [r for r in records if r["converged"]]
+    failed = [r for r in records if not r["converged"]]
     alphas = np.array([r["alpha"] for r in done])
     shown = [done[i] for i in sorted(set(np.linspace(0, len(done) - 1, min(max_columns, len(done))).round().astype(int)))]
     fig = plt.figure(figsize=(3.2 * max(len(panels), len(shown), 3), 9.0), layout="constrained")
@@ -29,12 +58,15 @@ def study_figure(results: StudyResults, path, panels, outcome_state: str, label:
     for ax, panel in zip(np.atleast_1d(top.subplots(1, len(panels))), panels):
         x = alphas if panel.x == "alpha" else var.variance(alphas)
         ax.plot(x, [r[panel.key] for r in done], "o-" if len(done) < 15 else ".-", color="k")
+        mark_failed(ax, failed, (lambda a: a) if panel.x == "alpha" else var.variance)
         ax.set_xlabel(var.label if panel.x == "alpha" else var.variance_label)
-        ax.set_ylabel(panel.label)
+        ax.set_ylabel(axis_label(panel, records))
         ax.grid(alpha=0.3)
     inputs = results.summary.get("inputs", {})
     model = f" ({Path(inputs['model']).name})" if inputs.get("model") else ""
-    top.suptitle(f"{results.study}{model}: optimal feedforward strategy against {var.symbol}")
+    failed_values = ", ".join(format(r["alpha"], "g") for r in failed)
+    failures = f"; not converged at {var.symbol} = {failed_values}" if failed else ""
+    top.suptitle(f"{results.study}{model}: optimal feedforward strategy against {var.symbol}{failures}")
     onset = inputs.get("disturbance_onset_s")
     grid = bottom.subplots(2, max(1, len(shown)), sharey="row", sharex=True, squeeze=False)
     axes, sd_axes = grid[0], grid[1]

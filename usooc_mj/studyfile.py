@@ -30,7 +30,7 @@ from .noise import MotorNoise
 from .plant import MujocoPlant
 from .problem import DISTRIBUTIONS, Problem, QuadraticCost
 from .solver_settings import SolverSettings
-from .study import IMPEDANCE_PANELS, Outcome, Panel, Study, check_values
+from .study import Outcome, Panel, Study, check_values
 from .transcription import COVARIANCES
 
 GROUPS = ("qpos", "qvel", "act")  # how a study file names the parts of x = (qpos, qvel, act)
@@ -178,8 +178,10 @@ class StudySpec:
         """The usooc_mj.study.Study of this file: of its [solver] table, warm_start and guess in the
         Study and the rest in its SolverSettings (tausmooth is the solver's model, `system`)."""
         table = self.solver
-        panels = IMPEDANCE_PANELS if self.antagonists else (Panel("mean_joint_stiffness", "mean −∂τ/∂q"),
-                                                             Panel("cost", "expected cost"))
+        panels = ((Panel("mean_stiffness", "mean activation sum a_f + a_e (stiffness index)"),
+                   Panel("mean_cocontraction", "mean co-contraction min(a_f, a_e)")) if self.antagonists
+                  else (Panel("mean_joint_stiffness", "mean joint stiffness −∂τ/∂q (N·m/rad)"),
+                        Panel("cost", "expected cost")))
         solver = SolverSettings(
             solver_options=table.get("ipopt", {}) | ({"tol": table["tol"]} if "tol" in table else {}),
             coarse_nodes=table.get("coarse_nodes"), noise_steps=tuple(float(v) for v in table.get("noise_steps", ())),

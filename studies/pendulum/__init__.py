@@ -136,13 +136,16 @@ def plant(model_path: Optional[Path] = None) -> MujocoPlant:
 
 def draw(results, path):
     """Fig 2A-F: time courses of a1 + a2, min(a1, a2), a1 − a2 for every converged α (colour = α),
-    and their time means against α."""
+    and their time means against α, in α order, each α that did not converge marked."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    done = [r for r in results.records if r["converged"]]
+    from usooc_mj.figures import mark_failed
+
+    records = sorted(results.records, key=lambda r: r["alpha"])
+    done = [r for r in records if r["converged"]]
     sys_ = system(results.model_path if results.model_path.is_file() else None)
     cmap = plt.get_cmap("viridis")
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), layout="constrained")
@@ -163,6 +166,7 @@ def draw(results, path):
         ax_a.plot(alphas, [r[mean_key] for r in done], "-", color="0.5", zorder=1)
         ax_a.scatter(alphas, [r[mean_key] for r in done], c=alphas, cmap=cmap, vmin=0, vmax=1, zorder=2,
                      edgecolors="k")
+        mark_failed(ax_a, [r for r in records if not r["converged"]])
         ax_a.set_xlabel("disturbance probability α")
         ax_a.set_ylabel(f"mean {label}")
         ax_a.set_title("DEF"[n], loc="left", fontweight="bold")
