@@ -56,7 +56,7 @@ def _terminal(folder):
 
 
 def test_every_terminal_moment_of_a_linear_model_is_within_4_standard_errors(solved, capsys):
-    assert main(["validate", str(solved), "--rollouts", "20000"]) == 0
+    assert main(["validate", str(solved), "--rollouts", "20000", "--overwrite"]) == 0
     entry = _terminal(solved)
     assert entry["n"] == 20000
     worst = entry["max_abs_z"]
@@ -67,14 +67,15 @@ def test_every_terminal_moment_of_a_linear_model_is_within_4_standard_errors(sol
 
 @pytest.mark.slow  # part of the must-holds; slow: `pytest -m slow`
 def test_too_much_noise_is_found(solved):
-    assert main(["validate", str(solved), "--rollouts", "20000", "--noise-scale", "1.1"]) == 0
+    assert main(["validate", str(solved), "--rollouts", "20000", "--noise-scale", "1.1", "--overwrite"]) == 0
     z_sd = [entry["z_sd"] for name, entry in _terminal(solved)["terminal"].items() if name.startswith("act_")]
     assert min(z_sd) > 4, z_sd  # the activations' sd at T is σa-driven: 10 % larger, dozens of SE
 
 
 def test_validate_model_takes_a_file_of_an_installed_package(solved, model_package, capsys):
     """--model PACKAGE:PATH replays on that file (the shipped slider's 1 ms step) and records it."""
-    assert main(["validate", str(solved), "--rollouts", "200", "--model", "fake_models:models/slider.xml"]) == 0
+    assert main(["validate", str(solved), "--rollouts", "200", "--model", "fake_models:models/slider.xml",
+                 "--overwrite"]) == 0
     report = json.loads((solved / "validation.json").read_text())
     assert report["inputs"]["model"] == str(model_package.resolve())
     assert main(["validate", str(solved), "--model", "fake_models:models/none.xml"]) == 2
@@ -139,3 +140,25 @@ def test_validate_on_a_folder_where_nothing_converged_says_so_and_writes_nothing
     err = capsys.readouterr().err
     assert "no α in" in err and "converged, so there is no plan to replay: 0.5 (Maximum_Iterations_Exceeded)" in err
     assert not (failed / "validation.json").exists()
+
+
+def test_a_validation_is_kept_unless_asked_and_its_figure_names_the_model_and_noise(solved, tmp_path, capsys,
+                                                                                     monkeypatch):
+    """A second validation into a folder that holds one exits 2 and leaves it as it was; --out puts
+    it elsewhere, and its figure's title names the replayed model and the noise scale."""
+    import matplotlib.figure
+
+    first = tmp_path / "first"
+    assert main(["validate", str(solved), "--rollouts", "200", "--out", str(first)]) == 0
+    kept = (first / "validation.json").read_bytes()
+    capsys.readouterr()
+    assert main(["validate", str(solved), "--rollouts", "300", "--out", str(first)]) == 2
+    assert "holds a validation already" in capsys.readouterr().err
+    assert (first / "validation.json").read_bytes() == kept
+    titles = []
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", lambda fig, *a, **k: titles.append(fig.get_suptitle()))
+    second = tmp_path / "second"
+    assert main(["validate", str(solved), "--rollouts", "200", "--noise-scale", "1.1", "--out", str(second)]) == 0
+    assert (second / "validation.json").is_file() and (first / "validation.json").read_bytes() == kept
+    assert titles == ["study replayed on slider.xml: 200 trials per α, motor noise × 1.1"]
+    assert main(["validate", str(solved), "--rollouts", "200", "--out", str(second), "--overwrite"]) == 0

@@ -6,6 +6,7 @@
     usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
                  [--camera NAME | --azimuth DEG --elevation DEG --distance M --lookat X,Y,Z] [--hide-static]
     usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
+                   [--out FOLDER] [--overwrite]
     usooc report RESULTS [--out FILE.html] [--no-stills]
     usooc check MODEL.xml|PACKAGE:PATH [--duration T --nodes N]
     usooc compare RESULTS_A RESULTS_B [--names usooc,ensemble] [--measure mean_stiffness]
@@ -129,7 +130,8 @@ def cmd_validate(args):
     if args.workers < 1:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
     options = dict(alphas=args.alpha, rollouts=args.rollouts, seed=args.seed, model_path=args.model,
-                   noise_scale=args.noise_scale, progress=lambda msg: print(msg, flush=True))
+                   noise_scale=args.noise_scale, progress=lambda msg: print(msg, flush=True), out=args.out,
+                   overwrite=args.overwrite)
     with catching_sigint():
         try:
             if args.scheduler is None and args.workers == 1:
@@ -152,7 +154,8 @@ def cmd_validate(args):
         print(f"{'':6} largest |z| at T: mean {worst['terminal_mean']:.2f}, sd {worst['terminal_sd']:.2f}, "
               f"covariance {worst['terminal_cov']:.2f}; over time: mean {worst['mean_over_time']:.2f}, "
               f"sd {worst['sd_over_time']:.2f}")
-    print(f"\nreport: {args.results}/validation.json, figure: {args.results}/validation.png")
+    out = args.out or args.results
+    print(f"\nreport: {out}/validation.json, figure: {out}/validation.png")
     return 0
 
 
@@ -280,6 +283,8 @@ def main(argv=None):
                                    "did not know)")
     v.add_argument("--noise-scale", type=float, default=1.0,
                    help="scale every motor-noise intensity σ by this factor (1.1: a negative control)")
+    v.add_argument("--out", help="folder for validation.json and validation.png (default: RESULTS)")
+    v.add_argument("--overwrite", action="store_true", help="replace a validation already in that folder")
     v.add_argument("--workers", type=int, default=1, help="replay the chunks on a local Dask cluster of this many workers")
     v.add_argument("--scheduler", help="replay the chunks on the Dask cluster at this address instead")
     v.set_defaults(func=cmd_validate)

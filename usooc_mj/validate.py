@@ -108,14 +108,28 @@ def _json(value):
     return value
 
 
+def _output_folder(folder, out, overwrite: bool) -> Path:
+    """The folder validation.json and validation.png go to (`out`, default the results `folder`),
+    checked before any replay: ValueError when it is a file, or holds a validation already and
+    `overwrite` is not set."""
+    out = Path(folder if out is None else out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"the output folder {out} is a file")
+    if (out / "validation.json").exists() and not overwrite:
+        raise ValueError(f"{out} holds a validation already ({out / 'validation.json'}); give --out FOLDER to "
+                         "keep it beside this one, or --overwrite to replace it")
+    return out
+
+
 def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 100_000, seed: int = 0,
              model_path=None, noise_scale: float = 1.0, chunk: int = CHUNK, client=None,
-             progress: Callable[[str], None] = print) -> dict:
+             progress: Callable[[str], None] = print, out=None, overwrite: bool = False) -> dict:
     """Replay the converged plans of the study in `folder` (those α, default all) and compare
-    (`compare`); writes validation.json and validation.png there and returns the report. The plan is
-    replayed on `model_path` when given (an edited MJCF: a plan's robustness to a model error), with
-    every noise intensity scaled by noise_scale, in chunks (plant.replay_chunked) on the Dask
-    `client`'s workers when one is given. ValueError for bad input, before any replay."""
+    (`compare`); writes validation.json and validation.png to `out` (default `folder`; a validation
+    there already is replaced only with `overwrite`) and returns the report. The plan is replayed on
+    `model_path` when given (an edited MJCF: a plan's robustness to a model error), with every noise
+    intensity scaled by noise_scale, in chunks (plant.replay_chunked) on the Dask `client`'s workers
+    when one is given. ValueError for bad input, before any replay."""
     if not (isinstance(rollouts, int) and rollouts >= 2):
         raise ValueError(f"--rollouts must be an integer ≥ 2, got {rollouts!r}")
     if not (isinstance(noise_scale, (int, float)) and np.isfinite(noise_scale) and noise_scale >= 0):
@@ -136,6 +150,7 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
         raise ValueError(f"{folder} has no converged plan for α = {missing}; it has {sorted(done)}")
     recorded_model = inputs.get("model")
     model_path = resolve_model(model_path) if model_path else None
+    out = _output_folder(folder, out, overwrite)
     plant = study.plant(model_path or (Path(recorded_model) if recorded_model else None))
     report = {"study": summary["study"], "folder": str(Path(folder).resolve()),
               "inputs": {"rollouts": rollouts, "seed": seed, "chunk": chunk, "noise_scale": noise_scale,
@@ -152,7 +167,10 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
         moments = Moments.of(mc, solution)
         report["alphas"][alpha_tag(alpha)] = {"alpha": alpha, "seed": replay_seed, **compare(solution, moments)}
     report["wall_time_s"] = time.perf_counter() - start
-    out = Path(folder)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"cannot make the output folder {out}: {err.strerror or err}") from None
     tmp = out / "validation.json.tmp"
     tmp.write_text(json.dumps(_json(report), indent=1))
     tmp.replace(out / "validation.json")
@@ -188,6 +206,8 @@ def _figure(report, state: str, path):
     axes[0, 0].legend(fontsize=8)
     axes[1, 0].legend(fontsize=8)
     inputs = report["inputs"]
-    fig.suptitle(f"{report['study']}: {inputs['rollouts']} trials, noise × {inputs['noise_scale']:g}")
+    model = Path(inputs["model"]).name if inputs.get("model") else "its own equations (symbolic)"
+    fig.suptitle(f"{report['study']} replayed on {model}: {inputs['rollouts']} trials per α, "
+                 f"motor noise × {inputs['noise_scale']:g}")
     fig.savefig(path, dpi=110)
     plt.close(fig)
