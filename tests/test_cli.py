@@ -1,6 +1,7 @@
 """`usooc study`: outputs, resumption, and clear errors for bad input (reduced configurations)."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -98,8 +99,25 @@ def test_a_grid_the_timestep_does_not_divide_fails_before_the_solve(tmp_path, ca
     """T = 0.5 s in 15 intervals of 33.3 ms is not a whole number of 0.5 ms MuJoCo steps: the replay
     could not follow the commands, and the sweep says so before solving or writing anything."""
     code, _, err = run(capsys, "--alpha", "0.5", "--nodes", "15", "--out", str(tmp_path / "x"))
-    assert code == 2 and "must divide the grid step" in err
+    assert code == 2 and "nodes = 15: the grid step 0.5/15" in err and "not a whole number" in err
     assert not (tmp_path / "x").exists()
+    # it names the nearest counts that work: 0.5 s is 1000 steps of 0.5 ms, whose divisors nearest 15 are 10 and 20
+    fits = [n for n in range(1, 40) if abs(0.5 / n / 0.0005 - round(0.5 / n / 0.0005)) < 1e-9]
+    below, above = max(n for n in fits if n < 15), min(n for n in fits if n > 15)
+    assert f"the nearest nodes that fit are {below} and {above}" in err and (below, above) == (10, 20)
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc, where no folder can be made")
+def test_an_output_folder_that_cannot_be_made_says_so_in_words(tmp_path, capsys):
+    """Even for root, who passes os.access, /proc takes no new folder: the message says so, with no
+    errno, before anything is solved; a file in the way says that."""
+    code, _, err = run(capsys, "--alpha", "0.5", "--out", "/proc/usooc_no_such/x", *FAST)
+    assert code == 2 and "cannot create the output folder /proc/usooc_no_such/x: /proc does not take new folders" in err
+    assert "Errno" not in err and "Traceback" not in err
+    (tmp_path / "file").write_text("")
+    code, _, err = run(capsys, "--alpha", "0.5", "--out", str(tmp_path / "file" / "x"), *FAST)
+    assert code == 2 and "is not a writable folder" in err and "Errno" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
 
 @pytest.mark.parametrize("alpha", ["1.5", "-0.2", "nan"])

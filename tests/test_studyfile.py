@@ -148,7 +148,10 @@ BAD = {  # a change of the example → a word the message must contain (the key 
     "joint missing from the model": (("qpos = { slide = 0.05 }", "qpos = { slider = 0.05 }"), "target.qpos.slider"),
     "actuator missing from the model": (("act = { push = 0.1, pull = 0.1 }", "act = { push = 0.1, pul = 0.1 }"),
                                         "initial.act.pul"),
-    "disturbance joint missing": (('joint = "slide"', 'joint = "hinge"'), "hinge"),
+    "disturbance joint missing": (('joint = "slide"', 'joint = "hinge"'),
+                                  "disturbance.joint_force.joint: the model has no joint named 'hinge'; its joints are"),
+    "output site missing": (("effort = 1.0", 'effort = 1.0\noutput = [{ site = "hand", axes = ["x"], weight = 1.0 }]'),
+                            "cost.output[0].site: the model has no site named 'hand'"),
     "wrong type": (("nodes = 50", 'nodes = "50"'), "nodes"),
     "α out of range": (("alphas = [0.2, 0.5]", "alphas = [0.2, 1.5]"), "alphas"),
     "duplicate α": (("alphas = [0.2, 0.5]", "alphas = [0.5, 0.5]"), "alphas"),
@@ -176,6 +179,19 @@ def test_bad_study_files_exit_2_naming_the_key_before_solving(slider, capsys, ca
     err = capsys.readouterr().err
     assert word in err and str(slider) in err, err
     assert not out.exists()  # nothing solved, nothing written
+
+
+def test_nodes_the_timestep_does_not_divide_exit_2_naming_the_nearest_that_do(slider, capsys):
+    """The slider's 0.5 s are 500 steps of 1 ms: 37 intervals are not whole steps; 25 and 50 are
+    the divisors of 500 nearest to 37 (counted here), and the message names them."""
+    slider.write_text(SLIDER_TOML.replace("nodes = 50", "nodes = 37", 1))
+    out = slider.parent / "out"
+    assert main(["study", str(slider), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    divisors = [n for n in range(1, 501) if 500 % n == 0]
+    nearest = (max(n for n in divisors if n < 37), min(n for n in divisors if n > 37))
+    assert "nodes = 37" in err and f"the nearest nodes that fit are {nearest[0]} and {nearest[1]}" in err
+    assert not out.exists()
 
 
 def test_read_refuses_a_file_that_is_not_there(tmp_path):

@@ -17,6 +17,7 @@ import numpy as np
 
 from .errors import ModelError
 from .mjsystem import MjSystem, unsmoothed_muscles
+from .montecarlo import grid_message
 from .modelpath import resolve_model
 
 TYPICAL_INTERVAL = 0.010  # s: the collocation interval of the shipped studies (h = 10 ms)
@@ -234,8 +235,7 @@ def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
     if duration is not None and nodes is not None:
         steps = duration / nodes / m.opt.timestep
         if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
-            warn(f"the grid step h = {duration:g}/{nodes} s is {steps:.4g} timesteps of {m.opt.timestep:g} s: the "
-                 "replay needs a whole number; change nodes or the timestep")
+            warn(grid_message(duration, m.opt.timestep, nodes) + " (the replay needs a whole number)")
     else:
         warn(f"the replay needs a grid step h = T/N that is a whole number of timesteps ({m.opt.timestep:g} s); "
              "give --duration and --nodes to check a grid")

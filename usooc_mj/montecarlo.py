@@ -45,7 +45,7 @@ feedforward command u_ff(t), where the linearised G is evaluated.
 import copy
 import json
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Sequence, Tuple
 
 import mujoco
 import numpy as np
@@ -118,12 +118,37 @@ class MonteCarlo:
                        power_sums=z["power_sums"] if "power_sums" in z else None, **meta)
 
 
+def nodes_that_fit(duration: float, dt: float, nodes: int) -> Tuple[int, ...]:
+    """The interval counts N nearest to `nodes` (the largest below it and the smallest above) whose
+    grid step duration/N s is a whole number of MuJoCo timesteps dt s: the divisors of the
+    movement's duration/dt steps; () when duration is not a whole number of timesteps itself."""
+    steps = duration / dt
+    total = int(round(steps))
+    if total < 1 or abs(steps - total) > 1e-6 * max(1.0, steps):
+        return ()
+    divisors = [n for n in range(1, total + 1) if total % n == 0]
+    below = [n for n in divisors if n < nodes]
+    above = [n for n in divisors if n > nodes]
+    return tuple(([below[-1]] if below else []) + ([above[0]] if above else []))
+
+
+def grid_message(duration: float, dt: float, nodes: int) -> str:
+    """Why the grid of `nodes` intervals over `duration` s cannot be replayed with timestep dt s,
+    and the nearest `nodes` that can be (nodes_that_fit), or the timestep to change."""
+    fit = nodes_that_fit(duration, dt, nodes)
+    text = (f"nodes = {nodes}: the grid step {duration:g}/{nodes} = {duration / nodes:.4g} s is not a whole number "
+            f"of the model's timesteps ({dt:g} s)")
+    if fit:
+        return text + f"; the nearest nodes that fit are {' and '.join(map(str, fit))} (or change <option timestep>)"
+    return text + (f"; the duration {duration:g} s is no whole number of timesteps either: change the duration or "
+                   "<option timestep> in the MJCF")
+
+
 def _steps_per_interval(t, dt):
     h = t[1] - t[0]
     spi = int(round(h / dt))
     if spi < 1 or not np.allclose(np.diff(t), spi * dt, rtol=0, atol=1e-9):
-        raise ModelError(f"the model's timestep {dt} s must divide the grid step {h} s; "
-                         f"set <option timestep> in the MJCF accordingly")
+        raise ModelError(grid_message(float(t[-1] - t[0]), dt, len(t) - 1))
     return spi
 
 

@@ -51,8 +51,20 @@ class _Table:
     """One TOML table of a study file, read key by key: `take` checks each value's type and range,
     `done` refuses the keys nothing took."""
 
-    def __init__(self, data: Mapping, file: Path, where: str = ""):
+    def __init__(self, data: Mapping, file: Path, where: str = "", names: Optional[list] = None):
         self.data, self.file, self.where, self.taken = data, file, where, set()
+        self.names = [] if names is None else names  # (key path, kind, name): shared by a file's tables
+
+    def sub(self, data: Mapping, where: str) -> "_Table":
+        """A table of `data` at key path `where` in the same file, sharing its element names."""
+        return _Table(data, self.file, where, self.names)
+
+    def name(self, key: str, kind: str) -> str:
+        """The value of `key`, the name of a model element of `kind` (joint, site, body, actuator),
+        recorded with its key path for `check_names`."""
+        value = self.take(key, str)
+        self.names.append((self.key(key), kind, value))
+        return value
 
     def key(self, key: str) -> str:
         return f"{self.where}.{key}" if self.where else key
@@ -93,7 +105,7 @@ class _Table:
     def table(self, key: str) -> "_Table":
         """The sub-table `key` (empty when absent)."""
         value = self.take(key, dict, {})
-        return _Table(value, self.file, self.key(key))
+        return self.sub(value, self.key(key))
 
     def done(self):
         unknown = sorted(set(self.data) - self.taken)
@@ -274,7 +286,7 @@ def _site_target(table: _Table, system: MjSystem, m0: np.ndarray, target: Mappin
     if name not in sites:
         raise table.error(name, f"the model has no site named {name!r}; its sites are {sites}")
     value = table.take(name, (list, dict))
-    sub = _Table(value if isinstance(value, dict) else {"position": value}, table.file, table.key(name))
+    sub = table.sub(value if isinstance(value, dict) else {"position": value}, table.key(name))
     position = sub.take("position", list, check=lambda v: len(v) in (1, 2, 3) and all(
         isinstance(c, (int, float)) and not isinstance(c, bool) for c in v), what="1 to 3 coordinates")
     axes = sub.take("axes", list, ["x", "y", "z"][:len(position)], lambda v: len(v) == len(position) and all(
@@ -379,24 +391,24 @@ def _one_action(table: _Table, duration: float):
     sub = table.table(kinds[0])
     onset = 0.0
     if kinds[0] == "joint_force":
-        joint = sub.take("joint", str)
+        joint = sub.name("joint", "joint")
         profile, onset = _profile(sub, duration)
         action = JointTorque(joint, profile)
     elif kinds[0] == "site_force":
-        site = sub.take("site", str)
+        site = sub.name("site", "site")
         direction = sub.take("direction", list, check=lambda v: len(v) == 3 and all(
             isinstance(c, (int, float)) and not isinstance(c, bool) for c in v) and any(v), what="a non-zero [x, y, z]")
         profile, onset = _profile(sub, duration)
         action = SiteForce(site, tuple(float(c) for c in direction), profile)
     elif kinds[0] == "velocity_field":
-        action = SiteVelocityField(sub.take("site", str), sub.number("gain"), _axis(sub, "force"), _axis(sub, "velocity"))
+        action = SiteVelocityField(sub.name("site", "site"), sub.number("gain"), _axis(sub, "force"), _axis(sub, "velocity"))
     elif kinds[0] == "position_field":
-        action = SitePositionField(sub.take("site", str), sub.number("stiffness"), _axis(sub, "force"),
+        action = SitePositionField(sub.name("site", "site"), sub.number("stiffness"), _axis(sub, "force"),
                                    _axis(sub, "position"), sub.number("origin", 0.0))
     else:
         attribute = sub.take("attribute", str, check=lambda v: v in PARAMETERS, what=f"one of {list(PARAMETERS)}")
         kind = PARAMETERS[attribute][0]
-        element = sub.take(kind, str)
+        element = sub.name(kind, kind)
         action = ModelParameter(element, attribute, sub.number("delta"))
     sub.done()
     return action, onset
@@ -409,7 +421,7 @@ def _disturbance(table: _Table, duration: float):
     if "component" in table:
         items = table.take("component", list, check=lambda v: len(v) > 0 and all(isinstance(e, dict) for e in v),
                            what="a non-empty list of tables, one per component of ξ")
-        found = [_one_action(_Table(item, table.file, table.key(f"component[{n}]")), duration)
+        found = [_one_action(table.sub(item, table.key(f"component[{n}]")), duration)
                  for n, item in enumerate(items)]
         extra = [k for k in ACTIONS if k in table]
         if extra:
@@ -430,7 +442,7 @@ def _disturbance(table: _Table, duration: float):
     else:
         values = table.take("values", list)
         values = [[v] if isinstance(v, (int, float)) and not isinstance(v, bool) else v for v in values]
-        params["values"] = _matrix(_Table({"values": values}, table.file, table.where), "values", None, n)
+        params["values"] = _matrix(table.sub({"values": values}, table.where), "values", None, n)
         k = len(params["values"])
         probabilities = table.take("probabilities", list, check=lambda v: len(v) == k and all(
             isinstance(c, (int, float)) and not isinstance(c, bool) and c >= 0 for c in v) and abs(sum(v) - 1) < 1e-9,
@@ -457,12 +469,12 @@ def _outputs(cost: _Table) -> Tuple[Tuple[SiteOutput, ...], Tuple[float, ...]]:
     items = cost.take("output", list, [], lambda v: all(isinstance(e, dict) for e in v), "a list of tables")
     outputs, weights = [], []
     for n, item in enumerate(items):
-        sub = _Table(item, cost.file, cost.key(f"output[{n}]"))
+        sub = cost.sub(item, cost.key(f"output[{n}]"))
         axes = sub.take("axes", list, ["x", "y", "z"], lambda v: len(v) > 0 and all(a in AXES for a in v),
                         "a non-empty list of x, y, z")
         quantity = sub.take("quantity", str, "acceleration", lambda v: v in ("position", "velocity", "acceleration"),
                             "position, velocity or acceleration")
-        outputs.append(SiteOutput(sub.take("site", str), quantity, tuple(AXES[a] for a in axes)))
+        outputs.append(SiteOutput(sub.name("site", "site"), quantity, tuple(AXES[a] for a in axes)))
         weights += [sub.number("weight", low=0.0)] * len(axes)
         sub.done()
     return tuple(outputs), tuple(weights)
@@ -476,16 +488,16 @@ def _site_signals(table: _Table, key: str, single: bool = False) -> Tuple[SiteOu
     if single:
         sub = table.table(key)
         axis = sub.take("axis", str, check=lambda v: v in AXES, what="x, y or z")
-        out = (SiteOutput(sub.take("site", str), _quantity(sub), (AXES[axis],)),)
+        out = (SiteOutput(sub.name("site", "site"), _quantity(sub), (AXES[axis],)),)
         sub.done()
         return out
     items = table.take(key, list, check=lambda v: all(isinstance(e, dict) for e in v), what="a list of tables")
     out = []
     for n, item in enumerate(items):
-        sub = _Table(item, table.file, table.key(f"{key}[{n}]"))
+        sub = table.sub(item, table.key(f"{key}[{n}]"))
         axes = sub.take("axes", list, ["x", "y", "z"], lambda v: len(v) > 0 and all(a in AXES for a in v),
                         "a non-empty list of x, y, z")
-        out.append(SiteOutput(sub.take("site", str), _quantity(sub), tuple(AXES[a] for a in axes)))
+        out.append(SiteOutput(sub.name("site", "site"), _quantity(sub), tuple(AXES[a] for a in axes)))
         sub.done()
     return tuple(out)
 
@@ -500,9 +512,10 @@ def _rest_point(table: _Table, duration: float) -> Optional[AffineGainReference]
     the movement, for the affine-gain `actuators` (usooc_mj.mjsystem.AffineGainReference)."""
     if not table.data:
         return None
-    joint = table.take("joint", str)
+    joint = table.name("joint", "joint")
     actuators = table.take("actuators", list, check=lambda v: len(v) > 0 and all(isinstance(a, str) for a in v),
                            what="a non-empty list of actuator names")
+    table.names.extend((table.key(f"actuators[{i}]"), "actuator", a) for i, a in enumerate(actuators))
     path = profiles.MinimumJerkPath(duration, table.number("from"), table.number("to"))
     table.done()
     return AffineGainReference(joint, tuple(actuators), path)
@@ -580,6 +593,25 @@ def _named(table: _Table, key: str, names) -> int:
     return list(names).index(table.take(key, str, check=lambda v: v in names, what=f"one of {list(names)}"))
 
 
+_KINDS = {"joint": mujoco.mjtObj.mjOBJ_JOINT, "site": mujoco.mjtObj.mjOBJ_SITE, "body": mujoco.mjtObj.mjOBJ_BODY,
+          "actuator": mujoco.mjtObj.mjOBJ_ACTUATOR}
+
+
+def check_names(top: _Table, model: Path) -> None:
+    """Raise StudyFileError, naming the key path and the elements of that kind the model has, for
+    the first element name the file's tables recorded (`_Table.name`) that the model lacks; a
+    model that does not compile is left for MjSystem to report."""
+    try:
+        compiled = mujoco.MjModel.from_xml_path(str(model))
+    except ValueError:
+        return
+    counts = {"joint": compiled.njnt, "site": compiled.nsite, "body": compiled.nbody, "actuator": compiled.nu}
+    for key, kind, name in top.names:
+        if mujoco.mj_name2id(compiled, _KINDS[kind], name) < 0:
+            known = sorted(filter(None, (mujoco.mj_id2name(compiled, _KINDS[kind], i) for i in range(counts[kind]))))
+            raise StudyFileError(f"{top.file}: {key}: the model has no {kind} named {name!r}; its {kind}s are {known}")
+
+
 def load(path) -> Study:
     """The Study declared in the TOML file at `path`; StudyFileError (naming file and key) or
     ModelError for a file or model that cannot be run. The model is compiled and every name checked."""
@@ -624,13 +656,14 @@ def read(path) -> StudySpec:
     feedback_table = top.table("feedback")
     sensed = _site_signals(feedback_table, "sites")
     n_sensed = sum(len(o.axes) for o in sensed)
-    constraint_tables = [_Table(c, file, f"constraint[{n}]") for n, c in enumerate(
+    constraint_tables = [top.sub(c, f"constraint[{n}]") for n, c in enumerate(
         top.take("constraint", list, [], lambda v: all(isinstance(c, dict) for c in v), "a list of tables"))]
     constrained = [_site_signals(c, "site", single=True) for c in constraint_tables]
     first_sensed = len(output_weights)
     all_outputs = outputs + sensed + sum(constrained, ())
     output_weights = output_weights + (0.0,) * (sum(len(o.axes) for o in all_outputs) - len(output_weights))
     reference = _rest_point(top.table("rest_point"), duration)
+    check_names(top, model)
     try:
         system = MjSystem(model, disturbances=disturbances, reference=reference, outputs=all_outputs)
     except ModelError as err:

@@ -19,6 +19,7 @@ changed cost weight, target, initial state, profile, noise or model is solved ag
 import json
 import os
 import platform
+import tempfile
 import time
 from pathlib import Path
 from typing import Callable, Optional, Sequence
@@ -153,8 +154,9 @@ def _reuse(study, out: Path, alpha: float, old: dict, plant, fingerprint):
 
 
 def _check_writable(out: Path):
-    """Raise ValueError unless `out` is a folder that exists and is writable, or can be made in the
-    nearest existing folder above it, which must be writable (nothing is created here)."""
+    """Raise ValueError, in words, unless `out` is a folder that exists and is writable, or can be
+    made in the nearest existing folder above it: a folder made and removed there at once shows it
+    (os.access does not: a root user passes it where the file system refuses, as in /proc or /sys)."""
     if out.exists() and not out.is_dir():
         raise ValueError(f"the output folder {out} is a file")
     existing = out
@@ -162,6 +164,12 @@ def _check_writable(out: Path):
         existing = existing.parent
     if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
         raise ValueError(f"cannot write the output folder {out}: {existing} is not a writable folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".usooc_check_", dir=existing))
+    except OSError as err:
+        why = (err.strerror or type(err).__name__).lower()
+        raise ValueError(f"cannot create the output folder {out}: {existing} does not take new folders "
+                         f"({why})") from None
 
 
 def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model_path=None, backend=None,
