@@ -1,15 +1,16 @@
 """The shipped studies: one per paper figure or experiment, each registering itself with
 `usooc_mj.registry.register` in the module beside this file. `usooc study NAME` runs get(NAME).
 
-Not a sweep over α, so not registered: standing_balance (a stationary problem),
-`python -m usooc_mj.studies.standing_balance`; reaching (paper 001's reaching tasks),
-`python -m usooc_mj.studies.reaching`.
+Not a sweep over α, so registered as programs (`usooc_mj.registry.register_program`), which
+`usooc study NAME` runs as their module commands do: standing_balance (a stationary problem,
+`python -m usooc_mj.studies.standing_balance`) and reaching (paper 001's reaching tasks,
+`python -m usooc_mj.studies.reaching`).
 """
 
 import pkgutil
 from importlib import import_module
 
-from usooc_mj.registry import registered
+from usooc_mj.registry import programs, registered
 from usooc_mj.study import Study
 
 for _module in pkgutil.iter_modules(__path__):
@@ -17,6 +18,7 @@ for _module in pkgutil.iter_modules(__path__):
         import_module(f"{__name__}.{_module.name}")
 
 NAMES = tuple(registered())
+PROGRAMS = tuple(programs())
 
 
 def get(name: str) -> Study:

@@ -2,7 +2,9 @@
 
     usooc study NAME|FILE.toml|MODULE.py:NAME [--alpha 0,0.5,1] [--rollouts N] [--seed S] [--model FILE.xml] [--out DIR]
                      [--backend mujoco|symbolic] [--transcription usooc|ensemble] [--noise-free]
-                     [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet]
+                     [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet] [--report]
+    usooc study reaching [--task NAME ...] [--rollouts N] [--seed S] [--out DIR] [--report]
+    usooc study standing_balance [--rollouts N] [--seed S] [--out DIR] [--report]
     usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
                  [--camera NAME | --azimuth DEG --elevation DEG --distance M --lookat X,Y,Z] [--hide-static]
     usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
@@ -22,6 +24,7 @@ from .errors import ModelError, SimulationError
 from .interrupt import Interrupted, catching_sigint
 from .modelpath import resolve_model
 from .progress import reporter_for
+from .registry import default_out, programs
 
 
 def _alphas(text):
@@ -63,14 +66,60 @@ def _print_table(records, key, measures):
         print(line)
 
 
+SWEEP_ONLY = ("alpha", "model", "backend", "noise_free", "nodes", "max_iter", "warm_start", "hessian", "scheduler",
+              "reverse")  # `usooc study` options that only a sweep over α takes (and --transcription, --workers)
+
+
+def cmd_program(args, program):
+    """`usooc study NAME` for a study that is not a sweep (usooc_mj.registry.Program): its module
+    command's run into --out (default results/NAME), the records' table printed by it; 1 if any
+    record did not converge."""
+    from .sweep import check_writable
+
+    given = [f"--{k.replace('_', '-')}" for k in SWEEP_ONLY if getattr(args, k) not in (None, False)]
+    given += ["--workers"] if args.workers != 1 else []
+    given += ["--transcription"] if args.transcription != "usooc" else []
+    given += [f"--{k}" for k in ("task", "rollouts", "seed") if getattr(args, k) is not None and k not in program.options]
+    if given:
+        takes = ", ".join(f"--{k}" for k in program.options)
+        raise ValueError(f"{program.name} is not a sweep over α ({program.about}): {', '.join(given)} does not "
+                         f"apply; it takes {takes}, --out and --report")
+    if args.rollouts is not None and args.rollouts < 0 or args.seed is not None and args.seed < 0:
+        raise ValueError("--rollouts and --seed must be ≥ 0")
+    out = Path(args.out) if args.out else default_out(program.name)
+    check_writable(out)
+    options = {k: getattr(args, k) for k in program.options if getattr(args, k) is not None}
+    with catching_sigint():
+        try:
+            records = program.run(out, **options)
+        except Interrupted:
+            print(f"\ninterrupted: every finished record is kept in {out}", file=sys.stderr)
+            return 130
+    print(f"\nresults: {out}/summary.json")
+    if args.report:
+        from .report import write_report
+
+        print(f"report: {write_report(out)}")
+    failed = [r.get("task") or r.get("model") or "?" for r in records if not r.get("converged")]
+    if failed:
+        print(f"error: the solve did not converge for {failed}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_study(args):
     from .figures import study_figure
     from .results import StudyResults
     from .resolve import resolve
     from .sweep import check, run
 
+    program = programs().get(args.name)
+    if program is not None:
+        return cmd_program(args, program)
+    if args.task is not None:
+        raise ValueError(f"--task is an option of the reaching study, not of {args.name}")
     study = resolve(args.name)
-    out = Path(args.out or f"results/{study.name}")
+    out = Path(args.out) if args.out else default_out(study.name)
     model = resolve_model(args.model) if args.model else None
     alphas = list(study.alphas if args.alpha is None else args.alpha)
     if args.reverse:
@@ -204,8 +253,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="usooc", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("study", help="solve, replay and plot a study over disturbance probabilities α")
-    p.add_argument("name", help=f"a shipped study ({', '.join(studies.NAMES)}), a study file (path.toml) "
-                                "or path/to/module.py:NAME")
+    p.add_argument("name", help=f"a shipped study ({', '.join(studies.NAMES + studies.PROGRAMS)}), a study file "
+                                "(path.toml) or path/to/module.py:NAME")
+    p.add_argument("--task", action="append", help="reaching only: a task to run (repeat for several; default: all)")
     p.add_argument("--alpha", type=_alphas, help="comma-separated α values (default: the study's)")
     p.add_argument("--rollouts", type=int, help="Monte Carlo trials per α (default: the study's)")
     p.add_argument("--seed", type=int, help="seed of the Monte Carlo replay (default: the study's, else 0)")

@@ -9,11 +9,46 @@ that package is imported (`usooc_mj.studies.get`); `usooc_mj.resolve` finds a st
 or module.
 """
 
-from typing import Dict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Dict, Tuple
 
 from .study import Study
 
 _REGISTRY: Dict[str, Study] = {}
+_PROGRAMS: Dict[str, "Program"] = {}
+
+
+@dataclass(frozen=True)
+class Program:
+    """A shipped study that is not a sweep over α (paper 001's reaching tasks, standing balance):
+    `usooc study NAME` runs `run(out, **options)`, its module command's work with the same records
+    written to the folder `out`, and gets the records back (each with "converged"). `options`: the
+    `usooc study` options that apply besides --out and --report ("task", "rollouts", "seed")."""
+
+    name: str
+    run: Callable[..., list]
+    options: Tuple[str, ...]
+    about: str
+
+
+def register_program(program: Program) -> Program:
+    """Add `program` to the names `usooc study NAME` knows; returns it. ValueError for a name taken."""
+    known = _REGISTRY.get(program.name) or _PROGRAMS.get(program.name)
+    if known is not None and known is not program:
+        raise ValueError(f"two studies are named {program.name!r}")
+    _PROGRAMS[program.name] = program
+    return program
+
+
+def programs() -> Dict[str, Program]:
+    """name → Program, of every program registered so far (usooc_mj.studies registers the shipped ones)."""
+    return dict(_PROGRAMS)
+
+
+def default_out(name: str) -> Path:
+    """Where `usooc study NAME` writes without --out: results/NAME under the working folder."""
+    return Path("results") / name
 
 
 def register(study: Study) -> Study:

@@ -186,38 +186,81 @@ def _videos(folder: Path, page: Path) -> List[dict]:
     return out
 
 
-def write_report(folder, out=None, stills: bool = True, log: Callable[[str], None] = lambda msg: None) -> Path:
-    """Write the HTML page of the results folder `folder` to `out` (default FOLDER/report.html);
-    returns its path. FileNotFoundError when the folder holds no summary.json; ValueError when `out`
-    does not end in .html or cannot be written."""
+def _flat(record: dict, prefix: str = "") -> dict:
+    """A record's numbers, text and short lists of numbers by key path ("montecarlo.hand_T_sd_mm"),
+    one level of nesting deep, the bulky entries (inputs, continuation steps, long lists) left out."""
+    out = {}
+    for key, value in record.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict) and not prefix and key not in ("inputs", "continuation"):
+            out.update(_flat(value, f"{name}."))
+        elif isinstance(value, (int, float, str, bool)) or value is None:
+            out[name] = value
+        elif isinstance(value, list) and len(value) <= 4 and all(isinstance(v, (int, float)) for v in value):
+            out[name] = ", ".join(_fmt(v) for v in value)
+    return out
+
+
+def program_rows(summary) -> List[dict]:
+    """The records of a study that is not a sweep (usooc_mj.registry.Program): reaching's summary is
+    {task: record}, standing balance's a list of rows; each as {"name", "converged", "values"}."""
+    items = summary.items() if isinstance(summary, dict) else (
+        (f"{r.get('model', '')} {r.get('translation_sd', '')}".strip(), r) for r in summary)
+    return [{"name": name, "converged": bool(r.get("converged")), "values": _flat(r)}
+            for name, r in items if isinstance(r, dict)]
+
+
+def _environment():
     import jinja2
 
-    import usooc_mj
-
-    results = StudyResults(folder)
-    folder = results.folder
-    page = Path(out) if out is not None else folder / "report.html"
-    if page.suffix.lower() not in (".html", ".htm"):
-        raise ValueError(f"the report {page} must end in .html")
-    summary = results.summary
-    inputs = summary.get("inputs", {})
-    outcome = inputs.get("outcome") or {}
-    rows = alpha_rows(results.records, outcome.get("key"))
-    log("rebuilding the problem for its inputs…")
-    problem = problem_inputs(results)
-    pictures, still_note = _stills(results, rows, log) if stills else ({}, "stills not drawn (--no-stills)")
     env = jinja2.Environment(loader=jinja2.PackageLoader("usooc_mj", "templates"),
                              autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined)
     env.filters["num"] = _fmt
-    text = env.get_template("report.html.j2").render(
-        study=summary.get("study", folder.name), folder=str(folder.resolve()), inputs=inputs, problem=problem,
-        versions=summary.get("versions", {}), wall_time_s=summary.get("wall_time_s"), rows=rows,
-        measures=measures_of(results.records), outcome=outcome, figures=_figures(folder), stills=pictures,
-        still_note=still_note, videos=_videos(folder, page), failed=[r for r in rows if not r["converged"]],
-        version=usooc_mj.__version__)
+    return env
+
+
+def _write(page: Path, text: str) -> Path:
     try:
         page.parent.mkdir(parents=True, exist_ok=True)
         page.write_text(text, encoding="utf-8")
     except OSError as err:
         raise ValueError(f"cannot write the report {page}: {err.strerror or err}") from None
     return page
+
+
+def write_report(folder, out=None, stills: bool = True, log: Callable[[str], None] = lambda msg: None) -> Path:
+    """Write the HTML page of the results folder `folder` to `out` (default FOLDER/report.html);
+    returns its path. A folder of a study that is not a sweep (reaching, standing balance) gets a
+    page of its records and figures. FileNotFoundError when the folder holds no summary.json;
+    ValueError when `out` does not end in .html or cannot be written."""
+    import usooc_mj
+
+    folder = Path(folder)
+    page = Path(out) if out is not None else folder / "report.html"
+    if page.suffix.lower() not in (".html", ".htm"):
+        raise ValueError(f"the report {page} must end in .html")
+    if not (folder / "summary.json").is_file():
+        StudyResults(folder)  # raises, saying what is missing
+    summary = json.loads((folder / "summary.json").read_text())
+    if not (isinstance(summary, dict) and isinstance(summary.get("records"), list)):
+        rows = program_rows(summary)
+        keys = list(dict.fromkeys(k for r in rows for k in r["values"]))
+        text = _environment().get_template("program.html.j2").render(
+            study=folder.name, folder=str(folder.resolve()), rows=rows, keys=keys, figures=_figures(folder),
+            failed=[r for r in rows if not r["converged"]], version=usooc_mj.__version__)
+        return _write(page, text)
+    results = StudyResults(folder)
+    folder = results.folder
+    inputs = summary.get("inputs", {})
+    outcome = inputs.get("outcome") or {}
+    rows = alpha_rows(results.records, outcome.get("key"))
+    log("rebuilding the problem for its inputs…")
+    problem = problem_inputs(results)
+    pictures, still_note = _stills(results, rows, log) if stills else ({}, "stills not drawn (--no-stills)")
+    text = _environment().get_template("report.html.j2").render(
+        study=summary.get("study", folder.name), folder=str(folder.resolve()), inputs=inputs, problem=problem,
+        versions=summary.get("versions", {}), wall_time_s=summary.get("wall_time_s"), rows=rows,
+        measures=measures_of(results.records), outcome=outcome, figures=_figures(folder), stills=pictures,
+        still_note=still_note, videos=_videos(folder, page), failed=[r for r in rows if not r["converged"]],
+        version=usooc_mj.__version__)
+    return _write(page, text)

@@ -6,7 +6,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
-from .studies import NAMES, get
+from .studies import NAMES, PROGRAMS, get
 from .study import Study
 from .studyfile import load
 
@@ -22,8 +22,9 @@ def resolve(spec: str) -> Study:
         path, name = spec.rsplit(":", 1)
         return dataclasses.replace(_from_module(path, name), source=f"{Path(path).resolve()}:{name}")
     if spec not in NAMES:
+        others = f"; {', '.join(PROGRAMS)} are not sweeps: `usooc study NAME` runs them" if spec in PROGRAMS else ""
         raise ValueError(f"no study named {spec!r}: give a shipped study ({', '.join(NAMES)}), a study file "
-                         "(path.toml) or path/to/module.py:NAME")
+                         f"(path.toml) or path/to/module.py:NAME{others}")
     return get(spec)
 
 

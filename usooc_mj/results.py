@@ -17,6 +17,10 @@ class StudyResults:
             raise FileNotFoundError(f"{self.folder} holds no study results (no summary.json); "
                                     "run `usooc study NAME --out FOLDER` first")
         self.summary = json.loads(summary.read_text())
+        if not (isinstance(self.summary, dict) and isinstance(self.summary.get("records"), list)):
+            raise ValueError(f"{self.folder} holds the results of a study that is not a sweep over α (reaching, "
+                             f"standing_balance): `usooc report {self.folder}` shows them; `usooc render` and "
+                             "`usooc validate` take a sweep's folder")
         self.records = self.summary["records"]
 
     @property

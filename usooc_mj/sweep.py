@@ -153,7 +153,7 @@ def _reuse(study, out: Path, alpha: float, old: dict, plant, fingerprint):
     return rec, sol
 
 
-def _check_writable(out: Path):
+def check_writable(out: Path):
     """Raise ValueError, in words, unless `out` is a folder that exists and is writable, or can be
     made in the nearest existing folder above it: a folder made and removed there at once shows it
     (os.access does not: a root user passes it where the file system refuses, as in /proc or /sys)."""
@@ -196,7 +196,7 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
         if not (isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= least):
             raise ValueError(f"{name} must be an integer ≥ {least}, got {value!r}")
     out = Path(out)
-    _check_writable(out)
+    check_writable(out)
     plant = study.plant(model_path)
     first = study.problem(alphas[0], backend, model_path, nodes, noise_free)
     plant.check_replay(first)  # e.g. a grid the model's timestep does not divide: fail now, not after a solve

@@ -35,6 +35,7 @@ from usooc_mj.mjsystem import MjSystem
 from usooc_mj.montecarlo import replay_mujoco
 from usooc_mj.noise import MotorNoise
 from usooc_mj.problem import Bernoulli, StationaryProblem
+from usooc_mj.registry import Program, register_program
 from usooc_mj.solution import Solution
 from usooc_mj.solver import solve_stationary
 
@@ -389,3 +390,20 @@ def main(argv=None):
             json.dump(rows, f, indent=1)
     return rows
 
+
+
+def _command(out, rollouts=None, seed=None) -> list:
+    """`usooc study standing_balance [--rollouts N] [--seed S] --out FOLDER`: what
+    `python -m usooc_mj.studies.standing_balance --json FOLDER/summary.json` does (the README's
+    table, printed, and its rows written); returns the rows."""
+    from pathlib import Path
+
+    Path(out).mkdir(parents=True, exist_ok=True)
+    argv = ["--json", str(Path(out) / "summary.json")]
+    argv += ["--rollouts", str(rollouts)] if rollouts is not None else []
+    argv += ["--seed", str(seed)] if seed is not None else []
+    return main(argv)
+
+
+PROGRAM = register_program(Program("standing_balance", _command, ("rollouts", "seed"),
+                                   "paper 001's standing balance: constant commands and gains under noise"))

@@ -1,0 +1,98 @@
+"""`usooc study reaching` and `usooc study standing_balance`: the studies that are not sweeps over α
+run from any folder with the options that apply, and write the records their module commands write.
+The solves are replaced by stand-ins here (their science is tested in test_reaching.py and
+test_standing_balance.py): what is checked is the command, its options and its records."""
+
+import json
+
+import numpy as np
+import pytest
+
+from usooc_mj.cli import main
+from usooc_mj.solution import Solution
+from usooc_mj.studies import reaching
+from usooc_mj.studies import standing_balance as sb
+
+
+def _plan(converged=True):
+    t = np.linspace(0.0, 0.8, 3)
+    return Solution(t=t, m=np.zeros((3, 2)), P=np.zeros((3, 2, 2)), D=np.zeros((3, 2, 1)), u=np.zeros((3, 1)),
+                    cost=1.0, converged=converged, solver_status="Solve_Succeeded" if converged else "Failed",
+                    iterations=1, solve_time_s=0.0, backend="mujoco", state_names=["a", "b"], control_names=["u"])
+
+
+@pytest.fixture
+def fake_reaching(monkeypatch):
+    """reaching.run replaced by a stand-in that records what it was asked: (task, rollouts, seed)."""
+    calls = []
+
+    def run(task, rollouts, seed, perturbed):
+        calls.append((task, rollouts, seed))
+        record = {"task": task, "converged": True, "status": "Solve_Succeeded", "iterations": 7, "solve_time_s": 1.5,
+                  "J_ff": 0.1, "J_fb": 0.2, "predicted": {"hand_T_sd_mm": [4.0, 4.0], "hand_x_sd_after_obstacle_mm": 4.0},
+                  "montecarlo": {"hand_T_sd_mm": [4.1, 3.9], "hand_x_sd_after_obstacle_mm": 4.2},
+                  "mean_cocontraction": {"shoulder": 0.01, "elbow": 0.02, "biarticular": 0.0}, "gain_norm": [1.0],
+                  "rollouts": rollouts, "seed": seed}
+        return record, _plan(), None
+
+    monkeypatch.setattr(reaching, "run", run)
+    return calls
+
+
+def _without_versions(path):
+    summary = json.loads(path.read_text())
+    for record in summary.values():
+        record.pop("versions")
+    return summary
+
+
+def test_usooc_study_reaching_runs_from_any_folder_and_writes_the_module_commands_records(
+        fake_reaching, tmp_path, monkeypatch, capsys):
+    from usooc_mj.studies.reaching.__main__ import main as module_main
+
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    assert main(["study", "reaching", "--task", "circle", "--rollouts", "30", "--seed", "4", "--report"]) == 0
+    out = elsewhere / "results" / "reaching"  # the default folder, under the working folder
+    module_main(["--task", "circle", "--rollouts", "30", "--seed", "4", "--out", str(tmp_path / "module")])
+    assert fake_reaching == [("circle", 30, 4), ("circle", 30, 4)]
+    assert _without_versions(out / "summary.json") == _without_versions(tmp_path / "module" / "summary.json")
+    assert (out / "circle.solution.npz").is_file()
+    page = (out / "report.html").read_text()
+    assert "circle" in page and "J_fb" in page and "Solve_Succeeded" in page
+    assert "report: results/reaching/report.html" in capsys.readouterr().out
+
+
+def test_options_that_do_not_apply_to_a_program_exit_2_naming_them(fake_reaching, tmp_path, capsys):
+    for argv, word in ((["reaching", "--alpha", "0.5"], "--alpha"), (["reaching", "--nodes", "10"], "--nodes"),
+                       (["standing_balance", "--task", "circle"], "--task"),
+                       (["wrist", "--task", "circle"], "--task is an option of the reaching study")):
+        assert main(["study", *argv, "--out", str(tmp_path / "x")]) == 2
+        assert word in capsys.readouterr().err
+    assert not (tmp_path / "x").exists() and fake_reaching == []
+
+
+def test_usooc_study_standing_balance_writes_the_module_commands_rows(monkeypatch, tmp_path, capsys):
+    asked = []
+
+    def run(**options):
+        asked.append((options["rollouts"], options["seed"]))
+        return [{"model": "hill", "translation_sd": 0.01, "converged": True, "sway_sd_deg": 0.37, "rollouts": 5}]
+
+    monkeypatch.setattr(sb, "run", run)
+    monkeypatch.setattr(sb, "format_row", lambda row: "| row |")
+    out = tmp_path / "sb"
+    assert main(["study", "standing_balance", "--rollouts", "5", "--seed", "2", "--out", str(out)]) == 0
+    sb.main(["--rollouts", "5", "--seed", "2", "--json", str(tmp_path / "module.json")])
+    assert asked == [(5, 2), (5, 2)]
+    assert json.loads((out / "summary.json").read_text()) == json.loads((tmp_path / "module.json").read_text())
+
+
+def test_render_and_validate_say_what_a_programs_folder_is(fake_reaching, tmp_path, capsys):
+    out = tmp_path / "reach"
+    assert main(["study", "reaching", "--task", "circle", "--out", str(out)]) == 0
+    capsys.readouterr()
+    for argv in (["render", str(out), "--alpha", "0"], ["validate", str(out)]):
+        assert main(argv) == 2
+        assert "not a sweep over α" in capsys.readouterr().err
