@@ -4,7 +4,7 @@
 Not a sweep over α, so registered as programs (`usooc_mj.registry.register_program`), which
 `usooc study NAME` runs as their module commands do: standing_balance (a stationary problem,
 `python -m usooc_mj.studies.standing_balance`) and reaching (paper 001's reaching tasks,
-`python -m usooc_mj.studies.reaching`).
+`python -m usooc_mj.studies.reaching`, registered by its `command` module, imported here too).
 """
 
 import pkgutil
@@ -15,7 +15,9 @@ from usooc_mj.study import Study
 
 for _module in pkgutil.iter_modules(__path__):
     if _module.ispkg:
-        import_module(f"{__name__}.{_module.name}")
+        _package = import_module(f"{__name__}.{_module.name}")
+        if any(m.name == "command" for m in pkgutil.iter_modules(_package.__path__)):
+            import_module(f"{__name__}.{_module.name}.command")  # a study's command that registers itself
 
 NAMES = tuple(registered())
 PROGRAMS = tuple(programs())

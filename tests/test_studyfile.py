@@ -273,12 +273,12 @@ def test_the_problem_carries_the_files_numbers_at_their_state_indices(slider):
 
 
 def test_the_readmes_python_study_is_the_study_files_problem(monkeypatch):
-    """The README's Python example, run as written from the repository root, declares the same
-    problem as studies/slider.toml: the two problems' digests (every number and profile) agree."""
+    """The Python example of docs/python.md, run as written from the repository root, declares the
+    same problem as studies/slider.toml: the two problems' digests (every number and profile) agree."""
     from usooc_mj.fingerprint import problem_fingerprint
 
     root = Path(__file__).parents[1]
-    readme = (root / "README.md").read_text()
+    readme = (root / "docs" / "python.md").read_text()
     code = readme.split("**In Python.**", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
     monkeypatch.chdir(root)
     namespace = {}

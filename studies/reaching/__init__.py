@@ -34,7 +34,6 @@ from usooc_mj.mjsystem import MjSystem, SiteOutput
 from usooc_mj.montecarlo import MonteCarlo, replay_mujoco
 from usooc_mj.noise import MotorNoise
 from usooc_mj.problem import Bernoulli, Discrete, Gaussian, Problem, QuadraticCost
-from usooc_mj.registry import Program, register_program
 from usooc_mj.profiles import Samples
 from usooc_mj.solution import Solution
 from usooc_mj.solver import solve
@@ -324,22 +323,3 @@ def run(task: str, rollouts: int = ROLLOUTS, seed: int = 0,
     record["wall_time_s"] = time.perf_counter() - start
     return record, sol, arrays
 
-
-def _command(out, task=None, rollouts=None, seed=None) -> list:
-    """`usooc study reaching [--task NAME …] [--rollouts N] [--seed S] --out FOLDER`: what
-    `python -m usooc_mj.studies.reaching` does with those options; returns the folder's records."""
-    import json
-    from pathlib import Path
-
-    from .__main__ import main
-
-    argv = ["--out", str(out)] + [a for t in task or () for a in ("--task", t)]
-    argv += ["--rollouts", str(rollouts)] if rollouts is not None else []
-    argv += ["--seed", str(seed)] if seed is not None else []
-    main(argv)
-    summary = json.loads((Path(out) / "summary.json").read_text())
-    return [summary[t] for t in (task or DEFAULT_TASKS) if t in summary]
-
-
-PROGRAM = register_program(Program("reaching", _command, ("task", "rollouts", "seed"),
-                                   "paper 001's reaching tasks, each solved with hand feedback and replayed"))
