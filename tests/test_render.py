@@ -571,3 +571,20 @@ def test_the_ghosts_coarse_mesh_lies_on_the_body_as_written(tmp_path):
     assert near.max() < 0.02, near.max()
     assert np.allclose(drawn.min(axis=0), written.min(axis=0), atol=0.02)
     assert np.allclose(drawn.max(axis=0), written.max(axis=0), atol=0.02)
+
+
+def test_every_render_option_is_in_its_help_and_the_readme(capsys):
+    """Each option `usooc render --help` lists is explained there and named in the README."""
+    import re
+    from pathlib import Path
+
+    with pytest.raises(SystemExit):
+        main(["render", "--help"])
+    text = capsys.readouterr().out
+    options = set(re.findall(r"(--[a-z][a-z-]+)", text)) - {"--help"}
+    assert {"--azimuth", "--elevation", "--distance", "--lookat", "--hide-static", "--samples"} <= options
+    blocks = re.split(r"\n  (?=-)", text.split("options:", 1)[1])  # one block per option, flag then its help
+    unexplained = [b.split()[0] for b in blocks if b.strip() and len(re.sub(r"^-\S+( [A-Z_{},]+)?", "", b).split()) < 3]
+    assert unexplained == []
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    assert [o for o in sorted(options) if o not in readme] == []

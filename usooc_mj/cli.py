@@ -300,8 +300,8 @@ def main(argv=None):
     r.add_argument("--out", help="output video (.mp4)")
     r.add_argument("--still", help="output still image (.png) instead of a video")
     r.add_argument("--time", type=float, help="time of the still, s (default: the end)")
-    r.add_argument("--width", type=int, default=640)
-    r.add_argument("--height", type=int, default=480)
+    r.add_argument("--width", type=int, default=640, help="pixels per panel, across (default 640)")
+    r.add_argument("--height", type=int, default=480, help="pixels per panel, down (default 480)")
     r.add_argument("--fps", type=float, help="frame rate (default: the model's or the study's)")
     r.add_argument("--slowmo", type=float,
                    help="slow-motion factor (default: the smallest that makes the clip last 3 s; 1: real time)")
