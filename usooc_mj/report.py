@@ -145,6 +145,8 @@ def problem_inputs(results: StudyResults) -> dict:
 def _stills(results: StudyResults, rows, log: Callable[[str], None]):
     """(α → data URL of a still at T, a note) for the converged α, drawn by usooc_mj.render; no
     stills and a note saying why when the model cannot be drawn here (no OpenGL, no model file)."""
+    if not results.summary.get("inputs", {}).get("model"):
+        return {}, "no stills: the study's model is its own equations (symbolic backend), not an MJCF to draw"
     try:
         from . import render as R
 
