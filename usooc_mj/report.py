@@ -12,16 +12,25 @@ more, and the page shows what it finds.
 """
 
 import base64
+import dataclasses
 import io
 import json
 import os
 from pathlib import Path
 from typing import Callable, List, Optional
 
-import numpy as np
+import jinja2
+import matplotlib
 
-from .render.cli import RENDERS
-from .results import StudyResults
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from . import __version__  # noqa: E402
+from . import render as R  # noqa: E402
+from .render.cli import RENDERS  # noqa: E402
+from .resolve import resolve  # noqa: E402
+from .results import StudyResults  # noqa: E402
 
 STILL_SIZE = (480, 360)           # px of a still per α in the page
 STILL_TRIALS = 20
@@ -37,11 +46,6 @@ def _png_data(path: Path) -> str:
 
 def _array_png_data(image: np.ndarray) -> str:
     """A data: URL of an RGB image (H, W, 3) uint8 as PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     buf = io.BytesIO()
     plt.imsave(buf, image, format="png")
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
@@ -99,8 +103,6 @@ def _weights(matrix, names) -> str:
 def describe(value) -> str:
     """A disturbance, profile or constraint in words: a dataclass as Name(field=value, …) with
     functions by their name and numbers to 4 significant digits."""
-    import dataclasses
-
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         fields = ", ".join(f"{f.name}={describe(getattr(value, f.name))}" for f in dataclasses.fields(value))
         return f"{type(value).__name__}({fields})"
@@ -117,8 +119,6 @@ def problem_inputs(results: StudyResults) -> dict:
     """What the recorded inputs leave out, from the study's problem built again for the first α:
     ξ's distribution, what ξ does (the disturbances), T and the cost weights by state and control
     name; {"unavailable": reason} when the study cannot be built here."""
-    from .resolve import resolve
-
     summary, inputs = results.summary, results.summary.get("inputs", {})
     records = results.records
     try:
@@ -148,8 +148,6 @@ def _stills(results: StudyResults, rows, log: Callable[[str], None]):
     if not results.summary.get("inputs", {}).get("model"):
         return {}, "no stills: the study's model is its own equations (symbolic backend), not an MJCF to draw"
     try:
-        from . import render as R
-
         path = R.resolve_model(results)
         stills = {}
         with R.Renderer(path, *STILL_SIZE) as renderer:
@@ -213,8 +211,7 @@ def program_rows(summary) -> List[dict]:
 
 
 def _environment():
-    import jinja2
-
+    """The Jinja2 environment of the page templates (usooc_mj/templates), values escaped."""
     env = jinja2.Environment(loader=jinja2.PackageLoader("usooc_mj", "templates"),
                              autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined)
     env.filters["num"] = _fmt
@@ -222,6 +219,7 @@ def _environment():
 
 
 def _write(page: Path, text: str) -> Path:
+    """`text` written to `page` (its folder made); returns the page. ValueError, in words, if it cannot be."""
     try:
         page.parent.mkdir(parents=True, exist_ok=True)
         page.write_text(text, encoding="utf-8")
@@ -235,8 +233,6 @@ def write_report(folder, out=None, stills: bool = True, log: Callable[[str], Non
     returns its path. A folder of a study that is not a sweep (reaching, standing balance) gets a
     page of its records and figures. FileNotFoundError when the folder holds no summary.json;
     ValueError when `out` does not end in .html or cannot be written."""
-    import usooc_mj
-
     folder = Path(folder)
     page = Path(out) if out is not None else folder / "report.html"
     if page.suffix.lower() not in (".html", ".htm"):
@@ -249,7 +245,7 @@ def write_report(folder, out=None, stills: bool = True, log: Callable[[str], Non
         keys = list(dict.fromkeys(k for r in rows for k in r["values"]))
         text = _environment().get_template("program.html.j2").render(
             study=folder.name, folder=str(folder.resolve()), rows=rows, keys=keys, figures=_figures(folder),
-            failed=[r for r in rows if not r["converged"]], version=usooc_mj.__version__)
+            failed=[r for r in rows if not r["converged"]], version=__version__)
         return _write(page, text)
     results = StudyResults(folder)
     folder = results.folder
@@ -264,5 +260,5 @@ def write_report(folder, out=None, stills: bool = True, log: Callable[[str], Non
         versions=summary.get("versions", {}), wall_time_s=summary.get("wall_time_s"), rows=rows,
         measures=measures_of(results.records), outcome=outcome, figures=_figures(folder), stills=pictures,
         still_note=still_note, videos=_videos(folder, page), failed=[r for r in rows if not r["converged"]],
-        version=usooc_mj.__version__)
+        version=__version__)
     return _write(page, text)
