@@ -1,7 +1,7 @@
 """The `usooc` command line.
 
     usooc study NAME|FILE.toml|MODULE.py:NAME [--alpha 0,0.5,1] [--rollouts N] [--seed S] [--model FILE.xml] [--out DIR]
-                     [--backend mujoco|symbolic] [--transcription usooc|ensemble] [--noise-free]
+                     [--backend mujoco|symbolic] [--transcription usooc|mixture|ensemble] [--noise-free]
                      [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet] [--report]
     usooc study reaching [--task NAME ...] [--rollouts N] [--seed S] [--out DIR] [--report]
     usooc study standing_balance [--rollouts N] [--seed S] [--out DIR] [--report]
@@ -25,6 +25,7 @@ from .interrupt import Interrupted, catching_sigint
 from .modelpath import resolve_model
 from .progress import reporter_for
 from .registry import default_out, programs
+from .solver import TRANSCRIPTIONS
 
 
 def _alphas(text):
@@ -66,8 +67,8 @@ def _print_table(records, key, measures):
         print(line)
 
 
-SWEEP_ONLY = ("alpha", "model", "backend", "noise_free", "nodes", "max_iter", "warm_start", "hessian", "scheduler",
-              "reverse")  # `usooc study` options that only a sweep over α takes (and --transcription, --workers)
+SWEEP_ONLY = ("alpha", "model", "backend", "transcription", "noise_free", "nodes", "max_iter", "warm_start",
+              "hessian", "scheduler", "reverse")  # `usooc study` options that only a sweep over α takes (and --workers)
 
 
 def cmd_program(args, program):
@@ -78,7 +79,6 @@ def cmd_program(args, program):
 
     given = [f"--{k.replace('_', '-')}" for k in SWEEP_ONLY if getattr(args, k) not in (None, False)]
     given += ["--workers"] if args.workers != 1 else []
-    given += ["--transcription"] if args.transcription != "usooc" else []
     given += [f"--{k}" for k in ("task", "rollouts", "seed") if getattr(args, k) is not None and k not in program.options]
     if given:
         takes = ", ".join(f"--{k}" for k in program.options)
@@ -203,6 +203,14 @@ def cmd_validate(args):
         print(f"{'':6} largest |z| at T: mean {worst['terminal_mean']:.2f}, sd {worst['terminal_sd']:.2f}, "
               f"covariance {worst['terminal_cov']:.2f}; over time: mean {worst['mean_over_time']:.2f}, "
               f"sd {worst['sd_over_time']:.2f}")
+        for copy in entry.get("copies", []):
+            xi = ", ".join(f"{v:g}" for v in copy["xi"])
+            if "max_abs_z" not in copy:
+                print(f"{'':6} copy ξ = {xi} (weight {copy['weight']:.3g}): {copy['n']} trials drew it, none compared")
+                continue
+            cz = {k: "—" if v is None else f"{v:.2f}" for k, v in copy["max_abs_z"].items()}
+            print(f"{'':6} copy ξ = {xi} (weight {copy['weight']:.3g}), its {copy['n']} trials: largest |z| at T "
+                  f"mean {cz['terminal_mean']}, sd {cz['terminal_sd']}")
     out = args.out or args.results
     print(f"\nreport: {out}/validation.json, figure: {out}/validation.png")
     return 0
@@ -238,14 +246,17 @@ def cmd_compare(args):
     a, b, key = *names, args.measure
     fmt = lambda v, spec: "—" if v is None else format(v, spec)  # noqa: E731
     rows = compare_sweeps(args.a, args.b, names, measures=(key,))  # read both before printing anything
-    print(f"| α | {a} cost | {b} cost | relative cost difference | {a} {key} | {b} {key} | {key} difference |")
-    print("|---|---|---|---|---|---|---|")
+    print(f"| α | {a} cost | {b} cost | relative cost difference | {a} {key} | {b} {key} | {key} difference "
+          f"| {a} sd at T, predicted / replayed | {b} sd at T, predicted / replayed |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         costs = [fmt(row[f"{n}_cost"], ".6g") + ("" if row[f"{n}_converged"] else f" ({row[f'{n}_status']})")
                  for n in names]
         print(f"| {row['alpha']:.4f} | {costs[0]} | {costs[1]} | {fmt(row['relative_cost_difference'], '.2e')} "
               f"| {fmt(row[f'{a}_{key}'], '.4g')} | {fmt(row[f'{b}_{key}'], '.4g')} "
-              f"| {fmt(row[f'{key}_difference'], '+.3g')} |")
+              f"| {fmt(row[f'{key}_difference'], '+.3g')} | "
+              + " | ".join(f"{fmt(row[f'{n}_predicted_sd'], '.4g')} / {fmt(row[f'{n}_sampled_sd'], '.4g')}" for n in names)
+              + " |")
     return 0
 
 
@@ -264,9 +275,10 @@ def main(argv=None):
     p.add_argument("--out", help="output folder (default results/NAME)")
     p.add_argument("--backend", choices=("mujoco", "symbolic"),
                    help="dynamics from MuJoCo finite differences or CasADi expressions (default: the study's)")
-    p.add_argument("--transcription", choices=("usooc", "ensemble"), default="usooc",
-                   help="Problem 1's moment equations (default) or the exact ensemble, one system per ξ value "
-                        "(implies --noise-free)")
+    p.add_argument("--transcription", choices=TRANSCRIPTIONS,
+                   help="Problem 1's moment equations ('usooc'), the mixture (one mean and covariance per value of "
+                        "ξ, Gauss–Hermite values for a Gaussian ξ) or the exact ensemble (the mixture without "
+                        "noise; implies --noise-free); default: the study's, else 'usooc'")
     p.add_argument("--noise-free", action="store_true",
                    help="switch motor noise off and start from x0 = m0 exactly (the ensemble's setting)")
     p.add_argument("--nodes", type=int, help="collocation intervals N (default: the study's)")
