@@ -492,6 +492,27 @@ def test_the_default_view_frames_myosuites_forearm(tmp_path):
 
 
 @needs_gl
+def test_the_framed_view_of_the_shipped_arm_shows_its_forearm_large():
+    """The shipped arm filmed through the framing free camera (its own camera set aside): from the
+    elbow (the forearm body's origin) to the hand site, posed by MuJoCo at the still's time and
+    projected with the still's camera, the forearm spans at least a third of the width or height."""
+    import mujoco
+
+    path = mjmodels.path("arm")
+    panel = R.demo_panel(path, n=6, T=0.5, K=21, keyframes=("reach_start", "reach_end"))
+    with R.Renderer(path, W, H, camera="") as r:
+        next(R.iter_frames(path, panel, [0.45], renderer=r))
+        model = mujoco.MjModel.from_xml_path(str(path))
+        data = mujoco.MjData(model)
+        data.qpos[:] = R.interpolate(panel.t, panel.nominal_qpos[None], [0.45])[0, 0]
+        mujoco.mj_kinematics(model, data)
+        px = r.project(np.stack([data.xpos[model.body("forearm").id], data.site_xpos[model.site("hand").id]]))
+    span = np.abs(px[1] - px[0])
+    assert max(span[0] / W, span[1] / H) >= 1 / 3, f"the forearm spans {span} px of {W}×{H}"
+    assert np.all((px >= 0) & (px <= (W, H)))
+
+
+@needs_gl
 def test_hide_static_leaves_out_the_bodies_that_never_move(tmp_path):
     """A yellow wall fixed to the world behind a swinging arm: drawn by default, gone with
     hide_static, while the arm's traced tip stays in the picture."""

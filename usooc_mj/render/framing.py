@@ -18,6 +18,7 @@ MOVE_TOL = 1e-9          # rad or m: a joint whose qpos spans less over the repl
 FRAME_SAMPLES = 24       # grid times sampled per trajectory for the framing's bounding points
 FRAME_MARGIN = 1.15      # the moving bodies' extent is fitted into the view with this margin
 MAX_ELEVATION = -15.0    # degrees: the default view looks at least this much down (MuJoCo's sign)
+TOP_VIEW = 0.9           # |vertical component| of the view beyond which its azimuth puts world +y up the image
 
 
 @dataclass
@@ -101,7 +102,7 @@ def view_direction(points: np.ndarray, still_centre: Optional[np.ndarray]) -> Tu
     """(azimuth, elevation) in degrees looking along the direction in which the swept `points`
     (T, P, 3) move least about their own mean over time (the normal of a planar motion), from the
     side away from `still_centre` (the bodies that do not move; None: from above), at least
-    |MAX_ELEVATION| degrees down."""
+    |MAX_ELEVATION| degrees down; a view from (nearly) above has world +y up the image."""
     displacement = (points - points.mean(axis=0)).reshape(-1, 3)
     _, vectors = np.linalg.eigh(displacement.T @ displacement)
     forward = vectors[:, 0]
@@ -111,8 +112,11 @@ def view_direction(points: np.ndarray, still_centre: Optional[np.ndarray]) -> Tu
             forward = -forward
     elif forward[2] > 0:
         forward = -forward
-    azimuth = float(np.degrees(np.arctan2(forward[1], forward[0])))
     elevation = float(np.degrees(np.arcsin(np.clip(forward[2], -1, 1))))
+    if abs(forward[2]) > TOP_VIEW:  # looking down on a motion in a horizontal plane: world +y up the image
+        azimuth = 90.0
+    else:
+        azimuth = float(np.degrees(np.arctan2(forward[1], forward[0])))
     return azimuth, float(np.clip(elevation, -89.0, MAX_ELEVATION))
 
 
