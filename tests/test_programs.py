@@ -33,7 +33,7 @@ def fake_reaching(monkeypatch):
                   "montecarlo": {"hand_T_sd_mm": [4.1, 3.9], "hand_x_sd_after_obstacle_mm": 4.2},
                   "mean_cocontraction": {"shoulder": 0.01, "elbow": 0.02, "biarticular": 0.0}, "gain_norm": [1.0],
                   "rollouts": rollouts, "seed": seed}
-        return record, _plan(), None
+        return record, _plan(), None, None
 
     monkeypatch.setattr(reaching, "run", run)
     return calls

@@ -129,7 +129,7 @@ def test_a_failed_solve_does_not_replace_a_converged_one(tmp_path, monkeypatch):
 
     def run(task, *args):
         converged = next(outcomes)
-        return record(converged), plan(converged), None
+        return record(converged), plan(converged), None, None
 
     monkeypatch.setattr(reaching, "run", run)
     for _ in range(2):

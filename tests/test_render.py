@@ -609,3 +609,46 @@ def test_every_render_option_is_in_its_help_and_the_readme(capsys):
     assert unexplained == []
     readme = (Path(__file__).parents[1] / "README.md").read_text()
     assert [o for o in sorted(options) if o not in readme] == []
+
+
+@needs_gl
+def test_render_draws_a_reaching_task_from_its_folder(tmp_path, monkeypatch, capsys):
+    """`usooc render RESULTS --task circle` on a folder of `usooc study reaching` (its solve and
+    replay stood in for: a reach of the shipped arm between its keyframes, and trials about it)
+    draws the task's mean and, over it, its replayed trials on the arm."""
+    from usooc_mj.montecarlo import MonteCarlo
+    from usooc_mj.solution import Solution
+    from usooc_mj.studies import reaching
+
+    arm = mjmodels.path("arm")
+    demo = R.demo_panel(arm, n=5, T=0.8, K=21, keyframes=("reach_start", "reach_end"))
+    t, nx = demo.t, 2 * demo.nominal_qpos.shape[1]
+    m = np.concatenate([demo.nominal_qpos, np.zeros_like(demo.nominal_qpos)], axis=1)
+    plan = Solution(t=t, m=m, P=np.zeros((len(t), nx, nx)), D=np.zeros((len(t), nx, 1)), u=np.zeros((len(t), 1)),
+                    cost=1.0, converged=True, solver_status="Solve_Succeeded", iterations=1, solve_time_s=0.0,
+                    backend="mujoco", state_names=[f"x{i}" for i in range(nx)], control_names=["u"])
+    replay = MonteCarlo(t=t, mean=m, cov=np.zeros((len(t), nx, nx)), qpos=demo.trial_qpos.astype(np.float32),
+                        xi=np.zeros((5, 1)), seed=0, dt=0.002, final=m[-1][None].repeat(5, axis=0))
+    record = {"task": "circle", "converged": True, "status": "Solve_Succeeded", "iterations": 1, "solve_time_s": 0.0,
+              "J_ff": 0.0, "J_fb": 0.0, "inputs": {"model": str(arm)},
+              "predicted": {"hand_T_sd_mm": [4.0, 4.0], "hand_x_sd_after_obstacle_mm": 4.0},
+              "mean_cocontraction": {"shoulder": 0.0, "elbow": 0.0, "biarticular": 0.0}, "gain_norm": [0.0]}
+    monkeypatch.setattr(reaching, "run", lambda *a: (record, plan, None, replay))
+    out = tmp_path / "reach"
+    assert main(["study", "reaching", "--task", "circle", "--out", str(out)]) == 0
+    assert (out / "circle.montecarlo.npz").is_file()
+    still = tmp_path / "circle.png"
+    assert main(["render", str(out), "--task", "circle", "--trials", "5", "--still", str(still), "--time", "0.8",
+                 "--width", str(W), "--height", str(H)]) == 0
+    image = read_image(still)
+    assert image.shape == (H, W, 3) and image.var() > NOT_BLANK_VAR
+    mean_only = tmp_path / "circle_mean.png"
+    assert main(["render", str(out), "--task", "circle", "--trials", "0", "--still", str(mean_only), "--time", "0.8",
+                 "--width", str(W), "--height", str(H)]) == 0
+    bare = read_image(mean_only)
+    assert bare.var() > NOT_BLANK_VAR and np.abs(bare.astype(float) - image).mean() > 0.5  # the trials are drawn
+    capsys.readouterr()
+    assert main(["render", str(out), "--task", "bar", "--still", str(still)]) == 2
+    assert "no task 'bar'" in capsys.readouterr().err
+    assert main(["render", str(out), "--still", str(still)]) == 2
+    assert "give --alpha" in capsys.readouterr().err

@@ -5,7 +5,7 @@
                      [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet] [--report]
     usooc study reaching [--task NAME ...] [--rollouts N] [--seed S] [--out DIR] [--report]
     usooc study standing_balance [--rollouts N] [--seed S] [--out DIR] [--report]
-    usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
+    usooc render RESULTS --alpha A|--task NAME [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
                  [--camera NAME | --azimuth DEG --elevation DEG --distance M --lookat X,Y,Z] [--hide-static]
     usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
                    [--out FOLDER] [--overwrite]
@@ -306,7 +306,9 @@ def main(argv=None):
 
     r = sub.add_parser("render", help="render a study's Monte Carlo replay as a video or a still")
     r.add_argument("results", help="a study's output folder (from `usooc study`)")
-    r.add_argument("--alpha", type=_alphas, required=True, help="α value(s) to show; several with --layout grid")
+    r.add_argument("--alpha", type=_alphas, help="α value(s) to show; several with --layout grid")
+    r.add_argument("--task", action="append", help="instead of --alpha, for a folder of `usooc study reaching`: a task "
+                                                   "to show (repeat with --layout grid)")
     r.add_argument("--trials", type=int, default=20, help="sampled trials drawn as ghosts (default 20)")
     r.add_argument("--layout", choices=("single", "grid"), default="single", help="one panel, or one per α")
     r.add_argument("--out", help="output video (.mp4)")

@@ -296,11 +296,12 @@ def solve_task(task: str) -> Tuple[Solution, Optional[Dict]]:
 
 
 def run(task: str, rollouts: int = ROLLOUTS, seed: int = 0,
-        perturbed_trials: int = PERTURBED_TRIALS) -> Tuple[Dict, Solution, Optional[Dict]]:
+        perturbed_trials: int = PERTURBED_TRIALS) -> Tuple[Dict, Solution, Optional[Dict], Optional[MonteCarlo]]:
     """Solve `task` (`solve_task`) and, if it converged, replay it `rollouts` times, then
     `perturbed_trials` times perturbed (`perturbed`, seed + 1). Returns (record, solution, the
-    perturbed reach's arrays or None): the record of `measures` with the problem's inputs, the
-    "continuation" of a task solved by one, "montecarlo", "perturbed" and the wall time (s)."""
+    perturbed reach's arrays or None, the unperturbed replay or None): the record of `measures` with
+    the problem's inputs, the "continuation" of a task solved by one, "montecarlo", "perturbed" and
+    the wall time (s)."""
     start = time.perf_counter()
     sys_ = system(task)
     prob = problem(task, sys_=sys_)
@@ -315,11 +316,11 @@ def run(task: str, rollouts: int = ROLLOUTS, seed: int = 0,
     record = {"task": task, "inputs": inputs, **measures(sys_, prob, sol)}
     if continued is not None:
         record["continuation"] = continued
-    arrays = None
+    arrays = mc = None
     if sol.converged and rollouts >= 2:
         record["montecarlo"], mc = montecarlo(sys_, prob, sol, rollouts, seed)
         if perturbed_trials >= 2:
             record["perturbed"], arrays = perturbed(task, prob, sol, mc, perturbed_trials, seed + 1)
     record["wall_time_s"] = time.perf_counter() - start
-    return record, sol, arrays
+    return record, sol, arrays, mc
 

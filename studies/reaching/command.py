@@ -1,8 +1,9 @@
 """The reaching tasks' command, `python -m usooc_mj.studies.reaching` and `usooc study reaching`:
 [--task NAME ...] [--rollouts N] [--perturbed N] [--seed S]
 [--out FOLDER]: solve and replay paper 001's reaching tasks, unperturbed and perturbed; writes
-FOLDER/summary.json (a record per task, with its inputs and versions), FOLDER/<task>.solution.npz
-and FOLDER/<task>.perturbed.npz (the perturbed reach's corrective activations and mean hand paths),
+FOLDER/summary.json (a record per task, with its inputs and versions), FOLDER/<task>.solution.npz,
+FOLDER/<task>.montecarlo.npz (the unperturbed replay, usooc_mj.montecarlo.MonteCarlo) and
+FOLDER/<task>.perturbed.npz (the perturbed reach's corrective activations and mean hand paths),
 and prints a table row per task. A failed solve does not replace a converged one already there: it
 goes to <task>.failed.solution.npz and the record "<task>.failed"."""
 
@@ -35,12 +36,14 @@ def main(argv=None):
     summary = args.out / "summary.json"
     records = json.loads(summary.read_text()) if summary.is_file() else {}
     for task in args.task or reaching.DEFAULT_TASKS:
-        record, solution, corrections = reaching.run(task, args.rollouts, args.seed, args.perturbed)
+        record, solution, corrections, replay = reaching.run(task, args.rollouts, args.seed, args.perturbed)
         record["versions"] = {"mujoco": mujoco.__version__, "casadi": casadi.__version__, "numpy": np.__version__}
         name = task if solution.converged or not _converged(args.out / f"{task}.solution.npz") else f"{task}.failed"
         solution.save(args.out / f"{name}.solution.npz")
         if corrections is not None:
             save_npz(args.out / f"{name}.perturbed.npz", **corrections)
+        if replay is not None:  # the trials `usooc render --task` draws
+            replay.save(args.out / f"{name}.montecarlo.npz")
         records[name] = record
         save_text(summary, json.dumps(records, indent=2))
         print(row(record), flush=True)

@@ -9,11 +9,12 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .. import modelpath
+from ..program_results import ProgramResults
 from ..sweep import alpha_tag
 from .encoding import write_still, write_video
 from .framing import FreeCamera
 from .scene import MIN_SPREAD_PX, Panel, Renderer, auto_spread, default_slowmo, demo_panel, frame_times, iter_frames
-from .settings import RenderError
+from .settings import RenderError, load_model
 
 
 def resolve_model(results) -> Path:
@@ -85,6 +86,30 @@ def record_render(folder: Path, kind: str, path: Path, alphas) -> None:
         print(f"note: could not record the render in {record}; `usooc report` will not link it", file=sys.stderr)
 
 
+def panel_from_task(results, task: str, trials: int) -> Panel:
+    """The mean motion and the first `trials` replayed trials of a program's task
+    (usooc_mj.program_results.ProgramResults); the mean alone where the task has no replay."""
+    sol = results.solution(task)
+    mc = results.montecarlo(task)
+    nq = results_nq(results)
+    if trials < 0:
+        raise RenderError(f"--trials must be ≥ 0, got {trials}")
+    if mc is None:
+        if trials:
+            print(f"note: {task} has no saved replay in {results.folder}; drawing its mean motion alone",
+                  file=sys.stderr)
+        return Panel(sol.t, sol.m[:, :nq], None, None, f"{results.study}   {task}")
+    if trials > mc.n:
+        raise RenderError(f"{task} has {mc.n} simulated trials in {results.folder}; --trials {trials} asks for more")
+    struck = np.any(np.asarray(mc.xi[:trials]) != 0, axis=1)
+    return Panel(mc.t, sol.m[:, :nq], mc.qpos[:trials], struck, f"{results.study}   {task}")
+
+
+def results_nq(results) -> int:
+    """The number of joint positions of the model a program's results ran on."""
+    return load_model(resolve_model(results)).nq
+
+
 def _check_writable(path: Path, kinds: Sequence[str], what: str):
     if path.suffix.lower() not in kinds:
         raise RenderError(f"{what} {path} must end in {' or '.join(kinds)}")
@@ -129,23 +154,33 @@ def cmd_render(args) -> int:
     folder = Path(args.results)
     if not folder.is_dir():
         raise RenderError(f"results folder {folder} does not exist; run `usooc study NAME --out {folder}` first")
-    results = StudyResults(folder)
-    alphas = list(args.alpha)
-    if not alphas:
-        raise RenderError("--alpha needs at least one value")
+    if (args.alpha is None) == (args.task is None):
+        raise RenderError("give --alpha (the α of a sweep's folder) or --task (a task of reaching's folder)")
+    if args.task is not None:  # a study that is not a sweep: its tasks by name
+        results = ProgramResults(folder)
+        alphas = list(args.task)
+        for task in alphas:
+            results.record(task)
+    else:
+        results = StudyResults(folder)
+        alphas = list(args.alpha)
+        if not alphas:
+            raise RenderError("--alpha needs at least one value")
+        for a in alphas:  # every α must be there before anything is drawn
+            try:
+                results.record(a)
+            except KeyError as err:
+                raise RenderError(err.args[0]) from None
     if args.layout == "single" and len(alphas) > 1:
-        raise RenderError(f"--layout single shows one α; for {alphas} use --layout grid")
-    for a in alphas:  # every α must be there before anything is drawn
-        try:
-            results.record(a)
-        except KeyError as err:
-            raise RenderError(err.args[0]) from None
-    panels = [panel_from_results(results, a, args.trials) for a in alphas]
+        raise RenderError(f"--layout single shows one α or task; for {alphas} use --layout grid")
+    panels = [panel_from_task(results, a, args.trials) if args.task is not None
+              else panel_from_results(results, a, args.trials) for a in alphas]
     model_path = resolve_model(results)
     still = Path(args.still) if args.still else None
     out = Path(args.out) if args.out else None
     if still is None and out is None:
-        out = Path("renders") / f"{results.study}_{'_'.join(alpha_tag(a) for a in alphas)}.mp4"
+        tags = alphas if args.task is not None else [alpha_tag(a) for a in alphas]
+        out = Path("renders") / f"{results.study}_{'_'.join(tags)}.mp4"
     if out is not None:
         _check_writable(out, (".mp4",), "the video")
     if still is not None:
