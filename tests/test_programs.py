@@ -96,3 +96,40 @@ def test_render_and_validate_say_what_a_programs_folder_is(fake_reaching, tmp_pa
     for argv in (["render", str(out), "--alpha", "0"], ["validate", str(out)]):
         assert main(argv) == 2
         assert "not a sweep over α" in capsys.readouterr().err
+
+
+def test_validate_replays_a_reaching_tasks_saved_plan(monkeypatch, tmp_path, capsys):
+    """`usooc validate RESULTS --task circle` replays the task's saved plan (here the arm held at its
+    start, the gains zero) on the task's own problem and plant, and writes the sweep's statistics
+    under the task's name; the sampled mean of a state the plan does not move stays within its
+    standard errors of where it started; bad requests exit 2 and write nothing."""
+    import matplotlib.figure
+
+    problem = reaching.problem("circle")
+    K, nx = len(problem.t), problem.dynamics.nx
+    nu = problem.dynamics.nu
+    plan = Solution(t=problem.t, m=np.tile(problem.m0, (K, 1)), P=np.tile(problem.P0, (K, 1, 1)),
+                    D=np.zeros((K, nx, 1)), u=np.tile(problem.m0[-nu:], (K, 1)), cost=1.0, converged=True,
+                    solver_status="Solve_Succeeded", iterations=1, solve_time_s=0.0, backend="mujoco",
+                    state_names=list(problem.dynamics.state_names), control_names=list(problem.dynamics.control_names),
+                    K=np.zeros((K, nu, 4)))
+    record = {"task": "circle", "converged": True, "status": "Solve_Succeeded", "iterations": 1, "solve_time_s": 0.0,
+              "J_ff": 0.0, "J_fb": 0.0, "inputs": {"model": str(problem.dynamics.system.model_path)},
+              "predicted": {"hand_T_sd_mm": [4.0, 4.0], "hand_x_sd_after_obstacle_mm": 4.0},
+              "mean_cocontraction": {"shoulder": 0.0, "elbow": 0.0, "biarticular": 0.0}, "gain_norm": [0.0]}
+    monkeypatch.setattr(reaching, "run", lambda *a: (record, plan, None, None))
+    out = tmp_path / "reach"
+    assert main(["study", "reaching", "--task", "circle", "--out", str(out)]) == 0
+    titles = []
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", lambda fig, *a, **k: titles.append(fig.get_suptitle()))
+    assert main(["validate", str(out), "--task", "circle", "--rollouts", "64", "--out", str(tmp_path / "v")]) == 0
+    entry = json.loads((tmp_path / "v" / "validation.json").read_text())["alphas"]["circle"]
+    assert entry["n"] == 64 and entry["alpha"] == 0.0 and entry["title"] == "circle (α = 0)"
+    assert titles == ["reaching replayed on arm.xml: 64 trials per α, motor noise × 1"]
+    assert "circle (α = 0)" in capsys.readouterr().out
+    first = entry["states"]["act_shoulder_flexor"]  # at t = 0 every trial starts from the plan's mean ± sd
+    assert abs(first["sampled_mean"][0] - first["predicted_mean"][0]) <= 4 * first["se_mean"][0] + 1e-12
+    for argv, word in ((["--task", "bar"], "no task 'bar'"), (["--task", "circle", "--alpha", "0"], "give no --alpha"),
+                       (["--task", "circle"], "holds a validation already")):
+        assert main(["validate", str(out), *argv, "--rollouts", "8", "--out", str(tmp_path / "v")]) == 2
+        assert word in capsys.readouterr().err

@@ -7,7 +7,7 @@
     usooc study standing_balance [--rollouts N] [--seed S] [--out DIR] [--report]
     usooc render RESULTS --alpha A|--task NAME [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
                  [--camera NAME | --azimuth DEG --elevation DEG --distance M --lookat X,Y,Z] [--hide-static]
-    usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
+    usooc validate RESULTS [--alpha A | --task NAME] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
                    [--out FOLDER] [--overwrite]
     usooc report RESULTS [--out FILE.html] [--no-stills]
     usooc check MODEL.xml|PACKAGE:PATH [--duration T --nodes N]
@@ -178,9 +178,16 @@ def cmd_validate(args):
 
     if args.workers < 1:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
-    options = dict(alphas=args.alpha, rollouts=args.rollouts, seed=args.seed, model_path=args.model,
-                   noise_scale=args.noise_scale, progress=lambda msg: print(msg, flush=True), out=args.out,
-                   overwrite=args.overwrite)
+    options = dict(rollouts=args.rollouts, seed=args.seed, noise_scale=args.noise_scale,
+                   progress=lambda msg: print(msg, flush=True), out=args.out, overwrite=args.overwrite)
+    if args.task is None:
+        options.update(alphas=args.alpha, model_path=args.model)
+    else:  # a study of named tasks (usooc study reaching)
+        from .validate_tasks import validate_tasks as validate
+
+        if args.alpha is not None or args.model is not None:
+            raise ValueError("--task replays a reaching task's plan on its own model: give no --alpha or --model")
+        options.update(tasks=args.task)
     with catching_sigint():
         try:
             if args.scheduler is None and args.workers == 1:
@@ -195,6 +202,8 @@ def cmd_validate(args):
             return 130
     print(f"\n{'α':>6} {'state':>22} {'pred sd':>10} {'MC sd':>10} {'z sd':>7} {'z mean':>7}")
     for entry in report["alphas"].values():
+        if "title" in entry:
+            print(entry["title"])
         for name, term in entry["terminal"].items():
             z = lambda v: "—" if v is None or v != v else f"{v:7.2f}"  # noqa: E731
             print(f"{entry['alpha']:6.3f} {name:>22} {term['predicted_sd']:10.4g} {term['sampled_sd']:10.4g} "
@@ -347,6 +356,8 @@ def main(argv=None):
                                    "did not know)")
     v.add_argument("--noise-scale", type=float, default=1.0,
                    help="scale every motor-noise intensity σ by this factor (1.1: a negative control)")
+    v.add_argument("--task", action="append", help="instead of --alpha, for a folder of `usooc study reaching`: a task "
+                                                   "to replay (repeat for several; default every converged one)")
     v.add_argument("--out", help="folder for validation.json and validation.png (default: RESULTS)")
     v.add_argument("--overwrite", action="store_true", help="replace a validation already in that folder")
     v.add_argument("--workers", type=int, default=1, help="replay the chunks on a local Dask cluster of this many workers")

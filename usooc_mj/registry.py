@@ -11,7 +11,7 @@ or module.
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Dict, Tuple
+from typing import Callable, Dict, Optional, Tuple
 
 from .study import Study
 
@@ -24,12 +24,18 @@ class Program:
     """A shipped study that is not a sweep over α (paper 001's reaching tasks, standing balance):
     `usooc study NAME` runs `run(out, **options)`, its module command's work with the same records
     written to the folder `out`, and gets the records back (each with "converged"). `options`: the
-    `usooc study` options that apply besides --out and --report ("task", "rollouts", "seed")."""
+    `usooc study` options that apply besides --out and --report ("task", "rollouts", "seed").
+    A program of named tasks whose plans `usooc validate --task` can replay gives `tasks` and
+    `replay(task) -> (problem, plant)` (a usooc_mj.problem.Problem and the plant it is replayed on),
+    with `state` the state whose spread the validation figure shows."""
 
     name: str
     run: Callable[..., list]
     options: Tuple[str, ...]
     about: str
+    tasks: Tuple[str, ...] = ()
+    replay: Optional[Callable[[str], tuple]] = None
+    state: str = ""
 
 
 def register_program(program: Program) -> Program:
@@ -44,6 +50,11 @@ def register_program(program: Program) -> Program:
 def programs() -> Dict[str, Program]:
     """name → Program, of every program registered so far (usooc_mj.studies registers the shipped ones)."""
     return dict(_PROGRAMS)
+
+
+def program_of_tasks(tasks) -> Optional[Program]:
+    """The registered program whose tasks include every one of `tasks` (e.g. a folder's records), or None."""
+    return next((p for p in _PROGRAMS.values() if p.tasks and set(tasks) <= set(p.tasks)), None)
 
 
 def default_out(name: str) -> Path:

@@ -19,8 +19,9 @@ class StudyResults:
         self.summary = json.loads(summary.read_text())
         if not (isinstance(self.summary, dict) and isinstance(self.summary.get("records"), list)):
             raise ValueError(f"{self.folder} holds the results of a study that is not a sweep over α (reaching, "
-                             f"standing_balance): `usooc report {self.folder}` shows them and `usooc render "
-                             f"{self.folder} --task NAME` draws a reaching task; `usooc validate` takes a sweep's folder")
+                             f"standing_balance): `usooc report {self.folder}` shows them; for a reaching task, "
+                             f"`usooc render {self.folder} --task NAME` draws it and `usooc validate {self.folder} "
+                             "--task NAME` replays it")
         self.records = self.summary["records"]
 
     @property

@@ -211,7 +211,7 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
 
 def _figure(report, state: str, path):
     """Predicted sd (line) against sampled sd ± 2 SE (band) of `state` over time, and the z-scores
-    of its mean and sd over time, one column per α."""
+    of its mean and sd over time, one column per α (or per entry, titled by its "title")."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -225,7 +225,7 @@ def _figure(report, state: str, path):
         sampled, se = np.asarray(s["sampled_sd"]), np.asarray(s["se_sd"])
         ax_sd.fill_between(t, sampled - 2 * se, sampled + 2 * se, color="C3", alpha=0.3, label="sampled ± 2 SE")
         ax_sd.plot(t, s["predicted_sd"], color="C0", label="predicted")
-        ax_sd.set_title(f"α = {entry['alpha']:g}")
+        ax_sd.set_title(entry.get("title") or f"α = {entry['alpha']:g}")
         ax_z.plot(t, s["z_mean"], label="z of the mean")
         ax_z.plot(t, s["z_sd"], label="z of the sd")
         ax_z.axhspan(-4, 4, color="0.9", zorder=0)

@@ -15,6 +15,7 @@ import casadi
 import mujoco
 import numpy as np
 
+from usooc_mj.plant import MujocoPlant
 from usooc_mj.registry import Program, register_program
 from usooc_mj.solution import Solution, save_npz, save_text
 from usooc_mj.studies import reaching
@@ -80,5 +81,12 @@ def run(out, task=None, rollouts=None, seed=None) -> list:
     return [summary[t] for t in (task or reaching.DEFAULT_TASKS) if t in summary]
 
 
+def replay(task: str):
+    """(the task's Problem, the MujocoPlant its plan is replayed on): what `usooc validate --task` needs."""
+    sys_ = reaching.system(task)
+    return reaching.problem(task, sys_=sys_), MujocoPlant(sys_, antagonists=())
+
+
 PROGRAM = register_program(Program("reaching", run, ("task", "rollouts", "seed"),
-                                   "paper 001's reaching tasks, each solved with hand feedback and replayed"))
+                                   "paper 001's reaching tasks, each solved with hand feedback and replayed",
+                                   tasks=tuple(reaching.TASKS), replay=replay, state="elbow"))
