@@ -174,13 +174,13 @@ def cmd_study(args):
 
 def cmd_validate(args):
     """Replay a study's saved plans again and print predicted against sampled moments at T, with z."""
-    from .validate import validate
-
     if args.workers < 1:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
     options = dict(rollouts=args.rollouts, seed=args.seed, noise_scale=args.noise_scale,
                    progress=lambda msg: print(msg, flush=True), out=args.out, overwrite=args.overwrite)
     if args.task is None:
+        from .validate import validate
+
         options.update(alphas=args.alpha, model_path=args.model)
     else:  # a study of named tasks (usooc study reaching)
         from .validate_tasks import validate_tasks as validate
