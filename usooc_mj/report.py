@@ -127,9 +127,9 @@ def problem_inputs(results: StudyResults) -> dict:
         alpha = records[0]["alpha"]
         problem = study.problem(alpha, inputs.get("backend", study.backends[0]), Path(model) if model else None,
                                 inputs.get("nodes", study.nodes), inputs.get("noise_free", False))
+        sol = results.solution(alpha)
     except Exception as err:  # any failure only means the page shows less; say why
         return {"unavailable": f"the study could not be built again here ({type(err).__name__}: {err})"}
-    sol = results.solution(alpha)
     cost = problem.cost
     system = getattr(problem.dynamics, "system", None)
     disturbances = [describe(d) for d in getattr(system, "disturbances", ())] or ["— (symbolic model: its own equations)"]
