@@ -138,8 +138,8 @@ def test_render_settings_come_from_the_mjcf():
         '<mujoco><custom><text name="usooc_render" data="camera=top speed=2"/></custom><worldbody/></mujoco>')
     with pytest.raises(ModelError, match="speed"):
         R.model_settings(bad)
-    plain = R.model_settings(mujoco.MjModel.from_xml_string(SLIDER))  # no custom block: first camera and site
-    assert (plain.camera, tuple(plain.sites), plain.fps) == ("oblique", ("tip",), R.DEFAULT_FPS)
+    plain = R.model_settings(mujoco.MjModel.from_xml_string(SLIDER))  # no custom block: framed view, first site
+    assert (plain.camera, tuple(plain.sites), plain.fps) == (None, ("tip",), R.DEFAULT_FPS)
 
 
 def test_unknown_camera_or_site_names_what_the_model_has(tmp_path):
@@ -286,12 +286,12 @@ def test_cli_grid_and_slow_motion(wrist_results, tmp_path, capsys):
 
     # α = 0: no trial was struck (blue ghosts); α = 0.5: some were (orange). Between the caption and
     # the time bar of the last frame, the right panel is much more orange (R − B) than the left in places,
-    # and nowhere much less.
+    # and much less in a few times fewer (where its blue ghosts cover the skin-coloured hand).
     band = slice(int(0.25 * H), int(0.8 * H))
     redness = video[-1, band].astype(int)
     redness = redness[..., 0] - redness[..., 2]
     d = redness[:, W:] - redness[:, :W]
-    assert (d > 60).sum() > 50 > (d < -60).sum()
+    assert (d > 60).sum() > max(50, 4 * (d < -60).sum())
 
 
 @needs_gl
@@ -415,3 +415,240 @@ def test_mediapy_reads_a_clip_with_no_ffmpeg_set_up_by_hand(tmp_path):
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "(3, 16, 16, 3)"
 
+
+
+# ---------------------------------------------------------------------------------------------
+# Views that frame any model
+# ---------------------------------------------------------------------------------------------
+
+BACKDROP = textwrap.dedent("""\
+    <mujoco model="backdrop">
+      <worldbody>
+        <light pos="0 0 2" dir="0 0 -1" directional="true"/>
+        <geom name="wall" type="box" pos="0 0.6 0.5" size="2 0.02 1.5" rgba="0.9 0.9 0.2 1"/>
+        <body name="arm" pos="0 0 0.5">
+          <joint name="elbow" type="hinge" axis="0 1 0" range="-1 1"/>
+          <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" rgba="0.3 0.3 0.3 1"/>
+          <site name="tip" pos="0.3 0 0" size="0.01"/>
+        </body>
+      </worldbody>
+    </mujoco>
+    """)
+
+
+def _swing(path, n=4):
+    return R.demo_panel(path, n=n, T=0.5, K=21)
+
+
+def test_the_bodies_that_move_are_the_subtree_of_the_joints_that_move():
+    import mujoco
+
+    from usooc_mj.render.framing import moving_bodies
+
+    model = mujoco.MjModel.from_xml_string(SLIDER)
+    still = np.zeros((5, 2))
+    hinge_only = np.column_stack([np.zeros(5), np.linspace(0, 1, 5)])
+    slide = np.column_stack([np.linspace(0, 0.1, 5), np.zeros(5)])
+    names = lambda mask: {model.body(i).name for i in np.flatnonzero(mask)}  # noqa: E731
+    assert names(moving_bodies(model, [still])) == set()
+    assert names(moving_bodies(model, [still, hinge_only])) == {"pole"}
+    assert names(moving_bodies(model, [slide])) == {"cart", "pole"}
+
+
+@needs_gl
+def test_the_default_view_frames_myosuites_forearm(tmp_path):
+    """MyoSuite's elbow has no camera and a whole skeleton around its one moving forearm. In the
+    default still the forearm, measured from its mesh vertices posed by MuJoCo and projected with
+    the still's camera, spans at least a third of the frame's width or height, inside the frame."""
+    import mujoco
+
+    from usooc_mj.modelpath import resolve_model
+
+    try:
+        path = resolve_model("myo_sim:models/legacy/elbow/myoelbow_1dof6muscles.xml")
+    except (FileNotFoundError, ValueError) as err:
+        pytest.skip(f"MyoSuite's models are not installed (pip install --no-deps myo-sim==0.2.4): {err}")
+    panel = _swing(path, n=6)
+    r = R.Renderer(path, W, H)
+    try:
+        image = next(R.iter_frames(path, panel, [0.45], renderer=r))
+        model = mujoco.MjModel.from_xml_path(str(path))
+        data = mujoco.MjData(model)
+        data.qpos[:] = R.interpolate(panel.t, panel.nominal_qpos[None], [0.45])[0, 0]
+        mujoco.mj_kinematics(model, data)
+        forearm = model.body("r_ulna_radius_hand").id
+        points = []
+        for g in np.flatnonzero(model.geom_bodyid == forearm):
+            mid = model.geom_dataid[g]
+            v = model.mesh_vert[model.mesh_vertadr[mid]:model.mesh_vertadr[mid] + model.mesh_vertnum[mid]]
+            points.append(v @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g])
+        px = r.project(np.concatenate(points))
+    finally:
+        r.close()
+    span = px.max(axis=0) - px.min(axis=0)
+    assert max(span[0] / W, span[1] / H) >= 1 / 3, f"the forearm spans {span} px of {W}×{H}"
+    assert np.all(px.min(axis=0) >= -1) and np.all(px.max(axis=0) <= (W + 1, H + 1)), "the forearm leaves the frame"
+    assert image.var() > NOT_BLANK_VAR
+
+
+@needs_gl
+def test_the_framed_view_of_the_shipped_arm_shows_its_forearm_large():
+    """The shipped arm filmed through the framing free camera (its own camera set aside): from the
+    elbow (the forearm body's origin) to the hand site, posed by MuJoCo at the still's time and
+    projected with the still's camera, the forearm spans at least a third of the width or height."""
+    import mujoco
+
+    path = mjmodels.path("arm")
+    panel = R.demo_panel(path, n=6, T=0.5, K=21, keyframes=("reach_start", "reach_end"))
+    with R.Renderer(path, W, H, camera="") as r:
+        next(R.iter_frames(path, panel, [0.45], renderer=r))
+        model = mujoco.MjModel.from_xml_path(str(path))
+        data = mujoco.MjData(model)
+        data.qpos[:] = R.interpolate(panel.t, panel.nominal_qpos[None], [0.45])[0, 0]
+        mujoco.mj_kinematics(model, data)
+        px = r.project(np.stack([data.xpos[model.body("forearm").id], data.site_xpos[model.site("hand").id]]))
+    span = np.abs(px[1] - px[0])
+    assert max(span[0] / W, span[1] / H) >= 1 / 3, f"the forearm spans {span} px of {W}×{H}"
+    assert np.all((px >= 0) & (px <= (W, H)))
+
+
+@needs_gl
+def test_hide_static_leaves_out_the_bodies_that_never_move(tmp_path):
+    """A yellow wall fixed to the world behind a swinging arm: drawn by default, gone with
+    hide_static, while the arm's traced tip stays in the picture."""
+    xml = tmp_path / "backdrop.xml"
+    xml.write_text(BACKDROP)
+    panel = _swing(xml)
+    rgb = lambda img: img.astype(int).transpose(2, 0, 1)  # noqa: E731
+    yellow = lambda img: (lambda r, g, b: (r > 80) & (abs(r - g) < 20) & (2 * b < r))(*rgb(img))  # noqa: E731
+    frames = {}
+    for hide in (False, True):
+        with R.Renderer(xml, W, H, hide_static=hide, traces=False) as r:
+            frames[hide] = next(R.iter_frames(xml, panel, [0.25], renderer=r))
+            tip = r.project(r.site_positions(panel.nominal_qpos[5]))
+            assert np.all((0 <= tip) & (tip < (W, H)))
+    assert yellow(frames[False]).mean() > 0.2 and yellow(frames[True]).mean() == 0
+
+
+@needs_gl
+def test_a_free_camera_looks_where_it_is_told(tmp_path):
+    """--lookat projects to the middle of the frame, and the camera sits --distance from it along the
+    direction of --azimuth and --elevation (MuJoCo's free camera as OpenGL draws it)."""
+    xml = tmp_path / "backdrop.xml"
+    xml.write_text(BACKDROP)
+    free = R.FreeCamera(azimuth=30.0, elevation=-20.0, distance=1.5, lookat=[0.1, 0.0, 0.5])
+    with R.Renderer(xml, W, H, free=free) as r:
+        next(R.iter_frames(xml, _swing(xml), [0.25], renderer=r))
+        assert (r.cam.azimuth, r.cam.elevation, r.cam.distance) == (30.0, -20.0, 1.5)
+        assert np.allclose(r.project(np.array([0.1, 0.0, 0.5])), (W / 2, H / 2), atol=1.0)
+        forward, _, _ = R.camera_axes(30.0, -20.0)
+        eye = np.array([0.1, 0.0, 0.5]) - 1.5 * forward
+        import mujoco
+
+        mean_eye = mujoco.mjv_averageCamera(r._scene.camera[0], r._scene.camera[1])  # the two eyes' mean
+        assert np.allclose(mean_eye.pos, eye, atol=1e-3) and np.allclose(mean_eye.forward, forward, atol=1e-4)
+
+
+def test_a_model_camera_and_a_free_camera_are_one_or_the_other(wrist_results, capsys):
+    assert main(["render", str(wrist_results), "--alpha", "0.5", "--camera", "top", "--azimuth", "30",
+                 "--still", "never.png"]) == 2
+    assert "free camera" in capsys.readouterr().err
+
+
+def test_the_ghosts_coarse_mesh_lies_on_the_body_as_written(tmp_path):
+    """A body's ghost mesh (its meshes merged and simplified) posed by GhostBody.pose lies within a
+    few mm of the mesh as written, posed by MuJoCo, on an off-centre, turned, elongated mesh."""
+    import mujoco
+
+    from usooc_mj.render.ghostmesh import with_ghost_meshes
+
+    u, v = np.meshgrid(np.linspace(0, np.pi, 16), np.linspace(0, 2 * np.pi, 25, endpoint=False))
+    sphere = np.stack([0.15 * np.sin(u) * np.cos(v), 0.04 * np.sin(u) * np.sin(v), 0.06 * np.cos(u)], -1).reshape(-1, 3)
+    import scipy.spatial
+
+    hull = scipy.spatial.ConvexHull(sphere)
+    xml = tmp_path / "mesh.xml"
+    xml.write_text(textwrap.dedent(f"""\
+        <mujoco><asset><mesh name="blob" vertex="{' '.join(map(str, sphere.ravel()))}"
+                             face="{' '.join(map(str, hull.simplices.ravel()))}"/></asset>
+          <worldbody><body name="arm"><joint name="j" type="hinge" axis="0 0 1"/>
+            <geom type="mesh" mesh="blob" pos="0.3 0.1 0" euler="20 40 10"/>
+            <geom type="mesh" mesh="blob" pos="-0.2 0 0.1"/></body></worldbody></mujoco>"""))
+    model = mujoco.MjModel.from_xml_path(str(xml))
+    coarse, ghosts = with_ghost_meshes(xml, model, budget=120)
+    ghost = ghosts[model.body("arm").id]
+    cid = ghost.dataid // 2
+    assert coarse.mesh_facenum[cid] <= 130 < 2 * model.mesh_facenum[0]
+    data = mujoco.MjData(model)
+    data.qpos[0] = 0.7
+    mujoco.mj_kinematics(model, data)
+    b = model.body("arm").id
+    pos, mat = ghost.pose(data.xpos[b], data.xmat[b].reshape(3, 3))
+    c = coarse.mesh_vert[coarse.mesh_vertadr[cid]:coarse.mesh_vertadr[cid] + coarse.mesh_vertnum[cid]]
+    drawn = c @ mat.T + pos
+    written = np.concatenate([model.mesh_vert[:model.mesh_vertnum[0]] @ data.geom_xmat[g].reshape(3, 3).T
+                              + data.geom_xpos[g] for g in range(2)])
+    near = scipy.spatial.cKDTree(written).query(drawn)[0]
+    assert near.max() < 0.02, near.max()
+    assert np.allclose(drawn.min(axis=0), written.min(axis=0), atol=0.02)
+    assert np.allclose(drawn.max(axis=0), written.max(axis=0), atol=0.02)
+
+
+def test_every_render_option_is_in_its_help_and_the_readme(capsys):
+    """Each option `usooc render --help` lists is explained there and named in the README."""
+    import re
+    from pathlib import Path
+
+    with pytest.raises(SystemExit):
+        main(["render", "--help"])
+    text = capsys.readouterr().out
+    options = set(re.findall(r"(--[a-z][a-z-]+)", text)) - {"--help"}
+    assert {"--azimuth", "--elevation", "--distance", "--lookat", "--hide-static", "--samples"} <= options
+    blocks = re.split(r"\n  (?=-)", text.split("options:", 1)[1])  # one block per option, flag then its help
+    unexplained = [b.split()[0] for b in blocks if b.strip() and len(re.sub(r"^-\S+( [A-Z_{},]+)?", "", b).split()) < 3]
+    assert unexplained == []
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    assert [o for o in sorted(options) if o not in readme] == []
+
+
+@needs_gl
+def test_render_draws_a_reaching_task_from_its_folder(tmp_path, monkeypatch, capsys):
+    """`usooc render RESULTS --task circle` on a folder of `usooc study reaching` (its solve and
+    replay stood in for: a reach of the shipped arm between its keyframes, and trials about it)
+    draws the task's mean and, over it, its replayed trials on the arm."""
+    from usooc_mj.montecarlo import MonteCarlo
+    from usooc_mj.solution import Solution
+    from usooc_mj.studies import reaching
+
+    arm = mjmodels.path("arm")
+    demo = R.demo_panel(arm, n=5, T=0.8, K=21, keyframes=("reach_start", "reach_end"))
+    t, nx = demo.t, 2 * demo.nominal_qpos.shape[1]
+    m = np.concatenate([demo.nominal_qpos, np.zeros_like(demo.nominal_qpos)], axis=1)
+    plan = Solution(t=t, m=m, P=np.zeros((len(t), nx, nx)), D=np.zeros((len(t), nx, 1)), u=np.zeros((len(t), 1)),
+                    cost=1.0, converged=True, solver_status="Solve_Succeeded", iterations=1, solve_time_s=0.0,
+                    backend="mujoco", state_names=[f"x{i}" for i in range(nx)], control_names=["u"])
+    replay = MonteCarlo(t=t, mean=m, cov=np.zeros((len(t), nx, nx)), qpos=demo.trial_qpos.astype(np.float32),
+                        xi=np.zeros((5, 1)), seed=0, dt=0.002, final=m[-1][None].repeat(5, axis=0))
+    record = {"task": "circle", "converged": True, "status": "Solve_Succeeded", "iterations": 1, "solve_time_s": 0.0,
+              "J_ff": 0.0, "J_fb": 0.0, "inputs": {"model": str(arm)},
+              "predicted": {"hand_T_sd_mm": [4.0, 4.0], "hand_x_sd_after_obstacle_mm": 4.0},
+              "mean_cocontraction": {"shoulder": 0.0, "elbow": 0.0, "biarticular": 0.0}, "gain_norm": [0.0]}
+    monkeypatch.setattr(reaching, "run", lambda *a: (record, plan, None, replay))
+    out = tmp_path / "reach"
+    assert main(["study", "reaching", "--task", "circle", "--out", str(out)]) == 0
+    assert (out / "circle.montecarlo.npz").is_file()
+    still = tmp_path / "circle.png"
+    assert main(["render", str(out), "--task", "circle", "--trials", "5", "--still", str(still), "--time", "0.8",
+                 "--width", str(W), "--height", str(H)]) == 0
+    image = read_image(still)
+    assert image.shape == (H, W, 3) and image.var() > NOT_BLANK_VAR
+    mean_only = tmp_path / "circle_mean.png"
+    assert main(["render", str(out), "--task", "circle", "--trials", "0", "--still", str(mean_only), "--time", "0.8",
+                 "--width", str(W), "--height", str(H)]) == 0
+    bare = read_image(mean_only)
+    assert bare.var() > NOT_BLANK_VAR and np.abs(bare.astype(float) - image).mean() > 0.5  # the trials are drawn
+    capsys.readouterr()
+    assert main(["render", str(out), "--task", "bar", "--still", str(still)]) == 2
+    assert "no task 'bar'" in capsys.readouterr().err
+    assert main(["render", str(out), "--still", str(still)]) == 2
+    assert "give --alpha" in capsys.readouterr().err

@@ -2,9 +2,14 @@
 
     usooc study NAME|FILE.toml|MODULE.py:NAME [--alpha 0,0.5,1] [--rollouts N] [--seed S] [--model FILE.xml] [--out DIR]
                      [--backend mujoco|symbolic] [--transcription usooc|mixture|ensemble] [--noise-free]
-                     [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet]
-    usooc render RESULTS --alpha A [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
-    usooc validate RESULTS [--alpha A] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
+                     [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet] [--report]
+    usooc study reaching [--task NAME ...] [--rollouts N] [--seed S] [--out DIR] [--report]
+    usooc study standing_balance [--rollouts N] [--seed S] [--out DIR] [--report]
+    usooc render RESULTS --alpha A|--task NAME [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
+                 [--camera NAME | --azimuth DEG --elevation DEG --distance M --lookat X,Y,Z] [--hide-static]
+    usooc validate RESULTS [--alpha A | --task NAME] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
+                   [--out FOLDER] [--overwrite]
+    usooc report RESULTS [--out FILE.html] [--no-stills]
     usooc check MODEL.xml|PACKAGE:PATH [--duration T --nodes N]
     usooc compare RESULTS_A RESULTS_B [--names usooc,ensemble] [--measure mean_stiffness]
 """
@@ -19,6 +24,7 @@ from .errors import ModelError, SimulationError
 from .interrupt import Interrupted, catching_sigint
 from .modelpath import resolve_model
 from .progress import reporter_for
+from .registry import default_out, programs
 from .solver import TRANSCRIPTIONS
 
 
@@ -27,6 +33,16 @@ def _alphas(text):
         return [float(a) for a in text.split(",") if a.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"--alpha takes comma-separated numbers in [0, 1], got {text!r}")
+
+
+def _point(text):
+    try:
+        point = [float(v) for v in text.split(",")]
+    except ValueError:
+        point = []
+    if len(point) != 3:
+        raise argparse.ArgumentTypeError(f"takes a point x,y,z in m, got {text!r}")
+    return point
 
 
 def _print_table(records, key, measures):
@@ -51,14 +67,59 @@ def _print_table(records, key, measures):
         print(line)
 
 
+SWEEP_ONLY = ("alpha", "model", "backend", "transcription", "noise_free", "nodes", "max_iter", "warm_start",
+              "hessian", "scheduler", "reverse")  # `usooc study` options that only a sweep over α takes (and --workers)
+
+
+def cmd_program(args, program):
+    """`usooc study NAME` for a study that is not a sweep (usooc_mj.registry.Program): its module
+    command's run into --out (default results/NAME), the records' table printed by it; 1 if any
+    record did not converge."""
+    from .sweep import check_writable
+
+    given = [f"--{k.replace('_', '-')}" for k in SWEEP_ONLY if getattr(args, k) not in (None, False)]
+    given += ["--workers"] if args.workers != 1 else []
+    given += [f"--{k}" for k in ("task", "rollouts", "seed") if getattr(args, k) is not None and k not in program.options]
+    if given:
+        takes = ", ".join(f"--{k}" for k in program.options)
+        raise ValueError(f"{program.name} is not a sweep over α ({program.about}): {', '.join(given)} does not "
+                         f"apply; it takes {takes}, --out and --report")
+    if args.rollouts is not None and args.rollouts < 0 or args.seed is not None and args.seed < 0:
+        raise ValueError("--rollouts and --seed must be ≥ 0")
+    out = Path(args.out) if args.out else default_out(program.name)
+    check_writable(out)
+    options = {k: getattr(args, k) for k in program.options if getattr(args, k) is not None}
+    with catching_sigint():
+        try:
+            records = program.run(out, **options)
+        except Interrupted:
+            print(f"\ninterrupted: every finished record is kept in {out}", file=sys.stderr)
+            return 130
+    print(f"\nresults: {out}/summary.json")
+    if args.report:
+        from .report import write_report
+
+        print(f"report: {write_report(out)}")
+    failed = [r.get("task") or r.get("model") or "?" for r in records if not r.get("converged")]
+    if failed:
+        print(f"error: the solve did not converge for {failed}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_study(args):
     from .figures import study_figure
     from .results import StudyResults
     from .resolve import resolve
     from .sweep import check, run
 
+    program = programs().get(args.name)
+    if program is not None:
+        return cmd_program(args, program)
+    if args.task is not None:
+        raise ValueError(f"--task is an option of the reaching study, not of {args.name}")
     study = resolve(args.name)
-    out = Path(args.out or f"results/{study.name}")
+    out = Path(args.out) if args.out else default_out(study.name)
     model = resolve_model(args.model) if args.model else None
     alphas = list(study.alphas if args.alpha is None else args.alpha)
     if args.reverse:
@@ -86,14 +147,24 @@ def cmd_study(args):
         return 130
     print()
     _print_table(records, study.outcome.key, list(dict.fromkeys(p.key for p in study.panels)))
-    if any(r["converged"] for r in records):
+    written = []
+    if any(r["converged"] for r in records):  # a figure of nothing converged would be empty
         results = StudyResults(out)
-        study_figure(results, out / "figure.png", study.panels, study.outcome.state, study.outcome.label,
-                     variable=study.variable)
-        for name, draw in study.figures.items():
-            draw(results, out / f"{name}.png")
-    extra = "".join(f", {out}/{name}.png" for name in study.figures)
-    print(f"\nresults: {out}/summary.json, figure: {out}/figure.png{extra}")
+        drawn = [(out / "figure.png", lambda path: study_figure(results, path, study.panels, study.outcome.state,
+                                                                study.outcome.label, variable=study.variable))]
+        drawn += [(out / f"{name}.png", lambda path, draw=draw: draw(results, path)) for name, draw in study.figures.items()]
+        for path, draw in drawn:
+            before = path.stat().st_mtime_ns if path.is_file() else None
+            draw(path)
+            if path.is_file() and path.stat().st_mtime_ns != before:
+                written.append(str(path))
+    converged = any(r["converged"] for r in records)
+    figures = f", figure: {', '.join(written)}" if written else "" if converged else ", no figure: no α converged"
+    print(f"\nresults: {out}/summary.json{figures}")
+    if args.report:
+        from .report import write_report
+
+        print(f"report: {write_report(out)}")
     failed = [r["alpha"] for r in records if not r["converged"]]
     if failed:
         print(f"error: the solve did not converge for α = {failed}", file=sys.stderr)
@@ -103,12 +174,20 @@ def cmd_study(args):
 
 def cmd_validate(args):
     """Replay a study's saved plans again and print predicted against sampled moments at T, with z."""
-    from .validate import validate
-
     if args.workers < 1:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
-    options = dict(alphas=args.alpha, rollouts=args.rollouts, seed=args.seed, model_path=args.model,
-                   noise_scale=args.noise_scale, progress=lambda msg: print(msg, flush=True))
+    options = dict(rollouts=args.rollouts, seed=args.seed, noise_scale=args.noise_scale,
+                   progress=lambda msg: print(msg, flush=True), out=args.out, overwrite=args.overwrite)
+    if args.task is None:
+        from .validate import validate
+
+        options.update(alphas=args.alpha, model_path=args.model)
+    else:  # a study of named tasks (usooc study reaching)
+        from .validate_tasks import validate_tasks as validate
+
+        if args.alpha is not None or args.model is not None:
+            raise ValueError("--task replays a reaching task's plan on its own model: give no --alpha or --model")
+        options.update(tasks=args.task)
     with catching_sigint():
         try:
             if args.scheduler is None and args.workers == 1:
@@ -123,6 +202,8 @@ def cmd_validate(args):
             return 130
     print(f"\n{'α':>6} {'state':>22} {'pred sd':>10} {'MC sd':>10} {'z sd':>7} {'z mean':>7}")
     for entry in report["alphas"].values():
+        if "title" in entry:
+            print(entry["title"])
         for name, term in entry["terminal"].items():
             z = lambda v: "—" if v is None or v != v else f"{v:7.2f}"  # noqa: E731
             print(f"{entry['alpha']:6.3f} {name:>22} {term['predicted_sd']:10.4g} {term['sampled_sd']:10.4g} "
@@ -139,7 +220,17 @@ def cmd_validate(args):
             cz = {k: "—" if v is None else f"{v:.2f}" for k, v in copy["max_abs_z"].items()}
             print(f"{'':6} copy ξ = {xi} (weight {copy['weight']:.3g}), its {copy['n']} trials: largest |z| at T "
                   f"mean {cz['terminal_mean']}, sd {cz['terminal_sd']}")
-    print(f"\nreport: {args.results}/validation.json, figure: {args.results}/validation.png")
+    out = args.out or args.results
+    print(f"\nreport: {out}/validation.json, figure: {out}/validation.png")
+    return 0
+
+
+def cmd_report(args):
+    """Write the HTML page of a results folder (usooc_mj.report) and print its path."""
+    from .report import write_report
+
+    page = write_report(args.results, args.out, stills=not args.no_stills, log=lambda msg: print(msg, flush=True))
+    print(f"report: {page}")
     return 0
 
 
@@ -182,8 +273,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="usooc", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("study", help="solve, replay and plot a study over disturbance probabilities α")
-    p.add_argument("name", help=f"a shipped study ({', '.join(studies.NAMES)}), a study file (path.toml) "
-                                "or path/to/module.py:NAME")
+    p.add_argument("name", help=f"a shipped study ({', '.join(studies.NAMES + studies.PROGRAMS)}), a study file "
+                                "(path.toml) or path/to/module.py:NAME")
+    p.add_argument("--task", action="append", help="reaching only: a task to run (repeat for several; default: all)")
     p.add_argument("--alpha", type=_alphas, help="comma-separated α values (default: the study's)")
     p.add_argument("--rollouts", type=int, help="Monte Carlo trials per α (default: the study's)")
     p.add_argument("--seed", type=int, help="seed of the Monte Carlo replay (default: the study's, else 0)")
@@ -217,28 +309,42 @@ def main(argv=None):
     p.add_argument("--quiet", action="store_true", help="print no progress (the table and errors only)")
     p.add_argument("--reverse", action="store_true",
                    help="solve the α in reverse order (with warm starts, a check for hysteresis)")
+    p.add_argument("--report", action="store_true", help="also write the results' HTML page, OUT/report.html "
+                                                         "(`usooc report`)")
     p.set_defaults(func=cmd_study)
 
     r = sub.add_parser("render", help="render a study's Monte Carlo replay as a video or a still")
     r.add_argument("results", help="a study's output folder (from `usooc study`)")
-    r.add_argument("--alpha", type=_alphas, required=True, help="α value(s) to show; several with --layout grid")
+    r.add_argument("--alpha", type=_alphas, help="α value(s) to show; several with --layout grid")
+    r.add_argument("--task", action="append", help="instead of --alpha, for a folder of `usooc study reaching`: a task "
+                                                   "to show (repeat with --layout grid)")
     r.add_argument("--trials", type=int, default=20, help="sampled trials drawn as ghosts (default 20)")
     r.add_argument("--layout", choices=("single", "grid"), default="single", help="one panel, or one per α")
     r.add_argument("--out", help="output video (.mp4)")
     r.add_argument("--still", help="output still image (.png) instead of a video")
     r.add_argument("--time", type=float, help="time of the still, s (default: the end)")
-    r.add_argument("--width", type=int, default=640)
-    r.add_argument("--height", type=int, default=480)
+    r.add_argument("--width", type=int, default=640, help="pixels per panel, across (default 640)")
+    r.add_argument("--height", type=int, default=480, help="pixels per panel, down (default 480)")
     r.add_argument("--fps", type=float, help="frame rate (default: the model's or the study's)")
     r.add_argument("--slowmo", type=float,
                    help="slow-motion factor (default: the smallest that makes the clip last 3 s; 1: real time)")
     r.add_argument("--spread", type=float,
                    help="draw each trial's deviation from the mean K times larger (default: the factor that makes "
                         "the spread at T at least 10 px, 1 if it is already; stated in the caption)")
-    r.add_argument("--camera", help="MJCF camera name (default: the model's render camera)")
+    r.add_argument("--camera", help="an MJCF camera of the model to film with (default: the camera the model's "
+                                    "usooc_render settings name, else a free camera framing the bodies that move)")
+    r.add_argument("--azimuth", type=float, help="free camera: azimuth in degrees (default: framed, looking across "
+                                                 "the plane in which the moving bodies move)")
+    r.add_argument("--elevation", type=float, help="free camera: elevation in degrees, < 0 looking down (default: framed)")
+    r.add_argument("--distance", type=float, help="free camera: distance in m from the point looked at (default: "
+                                                  "the nearest that holds every moving body over the whole replay)")
+    r.add_argument("--lookat", type=_point, help="free camera: the point looked at, x,y,z in m (default: the centre "
+                                                 "of the moving bodies over the whole replay)")
+    r.add_argument("--hide-static", action="store_true",
+                   help="leave out the geoms of the bodies that never move (a skeleton around one moving limb)")
     r.add_argument("--samples", type=int,
-                   help="multisamples per pixel (default: the MJCF's <visual><quality offsamples>, 4 if unset; "
-                        "0 renders about twice as fast without a GPU)")
+                   help="multisamples per pixel (default: 0 on a software renderer such as Mesa's llvmpipe, where 4 "
+                        "costs 2-2.5x the time; else the MJCF's <visual><quality offsamples>, 4 if unset)")
     r.set_defaults(func=lambda args: __import__("usooc_mj.render", fromlist=["cmd_render"]).cmd_render(args))
 
     v = sub.add_parser("validate", help="replay a study's saved plans again (chunked) and compare the moments, with z-scores")
@@ -250,9 +356,20 @@ def main(argv=None):
                                    "did not know)")
     v.add_argument("--noise-scale", type=float, default=1.0,
                    help="scale every motor-noise intensity σ by this factor (1.1: a negative control)")
+    v.add_argument("--task", action="append", help="instead of --alpha, for a folder of `usooc study reaching`: a task "
+                                                   "to replay (repeat for several; default every converged one)")
+    v.add_argument("--out", help="folder for validation.json and validation.png (default: RESULTS)")
+    v.add_argument("--overwrite", action="store_true", help="replace a validation already in that folder")
     v.add_argument("--workers", type=int, default=1, help="replay the chunks on a local Dask cluster of this many workers")
     v.add_argument("--scheduler", help="replay the chunks on the Dask cluster at this address instead")
     v.set_defaults(func=cmd_validate)
+
+    h = sub.add_parser("report", help="one HTML page of a study's results: inputs, every α, figures, stills, videos")
+    h.add_argument("results", help="a study's output folder (from `usooc study`)")
+    h.add_argument("--out", help="the page to write (default RESULTS/report.html); figures and stills are embedded, "
+                                 "videos linked relatively")
+    h.add_argument("--no-stills", action="store_true", help="draw no still of the replay (no OpenGL needed)")
+    h.set_defaults(func=cmd_report)
 
     k = sub.add_parser("check", help="what a study would see of an MJCF model: states, controls, warnings")
     k.add_argument("model", help="the MJCF file, or PACKAGE:PATH for a file of an installed package "

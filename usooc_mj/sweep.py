@@ -19,6 +19,7 @@ changed cost weight, target, initial state, profile, noise or model is solved ag
 import json
 import os
 import platform
+import tempfile
 import time
 from pathlib import Path
 from typing import Callable, Optional, Sequence
@@ -153,9 +154,10 @@ def _reuse(study, out: Path, alpha: float, old: dict, plant, fingerprint):
     return rec, sol
 
 
-def _check_writable(out: Path):
-    """Raise ValueError unless `out` is a folder that exists and is writable, or can be made in the
-    nearest existing folder above it, which must be writable (nothing is created here)."""
+def check_writable(out: Path):
+    """Raise ValueError, in words, unless `out` is a folder that exists and is writable, or can be
+    made in the nearest existing folder above it: a folder made and removed there at once shows it
+    (os.access does not: a root user passes it where the file system refuses, as in /proc or /sys)."""
     if out.exists() and not out.is_dir():
         raise ValueError(f"the output folder {out} is a file")
     existing = out
@@ -163,6 +165,12 @@ def _check_writable(out: Path):
         existing = existing.parent
     if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
         raise ValueError(f"cannot write the output folder {out}: {existing} is not a writable folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".usooc_check_", dir=existing))
+    except OSError as err:
+        why = (err.strerror or type(err).__name__).lower()
+        raise ValueError(f"cannot create the output folder {out}: {existing} does not take new folders "
+                         f"({why})") from None
 
 
 def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model_path=None, backend=None,
@@ -190,7 +198,7 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
         if not (isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= least):
             raise ValueError(f"{name} must be an integer ≥ {least}, got {value!r}")
     out = Path(out)
-    _check_writable(out)
+    check_writable(out)
     plant = study.plant(model_path)
     first = study.problem(alphas[0], backend, model_path, nodes, noise_free)
     plant.check_replay(first)  # e.g. a grid the model's timestep does not divide: fail now, not after a solve

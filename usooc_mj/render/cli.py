@@ -9,10 +9,12 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .. import modelpath
+from ..program_results import ProgramResults
 from ..sweep import alpha_tag
 from .encoding import write_still, write_video
+from .framing import FreeCamera
 from .scene import MIN_SPREAD_PX, Panel, Renderer, auto_spread, default_slowmo, demo_panel, frame_times, iter_frames
-from .settings import RenderError
+from .settings import RenderError, load_model
 
 
 def resolve_model(results) -> Path:
@@ -61,6 +63,53 @@ def panel_from_results(results, alpha: float, trials: int, title: Optional[str] 
                  title or f"{results.study}   alpha = {alpha:g}", onset)
 
 
+RENDERS = "renders.json"  # in a results folder: what `usooc render` wrote of it, read by `usooc report`
+
+
+def record_render(folder: Path, kind: str, path: Path, alphas) -> None:
+    """Add {kind: "video" | "still", path (absolute), alphas} to the folder's renders.json (one
+    entry per path, the latest kept), atomically; a folder that cannot be written is left as it is."""
+    import json
+
+    from ..solution import save_text
+
+    record = Path(folder) / RENDERS
+    try:
+        entries = json.loads(record.read_text()) if record.is_file() else []
+    except (OSError, ValueError):
+        entries = []
+    path = str(Path(path).resolve())
+    entries = [e for e in entries if e.get("path") != path] + [{"kind": kind, "path": path, "alphas": list(alphas)}]
+    try:
+        save_text(record, json.dumps(entries, indent=1))
+    except OSError:
+        print(f"note: could not record the render in {record}; `usooc report` will not link it", file=sys.stderr)
+
+
+def panel_from_task(results, task: str, trials: int) -> Panel:
+    """The mean motion and the first `trials` replayed trials of a program's task
+    (usooc_mj.program_results.ProgramResults); the mean alone where the task has no replay."""
+    sol = results.solution(task)
+    mc = results.montecarlo(task)
+    nq = results_nq(results)
+    if trials < 0:
+        raise RenderError(f"--trials must be ≥ 0, got {trials}")
+    if mc is None:
+        if trials:
+            print(f"note: {task} has no saved replay in {results.folder}; drawing its mean motion alone",
+                  file=sys.stderr)
+        return Panel(sol.t, sol.m[:, :nq], None, None, f"{results.study}   {task}")
+    if trials > mc.n:
+        raise RenderError(f"{task} has {mc.n} simulated trials in {results.folder}; --trials {trials} asks for more")
+    struck = np.any(np.asarray(mc.xi[:trials]) != 0, axis=1)
+    return Panel(mc.t, sol.m[:, :nq], mc.qpos[:trials], struck, f"{results.study}   {task}")
+
+
+def results_nq(results) -> int:
+    """The number of joint positions of the model a program's results ran on."""
+    return load_model(resolve_model(results)).nq
+
+
 def _check_writable(path: Path, kinds: Sequence[str], what: str):
     if path.suffix.lower() not in kinds:
         raise RenderError(f"{what} {path} must end in {' or '.join(kinds)}")
@@ -105,23 +154,33 @@ def cmd_render(args) -> int:
     folder = Path(args.results)
     if not folder.is_dir():
         raise RenderError(f"results folder {folder} does not exist; run `usooc study NAME --out {folder}` first")
-    results = StudyResults(folder)
-    alphas = list(args.alpha)
-    if not alphas:
-        raise RenderError("--alpha needs at least one value")
+    if (args.alpha is None) == (args.task is None):
+        raise RenderError("give --alpha (the α of a sweep's folder) or --task (a task of reaching's folder)")
+    if args.task is not None:  # a study that is not a sweep: its tasks by name
+        results = ProgramResults(folder)
+        alphas = list(args.task)
+        for task in alphas:
+            results.record(task)
+    else:
+        results = StudyResults(folder)
+        alphas = list(args.alpha)
+        if not alphas:
+            raise RenderError("--alpha needs at least one value")
+        for a in alphas:  # every α must be there before anything is drawn
+            try:
+                results.record(a)
+            except KeyError as err:
+                raise RenderError(err.args[0]) from None
     if args.layout == "single" and len(alphas) > 1:
-        raise RenderError(f"--layout single shows one α; for {alphas} use --layout grid")
-    for a in alphas:  # every α must be there before anything is drawn
-        try:
-            results.record(a)
-        except KeyError as err:
-            raise RenderError(err.args[0]) from None
-    panels = [panel_from_results(results, a, args.trials) for a in alphas]
+        raise RenderError(f"--layout single shows one α or task; for {alphas} use --layout grid")
+    panels = [panel_from_task(results, a, args.trials) if args.task is not None
+              else panel_from_results(results, a, args.trials) for a in alphas]
     model_path = resolve_model(results)
     still = Path(args.still) if args.still else None
     out = Path(args.out) if args.out else None
     if still is None and out is None:
-        out = Path("renders") / f"{results.study}_{'_'.join(alpha_tag(a) for a in alphas)}.mp4"
+        tags = alphas if args.task is not None else [alpha_tag(a) for a in alphas]
+        out = Path("renders") / f"{results.study}_{'_'.join(tags)}.mp4"
     if out is not None:
         _check_writable(out, (".mp4",), "the video")
     if still is not None:
@@ -141,8 +200,12 @@ def cmd_render(args) -> int:
     ts = t1 if args.time is None else args.time
     if not t0 - 1e-9 <= ts <= t1 + 1e-9:
         raise RenderError(f"--time {ts} is outside the movement, [{t0:g}, {t1:g}] s")
-    with Renderer(model_path, args.width, args.height, camera=args.camera, fps=args.fps,
-                  samples=getattr(args, "samples", None)) as renderer:
+    free = FreeCamera(args.azimuth, args.elevation, args.distance, args.lookat)
+    if args.distance is not None and not args.distance > 0:
+        raise RenderError(f"--distance must be > 0, got {args.distance}")
+    with Renderer(model_path, args.width, args.height, camera=args.camera, fps=args.fps, samples=args.samples,
+                  free=free, hide_static=args.hide_static) as renderer:
+        renderer.frame(panels)  # the camera and the moving bodies, over the whole replay of every panel
         fps = renderer.settings.fps
         spread = args.spread if args.spread is not None else max(auto_spread(renderer, p) for p in panels)
         panels = [p.enlarged(spread) for p in panels]
@@ -152,11 +215,13 @@ def cmd_render(args) -> int:
         if still is not None:
             image = next(iter_frames(model_path, panels, [ts], slowmo=slowmo, renderer=renderer))
             write_still(still, image)
+            record_render(folder, "still", still, alphas)
             print(f"still: {still} ({image.shape[1]}×{image.shape[0]}, t = {ts:.3f} s)")
         if out is not None:
             times = frame_times(t0, t1, fps, slowmo)
             frames = iter_frames(model_path, panels, times, slowmo=slowmo, renderer=renderer)
             n = write_video(out, frames, fps, _Progress(f"rendering {out.name}"), len(times))
+            record_render(folder, "video", out, alphas)
             print(f"video: {out} ({n} frames at {fps:g} fps, {n / fps:.2f} s"
                   + (f", {slowmo:g}x slow motion" if slowmo != 1 else "") + ")")
     return 0
