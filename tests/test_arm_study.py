@@ -127,6 +127,34 @@ def test_reduced_sweep_writes_the_study_outputs(reduced):
         assert (out / f"{name}.png").stat().st_size > 10_000
 
 
+def test_an_alpha_that_failed_is_marked_on_every_impedance_panel(reduced, tmp_path, monkeypatch):
+    """α = 0.2 recorded as a failed solve (the record a sweep writes: no measures): each of Fig 4's
+    six panels keeps α = 0 as its one point and marks 0.2 on its axis, at α against α and at
+    α(1 − α) = 0.16 against α(1 − α)."""
+    import shutil
+
+    import matplotlib.figure
+
+    from usooc_mj.results import StudyResults
+
+    folder = tmp_path / "results"
+    shutil.copytree(reduced[0], folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    keep = ("alpha", "cost", "iterations", "solve_time_s", "backend", "seed", "files")
+    summary["records"] = [r if r["alpha"] != 0.2 else {k: r[k] for k in keep} | {
+        "converged": False, "solver_status": "Maximum_Iterations_Exceeded"} for r in summary["records"]]
+    (folder / "summary.json").write_text(json.dumps(summary))
+    kept = []
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", lambda fig, *a, **k: kept.append(fig))
+    arm.draw_impedance(StudyResults(folder), folder / "impedance.png")
+    axes = kept[0].axes
+    assert len(axes) == 6
+    for ax in axes:
+        marks = [line for line in ax.lines if line.get_label() == "not converged: 0.2"]
+        assert len(marks) == 1, ax.get_title()
+        assert list(marks[0].get_xdata()) in ([0.2], [pytest.approx(0.16)]), ax.get_title()
+
+
 @pytest.fixture(scope="module")
 def full_sweep(tmp_path_factory):
     """The default study: 31 α, N = 75, warm-started, 1000 trials each (about 18 min on two cores)."""

@@ -27,14 +27,15 @@ def axis_label(panel, records) -> str:
     return panel.label
 
 
-def mark_failed(ax, failed, x=lambda a: a) -> None:
-    """Mark each α of `failed` (records that did not converge) on an axis against α (or x(α)): a red
-    cross on the axis' floor with the solver's status in the legend, so that a failed α is seen."""
+def mark_failed(ax, failed, x=lambda a: a, name: str = "", color: str = "C3") -> None:
+    """Mark each α of `failed` (records that did not converge) on an axis against α (or x(α)): a
+    cross on the axis' floor with the α in the legend (after `name`, where a panel holds several
+    sweeps), so that a failed α is seen."""
     if not failed:
         return
     xs = [x(r["alpha"]) for r in failed]
-    ax.plot(xs, [0.0] * len(xs), "x", color="C3", ms=9, mew=2, clip_on=False, transform=ax.get_xaxis_transform(),
-            label="not converged: " + ", ".join(f"{r['alpha']:g}" for r in failed))
+    ax.plot(xs, [0.0] * len(xs), "x", color=color, ms=9, mew=2, clip_on=False, transform=ax.get_xaxis_transform(),
+            label=f"{name} not converged: ".lstrip() + ", ".join(f"{r['alpha']:g}" for r in failed))
     ax.legend(fontsize=7)
 
 

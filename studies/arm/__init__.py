@@ -316,8 +316,11 @@ def draw_paths(results, path, alphas=(0.0, 0.2, 0.5)):
     plt.close(fig)
 
 
-def _log_fit_panel(ax, alphas, y, ylabel, letter):
-    """y against α(1 − α), coloured by α, with the logarithmic fit of `log_fit` over the interior α."""
+def _log_fit_panel(ax, alphas, y, ylabel, letter, failed=()):
+    """y against α(1 − α), coloured by α, with the logarithmic fit of `log_fit` over the interior α;
+    each record of `failed` marked on the axis at its α(1 − α)."""
+    from usooc_mj.figures import mark_failed
+
     var = alphas * (1 - alphas)
     ax.scatter(var, y, c=alphas, cmap="viridis", vmin=0, vmax=1, edgecolors="k", zorder=2)
     inner = var > 0
@@ -326,6 +329,7 @@ def _log_fit_panel(ax, alphas, y, ylabel, letter):
         xs = np.linspace(var[inner].min(), 0.25, 200)
         ax.plot(xs, a + b * np.log(xs), "r-", label=f"{a:.4g} + {b:.4g} ln α(1−α), R² = {r2:.3f}")
         ax.legend(fontsize=8)
+    mark_failed(ax, failed, lambda a: a * (1 - a))
     ax.set_xlabel("α(1 − α)")
     ax.set_ylabel(ylabel)
     ax.set_title(letter, loc="left", fontweight="bold")
@@ -338,9 +342,13 @@ def draw_impedance(results, path):
     co-contraction min(a_f, a_e) against α; C, D: the two against α(1 − α) with the logarithmic fit
     of `log_fit` over the interior α; E: the model's −∂τ/∂q against α, with its intrinsic part
     (muscle force-length slopes through fixed moment arms) and the rest (what moment arms changing
-    with q add); F: the intrinsic part against α(1 − α) with its log fit."""
+    with q add); F: the intrinsic part against α(1 − α) with its log fit. An α that did not converge
+    is marked on every panel's axis (`figures.mark_failed`)."""
+    from usooc_mj.figures import mark_failed
+
     plt = _pyplot()
     done = sorted((r for r in results.records if r["converged"]), key=lambda r: r["alpha"])
+    failed = [r for r in results.records if not r["converged"]]
     alphas = np.array([r["alpha"] for r in done])
     S, C = (np.array([r[k] for r in done]) for k in ("mean_stiffness", "mean_cocontraction"))
     K, K_m = (np.array([r[k] for r in done]) for k in ("mean_joint_stiffness", "mean_intrinsic_stiffness"))
@@ -354,13 +362,14 @@ def draw_impedance(results, path):
             ax.plot(alphas, y, "o-", ms=4, label=name)
         if len(curves) > 1:
             ax.legend(fontsize=8)
+        mark_failed(ax, failed)
         ax.set_xlabel("disturbance probability α")
         ax.set_ylabel(label)
         ax.set_title(letter, loc="left", fontweight="bold")
         ax.grid(alpha=0.3)
-    _log_fit_panel(axes[0, 2], alphas, S, "stiffness index: mean a_f + a_e", "C")
-    _log_fit_panel(axes[1, 0], alphas, C, "co-contraction: mean min(a_f, a_e)", "D")
-    _log_fit_panel(axes[1, 2], alphas, K_m, "intrinsic stiffness −Rᵀ(∂F/∂L)R (N·m/rad)", "F")
+    _log_fit_panel(axes[0, 2], alphas, S, "stiffness index: mean a_f + a_e", "C", failed)
+    _log_fit_panel(axes[1, 0], alphas, C, "co-contraction: mean min(a_f, a_e)", "D", failed)
+    _log_fit_panel(axes[1, 2], alphas, K_m, "intrinsic stiffness −Rᵀ(∂F/∂L)R (N·m/rad)", "F", failed)
     fig.suptitle("Planar arm: impedance against the disturbance probability (A-C: Fig 4A-C, the paper's "
                  "indices; E-F: the model's joint stiffness)")
     fig.savefig(path, dpi=110)

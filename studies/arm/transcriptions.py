@@ -55,7 +55,9 @@ def fits(results: StudyResults, key: str):
 
 def draw(sweeps, path):
     """Two panels per measure of `MEASURES`: against α, and against α(1 − α) with each sweep's log
-    fit; sweeps: (label, StudyResults) pairs."""
+    fit, each α a sweep did not converge marked on the axis; sweeps: (label, StudyResults) pairs."""
+    from usooc_mj.figures import mark_failed
+
     plt = arm._pyplot()
     fig, axes = plt.subplots(2, len(MEASURES), figsize=(6.2 * len(MEASURES), 8), layout="constrained", squeeze=False)
     for col, (key, label) in enumerate(MEASURES):
@@ -66,6 +68,9 @@ def draw(sweeps, path):
             axes[1, col].scatter(var, y, color=color, s=16, label=f"{name}: R² log {r2_log:.3f}, line {r2_line:.3f}")
             xs = np.linspace(var[var > 0].min(), 0.25, 200)
             axes[1, col].plot(xs, a + b * np.log(xs), color=color, lw=1)
+            failed = [r for r in results.records if not r["converged"]]
+            for row, x in enumerate((lambda a: a, lambda a: a * (1 - a))):
+                mark_failed(axes[row, col], failed, x, name=name, color=color)
         for row, xlabel in enumerate(("disturbance probability α", "α(1 − α)")):
             ax = axes[row, col]
             ax.set_xlabel(xlabel)
