@@ -15,7 +15,7 @@ from . import gains, interrupt, moments
 from .dynamics import GAUSS_NEWTON, check_hessian
 from .problem import Gaussian, Problem, StationaryProblem
 from .solution import Copies, Solution, resample
-from .transcription import _noise_free, transcribe, transcribe_mixture, transcribe_stationary
+from .transcription import noise_free, transcribe, transcribe_mixture, transcribe_stationary
 
 CONVERGED = ("Solve_Succeeded",)
 # L-BFGS memory (Ipopt's default is 6). Measured on the arm (N = 30, α = 0, from the engine's
@@ -448,7 +448,7 @@ def solve_ensemble(problem: Problem, *, warm_start: Optional[Solution] = None, g
     with ξ = ξ_j: the mixture (`solve_mixture`) whose copies have no covariance, P_j ≡ 0. The
     Solution's moments are the ensemble's exact ones, m = Σ w_j x_j, P = Σ w_j (x_j − m)(x_j − m)ᵀ,
     D = Σ w_j (x_j − m)(ξ_j − μ)ᵀ. Raises ValueError for noise, a random x0 or a Gaussian ξ."""
-    if not _noise_free(problem.dynamics):
+    if not noise_free(problem.dynamics):
         raise ValueError(f"the exact ensemble needs G ≡ 0, but the dynamics have noise {problem.dynamics.noise}")
     if np.any(np.asarray(problem.P0) != 0):
         raise ValueError("the exact ensemble needs a deterministic initial state (P0 = 0)")

@@ -407,7 +407,7 @@ def transcribe(problem: Problem, hessian=None, probe=None, covariance="direct") 
         lo[-1, i] = hi[-1, i] = value
     if fb is not None and fb.gain_limit is not None:
         lo[:, s["K"]], hi[:, s["K"]] = -fb.gain_limit, fb.gain_limit
-    if covariance == "joint" and not np.any(problem.P0) and _noise_free(dyn):
+    if covariance == "joint" and not np.any(problem.P0) and noise_free(dyn):
         # no noise and a deterministic start: x given ξ is deterministic, L ≡ 0 exactly (and a factor at
         # 0 has a singular Jacobian), so P = M Mᵀ
         lo[:, s["Pv"]] = hi[:, s["Pv"]] = 0.0
@@ -495,7 +495,7 @@ def transcribe_stationary(problem: StationaryProblem, hessian=None, probe=None) 
     return Transcription(nlp, lo.ravel(), hi.ravel(), lbg, ubg, s, as_problem, p=0, covariance="cholesky")
 
 
-def _noise_free(dyn):
+def noise_free(dyn):
     """Whether the dynamics have no motor noise (G ≡ 0): no noise model, or one whose every σ is 0."""
     return dyn.noise is None or not any(vars(dyn.noise).values())
 
@@ -597,7 +597,7 @@ def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="d
     h, t = problem.T / N, problem.t
     M0, u0 = probe
     models = [dyn.node_model(t, xj, hessian, (Mj, u0)) for xj, Mj in zip(xi, M0)]
-    held = bool(np.any(problem.P0)) or not _noise_free(dyn)  # else P_j ≡ 0
+    held = bool(np.any(problem.P0)) or not noise_free(dyn)  # else P_j ≡ 0
     nP = nx * (nx + 1) // 2 if held else 0
     s = _slices([item for j in range(len(xi)) for item in ((f"m{j}", nx), (f"Pv{j}", nP))] + [("u", nu)])
     means = [s[f"m{j}"] for j in range(len(xi))]
