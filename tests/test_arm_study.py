@@ -282,3 +282,25 @@ def test_the_first_order_moments_move_a_triggered_trial_as_mujoco_does_where_the
     assert np.linalg.norm(replayed) > 5e-3  # the field moves the hand by more than 5 mm
     apart = np.linalg.norm(first_order - replayed) / np.linalg.norm(replayed)
     assert apart < 0.05, apart
+
+
+def test_the_stratified_sd_of_a_mixture_does_not_follow_how_many_trials_drew_each_value():
+    """A two-valued mixture of known sd (ξ = 1 with probability 0.0027 moves a N(0, 1) sample by
+    200: sd √(1 + 200² p(1 − p)) = 10.4): from 1000 trials of which 4 drew ξ = 1 (2.7 expected), the
+    plain sd is 21 % up with the count, and the stratified one within 3 %; from 100 000 trials, where
+    the count's own spread moves the plain sd by about 3 %, the stratified one is within 1 %."""
+    from usooc_mj.studies.arm.triggered import stratified_sd
+
+    p, shift = 0.0027, 200.0
+    exact = np.sqrt(1 + shift**2 * p * (1 - p))
+    rng = np.random.default_rng(1)
+    xi = np.zeros(1000)
+    xi[:4] = 1.0
+    samples = rng.standard_normal((1000, 1)) + shift * xi[:, None]
+    assert samples.std(ddof=1) > 1.15 * exact
+    assert stratified_sd(samples, xi, (0.0, 1.0), (1 - p, p))[0] == pytest.approx(exact, rel=0.03)
+    xi = (rng.random(100_000) < p).astype(float)
+    samples = rng.standard_normal((100_000, 1)) + shift * xi[:, None]
+    assert stratified_sd(samples, xi, (0.0, 1.0), (1 - p, p))[0] == pytest.approx(exact, rel=0.01)
+    with pytest.raises(ValueError, match="no trial drew ξ = 1"):
+        stratified_sd(samples[xi == 0], xi[xi == 0], (0.0, 1.0), (1 - p, p))
