@@ -3,6 +3,7 @@ prediction is exact, so 20000 chunked trials find every terminal moment within 4
 with every noise intensity 10 % too large (a negative control) the terminal sd is far outside."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -162,3 +163,16 @@ def test_a_validation_is_kept_unless_asked_and_its_figure_names_the_model_and_no
     assert (second / "validation.json").is_file() and (first / "validation.json").read_bytes() == kept
     assert titles == ["study replayed on slider.xml: 200 trials per α, motor noise × 1.1"]
     assert main(["validate", str(solved), "--rollouts", "200", "--out", str(second), "--overwrite"]) == 0
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc, where no folder can be made")
+def test_a_validation_into_a_folder_that_cannot_be_made_exits_before_any_replay(solved, capsys, monkeypatch):
+    """--out where no folder can be made exits 2 saying so in words, before a trial is replayed
+    (the replay of 100 000 trials is not lost at the end for want of a folder)."""
+    import usooc_mj.validate as validate_module
+
+    replayed = []
+    monkeypatch.setattr(validate_module, "replay_chunked", lambda *a, **k: replayed.append(1))
+    assert main(["validate", str(solved), "--rollouts", "200", "--out", "/proc/usooc_no_such/v"]) == 2
+    assert "cannot create the output folder /proc/usooc_no_such/v" in capsys.readouterr().err
+    assert replayed == []

@@ -28,7 +28,7 @@ from .resolve import resolve
 from .results import StudyResults
 from .solution import Solution
 from .solve_alpha import alpha_seed
-from .sweep import alpha_tag, versions
+from .sweep import alpha_tag, check_writable, versions
 
 @dataclass
 class Moments:
@@ -139,11 +139,10 @@ def _json(value):
 
 def _output_folder(folder, out, overwrite: bool) -> Path:
     """The folder validation.json and validation.png go to (`out`, default the results `folder`),
-    checked before any replay: ValueError when it is a file, or holds a validation already and
-    `overwrite` is not set."""
+    checked before any replay: ValueError when it cannot be written or made (`sweep.check_writable`),
+    or holds a validation already and `overwrite` is not set."""
     out = Path(folder if out is None else out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"the output folder {out} is a file")
+    check_writable(out)
     if (out / "validation.json").exists() and not overwrite:
         raise ValueError(f"{out} holds a validation already ({out / 'validation.json'}); give --out FOLDER to "
                          "keep it beside this one, or --overwrite to replace it")
