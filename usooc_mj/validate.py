@@ -137,7 +137,7 @@ def _json(value):
     return value
 
 
-def _output_folder(folder, out, overwrite: bool) -> Path:
+def output_folder(folder, out, overwrite: bool) -> Path:
     """The folder validation.json and validation.png go to (`out`, default the results `folder`),
     checked before any replay: ValueError when it cannot be written or made (`sweep.check_writable`),
     or holds a validation already and `overwrite` is not set."""
@@ -179,7 +179,7 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
         raise ValueError(f"{folder} has no converged plan for α = {missing}; it has {sorted(done)}")
     recorded_model = inputs.get("model")
     model_path = resolve_model(model_path) if model_path else None
-    out = _output_folder(folder, out, overwrite)
+    out = output_folder(folder, out, overwrite)
     plant = study.plant(model_path or (Path(recorded_model) if recorded_model else None))
     report = {"study": summary["study"], "folder": str(Path(folder).resolve()),
               "inputs": {"rollouts": rollouts, "seed": seed, "chunk": chunk, "noise_scale": noise_scale,
@@ -197,6 +197,13 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
         report["alphas"][alpha_tag(alpha)] = {"alpha": alpha, "seed": replay_seed, **compare(solution, moments),
                                               "copies": compare_copies(solution, mc.final, mc.xi)}
     report["wall_time_s"] = time.perf_counter() - start
+    write_report(report, study.outcome.state, out)
+    return report
+
+
+def write_report(report: dict, state: str, out: Path) -> None:
+    """validation.json (atomically) and validation.png, the figure of `state`, into the folder `out`
+    (made if need be; checked by `output_folder` before the replay)."""
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
@@ -204,8 +211,7 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
     tmp = out / "validation.json.tmp"
     tmp.write_text(json.dumps(_json(report), indent=1))
     tmp.replace(out / "validation.json")
-    _figure(report, study.outcome.state, out / "validation.png")
-    return report
+    _figure(report, state, out / "validation.png")
 
 
 def _figure(report, state: str, path):

@@ -2,7 +2,6 @@
 reaching) replayed again, in chunks, and their predicted moments set against the sampled ones, as
 usooc_mj.validate does for a sweep's α (the same statistics, files and figure)."""
 
-import json
 import time
 from pathlib import Path
 from typing import Callable, Optional, Sequence
@@ -13,7 +12,7 @@ from .plant import CHUNK, replay_chunked
 from .program_results import ProgramResults
 from .registry import program_of_tasks
 from .sweep import versions
-from .validate import Moments, _figure, _json, _output_folder, compare
+from .validate import Moments, compare, output_folder, write_report
 
 
 def task_seed(seed: int, index: int) -> int:
@@ -49,7 +48,7 @@ def validate_tasks(folder, tasks: Optional[Sequence[str]] = None, rollouts: int 
                          + ", ".join(f"{n} ({r.get('status')})" for n, r in results.records.items()))
     if missing:
         raise ValueError(f"{folder} has no converged plan for the tasks {missing}; it has {done}")
-    out = _output_folder(folder, out, overwrite)
+    out = output_folder(folder, out, overwrite)
     report = {"study": program.name, "folder": str(Path(folder).resolve()),
               "inputs": {"rollouts": rollouts, "seed": seed, "chunk": chunk, "noise_scale": noise_scale,
                          "model": str(results.model_path)},
@@ -65,12 +64,5 @@ def validate_tasks(folder, tasks: Optional[Sequence[str]] = None, rollouts: int 
         report["alphas"][task] = {"alpha": alpha, "title": f"{task} (α = {alpha:g})", "seed": replay_seed,
                                   **compare(solution, Moments.of(mc, solution))}
     report["wall_time_s"] = time.perf_counter() - start
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ValueError(f"cannot make the output folder {out}: {err.strerror or err}") from None
-    tmp = out / "validation.json.tmp"
-    tmp.write_text(json.dumps(_json(report), indent=1))
-    tmp.replace(out / "validation.json")
-    _figure(report, program.state, out / "validation.png")
+    write_report(report, program.state, out)
     return report
