@@ -137,6 +137,17 @@ def _json(value):
     return value
 
 
+def check_replay_options(rollouts, noise_scale, seed) -> None:
+    """Raise ValueError, naming the option, unless rollouts is an integer ≥ 2, noise_scale a finite
+    number ≥ 0 and seed an integer ≥ 0."""
+    if not (isinstance(rollouts, int) and rollouts >= 2):
+        raise ValueError(f"--rollouts must be an integer ≥ 2, got {rollouts!r}")
+    if not (isinstance(noise_scale, (int, float)) and np.isfinite(noise_scale) and noise_scale >= 0):
+        raise ValueError(f"--noise-scale must be a finite number ≥ 0, got {noise_scale!r}")
+    if not (isinstance(seed, int) and seed >= 0):
+        raise ValueError(f"--seed must be an integer ≥ 0, got {seed!r}")
+
+
 def output_folder(folder, out, overwrite: bool) -> Path:
     """The folder validation.json and validation.png go to (`out`, default the results `folder`),
     checked before any replay: ValueError when it cannot be written or made (`sweep.check_writable`),
@@ -159,12 +170,7 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
     given (an edited MJCF: a plan's robustness to a model error), with every noise intensity scaled
     by noise_scale, in chunks (plant.replay_chunked) on the Dask `client`'s workers when one is
     given. ValueError for bad input, before any replay."""
-    if not (isinstance(rollouts, int) and rollouts >= 2):
-        raise ValueError(f"--rollouts must be an integer ≥ 2, got {rollouts!r}")
-    if not (isinstance(noise_scale, (int, float)) and np.isfinite(noise_scale) and noise_scale >= 0):
-        raise ValueError(f"--noise-scale must be a finite number ≥ 0, got {noise_scale!r}")
-    if not (isinstance(seed, int) and seed >= 0):
-        raise ValueError(f"--seed must be an integer ≥ 0, got {seed!r}")
+    check_replay_options(rollouts, noise_scale, seed)
     results = StudyResults(folder)
     summary = json.loads((Path(folder) / "summary.json").read_text())
     study = resolve(summary.get("source") or summary["study"])

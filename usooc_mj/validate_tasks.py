@@ -12,7 +12,7 @@ from .plant import CHUNK, replay_chunked
 from .program_results import ProgramResults
 from .registry import program_of_tasks
 from .sweep import versions
-from .validate import Moments, compare, output_folder, write_report
+from .validate import Moments, check_replay_options, compare, output_folder, write_report
 
 
 def task_seed(seed: int, index: int) -> int:
@@ -28,12 +28,7 @@ def validate_tasks(folder, tasks: Optional[Sequence[str]] = None, rollouts: int 
     (usooc_mj.validate.compare); writes validation.json and validation.png to `out` (default
     `folder`; a validation there already is replaced only with `overwrite`) and returns the report,
     one entry per task with its ξ's probability as "alpha". ValueError for bad input, before any replay."""
-    if not (isinstance(rollouts, int) and rollouts >= 2):
-        raise ValueError(f"--rollouts must be an integer ≥ 2, got {rollouts!r}")
-    if not (isinstance(noise_scale, (int, float)) and np.isfinite(noise_scale) and noise_scale >= 0):
-        raise ValueError(f"--noise-scale must be a finite number ≥ 0, got {noise_scale!r}")
-    if not (isinstance(seed, int) and seed >= 0):
-        raise ValueError(f"--seed must be an integer ≥ 0, got {seed!r}")
+    check_replay_options(rollouts, noise_scale, seed)
     results = ProgramResults(folder)
     program = program_of_tasks(results.records)
     if program is None or program.replay is None:
