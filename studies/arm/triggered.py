@@ -12,7 +12,8 @@ hand at T to the predicted one, with a 90 % bootstrap interval of each axis' rat
 the sweep's trials, seed 0); and the ratio of the stratified Monte Carlo sd (`stratified_sd`: the
 trials split by ξ, weighted by its probabilities rather than by how many drew each value) to the
 predicted one. At small α (or 1 − α) a thousand trials draw a handful of one value, and the plain
-sd follows that count: 4 trials in the field where 2.7 are expected put it 22 % up. For small α
+sd follows that count: at α = 0.0027, 4 trials in the field where 2.7 are expected put it 14 %
+above the stratified one (README, "The mixture"). For small α
 the lateral sd is about √(α(1 − α)) times the triggered displacement, so the sd ratio follows the
 ratio of the MuJoCo displacement to the first-order one; near α = 0.5 the linearisation sits
 halfway between ξ = 0 and 1 and the two agree (README, "Results").
