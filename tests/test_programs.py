@@ -133,3 +133,20 @@ def test_validate_replays_a_reaching_tasks_saved_plan(monkeypatch, tmp_path, cap
                        (["--task", "circle"], "holds a validation already")):
         assert main(["validate", str(out), *argv, "--rollouts", "8", "--out", str(tmp_path / "v")]) == 2
         assert word in capsys.readouterr().err
+
+
+def test_a_study_and_a_program_cannot_share_a_name():
+    """`usooc study NAME` names one of either: a sweep registered under a program's name, or a
+    program under a sweep's, is refused, whichever comes second."""
+    import dataclasses
+
+    from usooc_mj import registry, studies
+
+    studies.get("wrist")  # the shipped studies and programs registered
+    sweep_named_like_a_program = dataclasses.replace(registry.registered()["wrist"], name="standing_balance")
+    with pytest.raises(ValueError, match="two studies are named 'standing_balance'"):
+        registry.register(sweep_named_like_a_program)
+    program_named_like_a_sweep = dataclasses.replace(registry.programs()["standing_balance"], name="wrist")
+    with pytest.raises(ValueError, match="two studies are named 'wrist'"):
+        registry.register_program(program_named_like_a_sweep)
+    assert "standing_balance" not in registry.registered() and "wrist" not in registry.programs()

@@ -40,11 +40,7 @@ class Program:
 
 def register_program(program: Program) -> Program:
     """Add `program` to the names `usooc study NAME` knows; returns it. ValueError for a name taken."""
-    known = _REGISTRY.get(program.name) or _PROGRAMS.get(program.name)
-    if known is not None and known is not program:
-        raise ValueError(f"two studies are named {program.name!r}")
-    _PROGRAMS[program.name] = program
-    return program
+    return _add(_PROGRAMS, program)
 
 
 def programs() -> Dict[str, Program]:
@@ -64,12 +60,18 @@ def default_out(name: str) -> Path:
 
 def register(study: Study) -> Study:
     """Add `study` to the studies `usooc study NAME` knows, under study.name; returns it. Raises
-    ValueError for a second, different study of the same name."""
-    known = _REGISTRY.get(study.name)
-    if known is not None and known is not study:
-        raise ValueError(f"two studies are named {study.name!r}")
-    _REGISTRY[study.name] = study
-    return study
+    ValueError for a second, different study or program of the same name."""
+    return _add(_REGISTRY, study)
+
+
+def _add(table: dict, entry):
+    """entry into `table` (_REGISTRY or _PROGRAMS) under entry.name, which neither table may hold for
+    another entry: `usooc study NAME` names one of either; returns entry."""
+    known = _REGISTRY.get(entry.name) or _PROGRAMS.get(entry.name)
+    if known is not None and known is not entry:
+        raise ValueError(f"two studies are named {entry.name!r}")
+    table[entry.name] = entry
+    return entry
 
 
 def registered() -> Dict[str, Study]:
