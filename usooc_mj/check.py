@@ -19,6 +19,7 @@ from .errors import ModelError
 from .mjsystem import MjSystem, unsmoothed_muscles
 from .montecarlo import grid_message
 from .modelpath import resolve_model
+from .muscle_pulses import REFERENCE_ACTIVATION, relaxed_hold
 
 TYPICAL_INTERVAL = 0.010  # s: the collocation interval of the shipped studies (h = 10 ms)
 LIMIT_TOLERANCE = 1e-6    # rad or m: a joint this close to an end of its range (or past it) is on its limit
@@ -200,6 +201,25 @@ def _activation_times(m, i):
     return None
 
 
+def _warn_pulses(report: ModelReport, m, system: MjSystem, muscles):
+    """A warning for each set of muscles whose activation (τ_act, τ_deact, tausmooth) holds
+    REFERENCE_ACTIVATION more cheaply by fast pulses than by a steady command (muscle_pulses)."""
+    groups = {}
+    for i in muscles:
+        groups.setdefault(tuple(m.actuator_dynprm[i, :3]), []).append(i)
+    a = REFERENCE_ACTIVATION
+    for prm, members in groups.items():
+        hold = relaxed_hold(prm, a, ctrl_min=min(a, max(0.0, min(m.actuator_ctrlrange[i, 0] for i in members))))
+        if hold.effort_ratio < 0.99:
+            report.warnings.append(
+                f"pulsed commands are cheaper than steady ones on {', '.join(system.control_names[i] for i in members)}"
+                f" (τ_act {prm[0]:g} s, τ_deact {prm[1]:g} s, tausmooth {prm[2]:g}): switching fast between ctrl "
+                f"{hold.low:.3f} and {hold.high:.3f} ({100 * hold.duty:.0f} % of the time high) holds activation "
+                f"{a:g} at {100 * hold.effort_ratio:.0f} % of the effort of the steady ctrl {a:g}. With an effort cost "
+                "on ctrl the optimal open-loop command chatters at the grid's resolution instead of being smooth, "
+                "and a solve on these muscles as written cycles (docs/solver.md, \"MuJoCo's muscle switch\")")
+
+
 def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
     O = mujoco.mjtObj
     warn = report.warnings.append
@@ -214,6 +234,7 @@ def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
              "activation time constant at ctrl = act, a kink in u on which Newton-type solves stall; give the "
              "solver a smooth blend in the study file ([solver] tausmooth = 0.2: the solver's model only, the "
              "replay keeps yours) or set tausmooth on each <muscle> (MuJoCo rejects it in <default>)")
+    _warn_pulses(report, m, system, muscles)
     for j in range(m.njnt):
         limit = joint_limit(m, j, m.qpos0[m.jnt_qposadr[j]])
         if limit:
