@@ -1,5 +1,6 @@
 """Ctrl-C during a sweep (issue 14, section 3): exit 130 at once with no record of the α in flight
-and no traceback, the finished α kept, and a rerun of the same command that completes."""
+and no traceback, the finished α kept and listed in summary.json, and a rerun of the same command that
+completes."""
 
 import json
 import os
@@ -7,8 +8,16 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import pytest
+
+from usooc_mj import sweep
+from usooc_mj.interrupt import Interrupted
+from usooc_mj.report import write_report
+from usooc_mj.results import StudyResults
+from usooc_mj.studies import toy
+from usooc_mj.validate import validate
 
 # The wrist on a fine grid, so that its solve lasts a few seconds: long enough to be interrupted.
 COMMAND = [sys.executable, "-m", "usooc_mj.cli", "study", "wrist", "--alpha", "0,0.5", "--nodes", "250",
@@ -37,9 +46,37 @@ def test_ctrl_c_during_a_solve_exits_130_at_once_and_the_rerun_resumes(tmp_path)
     assert elapsed < 2.0, f"took {elapsed:.1f} s to stop"
     assert "Traceback" not in stderr and "Run the same command again to resume" in stderr
     assert (out / "alpha_0.0000.json").is_file() and not (out / "alpha_0.5000.json").exists()
+    summary = json.loads((out / "summary.json").read_text())
+    assert [r["alpha"] for r in summary["records"]] == [0.0] and summary["unfinished"] == [0.5]
 
     rerun = subprocess.run(command, capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stdout + rerun.stderr
     assert "α = 0.0000: already done" in rerun.stdout
     record = json.loads((out / "alpha_0.5000.json").read_text())
     assert record["converged"] and record["solver_status"] == "Solve_Succeeded"
+
+
+def test_an_interrupted_sweep_writes_the_summary_of_the_alpha_it_finished(tmp_path):
+    """Ctrl-C (Interrupted, as `catching_sigint` raises it) as the second α starts: summary.json holds the
+    first α's record, says the sweep was interrupted and which α it did not finish, and StudyResults,
+    `usooc report` and `usooc validate` read it; the rerun finishes the sweep and writes the whole summary."""
+    study = replace(toy.STUDY, alphas=(0.3, 0.5), rollouts=10, nodes=10)
+
+    def progress(message):
+        if "α = 0.5000: solving" in message:
+            raise Interrupted("interrupted by Ctrl-C")
+
+    with pytest.raises(Interrupted):
+        sweep.run(study, tmp_path, progress=progress)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["unfinished"] == [0.5]
+    assert [r["alpha"] for r in summary["records"]] == [0.3] and summary["records"][0]["converged"]
+    assert StudyResults(tmp_path).alphas == [0.3]
+    page = write_report(tmp_path, stills=False).read_text()
+    assert "The sweep was interrupted" in page and "α = 0.5" in page
+    report = validate(tmp_path, rollouts=20, progress=lambda msg: None, out=tmp_path / "validation")
+    assert list(report["alphas"]) == ["alpha_0.3000"]
+
+    records = sweep.run(study, tmp_path, progress=lambda msg: None)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert [r["alpha"] for r in records] == [0.3, 0.5] and "interrupted" not in summary and "unfinished" not in summary

@@ -142,8 +142,9 @@ def cmd_study(args):
                 with client_for(args.workers, args.scheduler) as client:
                     records = run(study, out, distributed=client, **options)
     except Interrupted:
-        print(f"\ninterrupted: the α in flight was not recorded; every finished α is kept in {out}. "
-              "Run the same command again to resume.", file=sys.stderr)
+        print(f"\ninterrupted: the α in flight was not recorded; every finished α is kept in {out} and listed "
+              f"in {out}/summary.json (usooc validate and usooc report read it). Run the same command again "
+              "to resume.", file=sys.stderr)
         return 130
     print()
     _print_table(records, study.outcome.key, list(dict.fromkeys(p.key for p in study.panels)))

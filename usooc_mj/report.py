@@ -260,5 +260,5 @@ def write_report(folder, out=None, stills: bool = True, log: Callable[[str], Non
         versions=summary.get("versions", {}), wall_time_s=summary.get("wall_time_s"), rows=rows,
         measures=measures_of(results.records), outcome=outcome, figures=_figures(folder), stills=pictures,
         still_note=still_note, videos=_videos(folder, page), failed=[r for r in rows if not r["converged"]],
-        version=__version__)
+        unfinished=summary.get("unfinished", []), version=__version__)
     return _write(page, text)

@@ -9,7 +9,8 @@ Outputs in the study's folder (`out`):
     alpha_<α>.json              the α's record, written once that α is finished (atomically, last)
     figure.png                  the study's figure
 
-A sweep that is interrupted keeps every finished α: run again with the same inputs and it picks up
+A sweep that is interrupted keeps every finished α, and its summary.json lists them (with
+"interrupted": true and the unfinished α): run again with the same inputs and it picks up
 where it stopped (a record is reused only if it converged and its inputs match; its solution and
 replay are reused and its measures recomputed from them). The inputs hold, besides the options
 of the run, the digests of the problem without α and of the plant (usooc_mj.fingerprint), so a
@@ -32,6 +33,7 @@ from . import __version__
 from .distributed import run_chains
 from .dynamics import check_hessian
 from .fingerprint import described_fields, file_sha256, plant_fingerprint, problem_fingerprint
+from .interrupt import Interrupted
 from .montecarlo import MonteCarlo
 from .progress import Reporter
 from .solution import Solution, save_text
@@ -318,10 +320,24 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
                     solved[alpha] = result.solution
                 reporter.alpha_done()
         _retry_from_neighbours(study, out, alphas, done, solved, settings, seed, plant, fingerprint, reporter)
+    except Interrupted:
+        _write_summary(out, study, inputs, start, [done[a] for a in alphas if a in done],
+                       unfinished=[a for a in alphas if a not in done])
+        raise
     finally:
         reporter.close()
     records = [done[a] for a in alphas]
+    _write_summary(out, study, inputs, start, records)
+    return records
+
+
+def _write_summary(out: Path, study: Study, inputs, start: float, records, unfinished=()) -> None:
+    """summary.json: the study, its inputs, the package versions, the wall time and `records` (in
+    the sweep's order). A sweep stopped by Ctrl-C writes the records it finished, with
+    "interrupted": true and its `unfinished` α, so that `usooc validate` and `usooc report` read what
+    is done; a rerun that completes writes the whole summary over it."""
     summary = {"study": study.name, "source": study.source, "inputs": inputs, "versions": versions(),
                "wall_time_s": time.perf_counter() - start, "records": records}
+    if unfinished:
+        summary.update(interrupted=True, unfinished=list(unfinished))
     save_text(out / "summary.json", json.dumps(summary, indent=2))
-    return records

@@ -178,6 +178,9 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
     done = {r["alpha"]: r for r in results.records if r["converged"]}
     chosen = sorted(done) if alphas is None else [float(a) for a in alphas]
     missing = [a for a in chosen if a not in done]
+    if not results.records and summary.get("interrupted"):
+        raise ValueError(f"{folder}'s sweep was interrupted before any α finished, so there is no plan to replay; "
+                         "run the same usooc study command again to resume it")
     if not done:
         failed = ", ".join(f"{r['alpha']:g} ({r['solver_status']})" for r in results.records)
         raise ValueError(f"no α in {folder} converged, so there is no plan to replay: {failed}")
