@@ -122,6 +122,26 @@ def test_each_copy_holds_the_trials_that_drew_its_value(tmp_path):
     assert record["predicted"]["x_T_sd"] == pytest.approx(np.sqrt(sol.P[-1, 0, 0]))
 
 
+def test_with_feedback_each_copy_holds_the_trials_that_drew_its_value(slider, tmp_path):
+    """The slider with feedback solved by the mixture and replayed under the law u = u_ff + K (s(x) −
+    s(m) + w_s), m the whole's mean: the trials split by ξ against each copy's m_j(T), √P_j(T), which
+    follow their own mean command u_ff + K S (m_j − m); |z| < 4 with 2000 trials. (With 4000 the
+    activations' sampled sd is 4 % above the prediction, |z| 3.5-3.8, for Problem 1 with feedback as
+    for the mixture: the replay's, not the copies'.)"""
+    out = tmp_path / "mixture"
+    study = slider(solver=FEEDBACK + "[solver]\ntranscription = \"mixture\"\n")
+    assert main(["study", str(study), "--rollouts", "100", "--out", str(out), "--quiet"]) == 0
+    assert main(["validate", str(out), "--rollouts", "2000"]) == 0
+    copies = next(iter(json.loads((out / "validation.json").read_text())["alphas"].values()))["copies"]
+    assert [c["xi"] for c in copies] == [[0.0], [1.0]]
+    for c in copies:
+        assert c["max_abs_z"]["terminal_mean"] < 4 and c["max_abs_z"]["terminal_sd"] < 4, c
+    sol = Solution.load(out / "alpha_0.3000.solution.npz")
+    assert sol.K is not None and np.abs(sol.K).max() > 1e-2
+    apart = sol.copies.m[1, -1, 0] - sol.copies.m[0, -1, 0]
+    assert abs(apart) > np.sqrt(sol.copies.P[0, -1, 0, 0])  # the copies are apart: ξ moves the slide
+
+
 def test_compare_sets_problem_1_beside_the_mixture(tmp_path, capsys):
     """`usooc compare` of the toy solved both ways: costs and predicted sd at T equal (Problem 1 is
     exact there), each replayed sd the one its record holds."""
@@ -174,8 +194,35 @@ def test_a_mixture_it_cannot_take_exits_2_before_anything_is_solved(slider, tmp_
     assert not out.exists()
 
 
-def test_a_mixture_with_feedback_exits_2(tmp_path, capsys):
+def test_a_mixture_with_a_chance_constraint_exits_2(slider, tmp_path, capsys):
+    constraint = ("[solver]\ntranscription = \"mixture\"\n"
+                  "[[constraint]]\nstate = \"slide\"\nsd_max = 0.05\nfrom = 0.4\nto = 0.5")
     out = tmp_path / "out"
-    assert main(["study", "wrist_feedback", "--transcription", "mixture", "--out", str(out), "--quiet"]) == 2
-    assert "the mixture is open-loop" in capsys.readouterr().err
+    assert main(["study", str(slider(solver=constraint)), "--out", str(out), "--quiet"]) == 2
+    assert "the mixture takes no chance constraints or sd bounds" in capsys.readouterr().err
     assert not out.exists()
+
+
+FEEDBACK = "[feedback]\nstates = [\"slide\", \"slide_dot\"]\nnoise = [1e-4, 1e-3]\n"
+
+
+@pytest.mark.parametrize("xi, warm", [(Bernoulli(0.3), False), (Gaussian(1.0, mu=(0.5,)), True)],
+                         ids=["bernoulli", "gaussian"])
+def test_with_feedback_on_the_linear_slider_the_mixture_is_problem_1(slider, xi, warm):
+    """u = u_ff + K (s(x) − s(m) + w_s) sensing the slide's position and velocity: the closed loop is
+    linear with constant noise, so Problem 1 is exact, and so is the mixture, whose copies share K and
+    each follow their own mean command u_ff + K S (m_j − m). Cost, m, P, D and the gains agree: from
+    the mixture's own cold start for the Bernoulli ξ (696 iterations against Problem 1's 257); for the
+    Gaussian one, whose cold mixture stops at Solved_To_Acceptable_Level 1.2 % above the optimum
+    (345 iterations), started from Problem 1's optimum, where it takes 46 iterations of its own NLP to
+    converge to the same point."""
+    problem = dataclasses.replace(read(slider(solver=FEEDBACK)).problem(0.3), xi=xi)
+    assert problem.feedback is not None
+    usooc = solve(problem, ipopt=TIGHT)
+    mixture = solve_mixture(problem, ipopt=TIGHT, warm_start=usooc if warm else None)
+    assert mixture.iterations > 5  # a solve of its own, not the start handed back
+    _same(mixture, usooc)
+    np.testing.assert_allclose(mixture.K, usooc.K, rtol=0, atol=1e-6 * np.abs(usooc.K).max())
+    assert np.abs(usooc.K).max() > 1e-2  # the gains do something
+    open_loop = solve_mixture(dataclasses.replace(problem, feedback=None), ipopt=TIGHT)
+    assert mixture.cost < open_loop.cost * (1 - 1e-3)  # and the feedback lowers the cost

@@ -135,13 +135,13 @@ def solve_alpha(study: Study, alpha: float, settings: RunSettings, seed: int, wa
     reporter = reporter or Reporter(lambda text: None)
     problem = study.problem(alpha, settings.backend, settings.model_path, settings.nodes, settings.noise_free)
     name, solver = settings.transcription, study.solver
-    usooc, moments = name == "usooc", name in ("usooc", "mixture")  # moments: P and D, or P_j, are variables
+    moments = name in ("usooc", "mixture")  # moments: P and D, or P_j, are variables
     with (contextlib.nullcontext(log) if log is not None else _temporary_log()) as log_path:
         Path(log_path).unlink(missing_ok=True)
         options = dict(max_iter=settings.max_iter, info={"study": study.name, "alpha": alpha}, hessian=settings.hessian,
                        ipopt=dict(solver.solver_options), coarse_nodes=solver.coarse_nodes,
                        monitor=Monitor(log=Path(log_path), on_iteration=reporter.iteration),
-                       **({"gain_start": solver.gain_start} if usooc and solver.gain_start is not None else {}),
+                       **({"gain_start": solver.gain_start} if moments and solver.gain_start is not None else {}),
                        **({"points": solver.mixture_points, "max_copies": solver.max_copies}
                           if name == "mixture" else {}))
         cold = {"guess": study.guess(problem) if study.guess and warm is None else None,

@@ -15,7 +15,7 @@ from . import gains, interrupt, moments
 from .dynamics import GAUSS_NEWTON, check_hessian
 from .problem import Gaussian, Problem, StationaryProblem
 from .solution import Copies, Solution, resample
-from .transcription import noise_free, transcribe, transcribe_mixture, transcribe_stationary
+from .transcription import MIXTURE_REFUSES, noise_free, transcribe, transcribe_mixture, transcribe_stationary
 
 CONVERGED = ("Solve_Succeeded",)
 # L-BFGS memory (Ipopt's default is 6). Measured on the arm (N = 30, α = 0, from the engine's
@@ -353,12 +353,11 @@ MAX_COPIES = 27
 
 def mixture_copies(problem: Problem, points: int = 3, max_copies: int = MAX_COPIES):
     """(values (s, nxi), weights (s,)): the copies of the mixture of `problem` (`transcribe_mixture`).
-    Raises ValueError, naming the cause, for a problem with feedback or chance constraints, a ξ
+    Raises ValueError, naming the cause, for a problem with chance constraints or sd bounds, a ξ
     without a quadrature, a Gauss–Hermite rule of fewer than 1 or more than 5 points, or more copies
     than max_copies."""
-    if problem.feedback is not None or problem.constraints:
-        raise ValueError("the mixture is open-loop: it takes no feedback gains or chance constraints; "
-                         "use the USOOC transcription")
+    if problem.constraints:
+        raise ValueError(MIXTURE_REFUSES)
     if not hasattr(problem.xi, "quadrature"):
         raise ValueError(f"the mixture takes a Bernoulli, discrete or Gaussian ξ, not {type(problem.xi).__name__}")
     if not (isinstance(points, (int, np.integer)) and 1 <= points <= 5):
@@ -375,7 +374,7 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
                   tol: Optional[float] = None, hessian: Optional[str] = None, verbose: bool = False, info=None,
                   ipopt: Optional[dict] = None, coarse_nodes: Optional[int] = None, covariance: str = "direct",
                   monitor: Optional[Monitor] = None, points: int = 3, max_copies: int = MAX_COPIES,
-                  transcription: str = "mixture") -> Solution:
+                  transcription: str = "mixture", gain_start: Optional[str] = None) -> Solution:
     """Solve the mixture transcription (`transcription.transcribe_mixture`): one mean and covariance
     per value ξ_j of ξ (`mixture_copies`: its support, or `points` Gauss–Hermite nodes per dimension).
 
@@ -386,6 +385,10 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
     `conditional_covariance`). Else each copy starts from `initial_guess` at ξ_j
     along `guess` = (m, u), as in `solve`, with P_j its conditional covariance. tol, hessian, ipopt,
     coarse_nodes, covariance, monitor: as in `solve`. transcription: the name the Solution records.
+    With the problem's feedback the copies share its gains (`transcription.copies_closed_loop`), and
+    without a warm start the open-loop mixture is solved first and the gains start from zero along
+    it, or from the regulator of the cost's weights with gain_start "regulated" (as `solve` starts
+    them, `_open_loop_start`); a warm start's gains are kept where they have the problem's shape.
     Raises ValueError for what `mixture_copies` refuses, before anything is solved.
     """
     dyn = problem.dynamics
@@ -394,7 +397,10 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
     options = dict(max_iter=max_iter, tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
                    covariance=covariance, monitor=monitor, points=points, max_copies=max_copies,
                    transcription=transcription)
-    coarse, warm_start = _coarse_start(solve_mixture, problem, coarse_nodes, warm_start, guess, **options)
+    open_loop, warm_start = _open_loop_mixture(problem, warm_start, gain_start, guess=guess,
+                                               coarse_nodes=coarse_nodes, **options)
+    coarse, warm_start = _coarse_start(solve_mixture, problem, coarse_nodes, warm_start, guess,
+                                       gain_start=gain_start, **options)
     Sigma, mu = problem.xi.cov, problem.xi.mean
     if warm_start is not None:
         M, P = _copies_from(warm_start, problem, xi)
@@ -405,16 +411,37 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
         P = np.stack([moments.conditional_covariance(s[1], s[2], Sigma) for s in starts])
     tr = transcribe_mixture(problem, hessian, probe=(M, u), covariance=covariance, points=points)
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(M, P, u, lift=warm_start is None), dyn, hessian, max_iter, tol, warm_start is not None, verbose,
-        ipopt, monitor=monitor)
+        tr, tr.pack(M, P, u, _start_gains(problem, warm_start), lift=warm_start is None), dyn, hessian, max_iter, tol,
+        warm_start is not None, verbose, ipopt, monitor=monitor)
     iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
+    iterations, elapsed = _count_start("open_loop", open_loop, timing, iterations, elapsed)
     M, P_j, u = tr.unpack(w)
     m, P, D = moments.mixture_moments(tr.w, tr.xi, mu, M, P_j)
     return Solution(
         t=problem.t, m=m, P=P, D=D, u=u, cost=cost, converged=converged, solver_status=status,
         iterations=iterations, solve_time_s=elapsed, backend=dyn.name, state_names=list(dyn.state_names),
         control_names=list(dyn.control_names), info=dict(info or {}, transcription=transcription), stats=timing,
-        copies=Copies(xi=tr.xi, weights=tr.w, m=M, P=P_j))
+        copies=Copies(xi=tr.xi, weights=tr.w, m=M, P=P_j), K=tr.gains(w))
+
+
+def _open_loop_mixture(problem, warm_start, gain_start, **options):
+    """(open-loop solution or None, warm start): `_open_loop_start` for the mixture. Without a warm
+    start a problem with feedback is first solved open-loop by the mixture; from its optimum the gains
+    start at zero, or at the regulator of the cost's own weights along its mean plan with gain_start
+    "regulated" (`gains.regulated_start`; the copies keep the open loop's moments, which the first
+    iterations bring to the closed loop's)."""
+    if gain_start not in (None, *GAIN_STARTS):
+        raise ValueError(f"gain_start must be one of {list(GAIN_STARTS)} or None, got {gain_start!r}")
+    if problem.feedback is None or warm_start is not None or problem.feedback.gain_limit == 0:
+        return None, warm_start
+    if gain_start == "regulated" and problem.feedback.constant:
+        raise ValueError("gain_start='regulated' needs gains per node; this problem's gains are constant")
+    open_loop = solve_mixture(dataclasses.replace(problem, feedback=None), **options)
+    if not open_loop.converged:
+        return open_loop, None
+    if gain_start != "regulated":
+        return open_loop, open_loop
+    return open_loop, dataclasses.replace(open_loop, K=gains.regulated_start(problem, open_loop)[0])
 
 
 def _copies_from(start: Solution, problem: Problem, xi):

@@ -79,11 +79,7 @@ class Transcription(_Collocated):
         else:
             Pv = _covariance_rows(P, self.covariance)
         Dv = D.reshape(len(D), -1, order="F")
-        nK = self.slices["K"].stop - self.slices["K"].start
-        Kv = np.zeros((len(m), nK)) if K is None else np.asarray(K, float).reshape(len(m), -1, order="F")
-        if Kv.shape != (len(m), nK):
-            raise ValueError(f"feedback gains must be {len(m)} matrices of {nK} entries, got shape {np.shape(K)}")
-        return np.concatenate([m, Pv, Dv, u, Kv], axis=1).ravel()
+        return np.concatenate([m, Pv, Dv, u, _gain_rows(self.slices, K, len(m))], axis=1).ravel()
 
     def gains(self, w):
         """The feedback gains K (K, nu, ns) at w, or None without feedback."""
@@ -142,6 +138,10 @@ def _node_size(slices):
     return max(sl.stop for sl in slices.values())
 
 
+# Why transcribe_mixture (and solver.mixture_copies, before anything is solved) refuses a problem
+MIXTURE_REFUSES = ("the mixture takes no chance constraints or sd bounds (they would bound the spread of the "
+                   "whole, copies and all); use the USOOC transcription")
+
 # What a node's Pv and Dv hold (`Transcription`): P and D themselves, P's Cholesky factor and D, or
 # the factors of the joint covariance of (x, ξ)
 COVARIANCES = ("direct", "cholesky", "joint")
@@ -183,6 +183,32 @@ def closed_loop_node(lin, z, slices, feedback):
     S, Es = ca.vertcat(*rows_x), ca.vertcat(*rows_xi)
     A, C, G = moments.closed_loop(lin.A, lin.B, lin.C, lin.G, S, Es, K, ca.DM(moments.lower_factor(feedback.Sigma_s)))
     return lin._replace(A=A, C=C, G=G, Cy=lin.Cy + lin.Dy @ K @ S, Ey=lin.Ey + lin.Dy @ K @ Es), K, S, Es
+
+
+def copies_closed_loop(models, means, params, weights, z, slices, feedback):
+    """[(Linearization, K, S, Es, ū_j)] of each copy j of a node (model, mean slice, parameters,
+    weight): the copy's linearisation about its own mean m_j and its own mean command ū_j, closed by
+    the feedback (`closed_loop_node`). Without feedback ū_j = u_ff. With it the law
+    u = u_ff + K (s(x) − s(m) + w_s) measures the senses against the mean trajectory m = Σ w_j m_j,
+    which copy j's mean is not: its mean command is ū_j = u_ff + K (s(m_j) − s(m)), with s(m) the
+    sensed states of m and, for sensed outputs, Σ_i w_i (y_i + Cy_i (m − m_i)), each copy's first-order
+    prediction at m (exact where y is affine; `usooc_mj.montecarlo` measures y at m itself). One copy
+    (Problem 1) has ū = u_ff."""
+    u = z[slices["u"]]
+    lins = [model.expressions(z[ms], u, q) for model, ms, q in zip(models, means, params)]
+    if feedback is None or len(lins) == 1:
+        return [(*closed_loop_node(lin, z, slices, feedback), u) for lin in lins]
+    K = ca.reshape(z[slices["K"]], u.shape[0], feedback.ns)
+    m = sum(w * z[ms] for w, ms in zip(weights, means))
+    sensed = [closed_loop_node(lin, z, slices, feedback)[2] for lin in lins]  # S_j = ∂s/∂x at m_j
+    values = [ca.vertcat(z[ms][list(feedback.states)], lin.y[list(feedback.outputs)])
+              for lin, ms in zip(lins, means)]
+    reference = sum(w * (s_j + S_j @ (m - z[ms])) for w, s_j, S_j, ms in zip(weights, values, sensed, means))
+    out = []
+    for model, ms, q, s_j in zip(models, means, params, values):
+        command = u + K @ (s_j - reference)
+        out.append((*closed_loop_node(model.expressions(z[ms], command, q), z, slices, feedback), command))
+    return out
 
 
 def interval_defects(node_model, nx, p, nu, Sigma, h, covariance="direct", feedback=None) -> ca.Function:
@@ -261,9 +287,10 @@ def _node_cost(problem, slices, copies, covariance="direct", p=0):
     """(cost, residual): SX functions (z, p, q, e) of one node. cost ↦ Σ_j w_j (q ℓ_j + e φ_j) over the
     node's copies j, each copy (weight, node model, m slice, Pv slice or None, Dv slice or None); the
     copies' parameters follow each other in p. p: the number of ξ components with a covariance
-    (`cost_terms`). With the problem's feedback (one copy), ℓ also holds the feedback's expected
-    effort tr(R K (Vs + Σ_s) Kᵀ) (`moments.feedback_effort`) and the sensory noise's share of the
-    outputs' variance, Dy K Σ_s Kᵀ Dyᵀ. residual ↦ ρ with ‖ρ‖² the same cost as a sum of squares
+    (`cost_terms`). Each copy's effort is at its own mean command (`copies_closed_loop`). With the
+    problem's feedback, ℓ also holds the feedback's expected effort about each copy's mean,
+    tr(R K (Vs + Σ_s) Kᵀ) (`moments.feedback_effort`), and the sensory noise's share of the outputs'
+    variance, Dy K Σ_s Kᵀ Dyᵀ. residual ↦ ρ with ‖ρ‖² the same cost as a sum of squares
     where the covariance has factors (`_covariance_factors`), the rest of it left out: every term of
     Eq. 7 is a squared norm, (m − r)ᵀ W (m − r) = ‖W½ᵀ (m − r)‖² and tr(W Fx Fxᵀ) = ‖W½ᵀ Fx‖², so
     2 JρᵀJρ is the cost's Gauss–Newton Hessian (`CollocationNLP`)."""
@@ -278,19 +305,20 @@ def _node_cost(problem, slices, copies, covariance="direct", p=0):
     z, params = ca.SX.sym("z", _node_size(slices)), ca.SX.sym("p", sum(c[1].size for c in copies))
     q, e = ca.SX.sym("q"), ca.SX.sym("e")
     nP = dyn.nx * (dyn.nx + 1) // 2
-    total, start, rho = 0, 0, []
-    for weight, model, ms, Ps, Ds in copies:
-        lin, K, S, Es = closed_loop_node(model.expressions(z[ms], z[slices["u"]], params[start:start + model.size]),
-                                         z, slices, fb)
-        start += model.size
+    sizes = np.cumsum([0] + [c[1].size for c in copies])
+    closed = copies_closed_loop([c[1] for c in copies], [c[2] for c in copies],
+                                [params[a:b] for a, b in zip(sizes[:-1], sizes[1:])], [c[0] for c in copies],
+                                z, slices, fb)
+    total, rho = 0, []
+    for (weight, model, ms, Ps, Ds), (lin, K, S, Es, command) in zip(copies, closed):
         Pv, Dv = ca.SX.zeros(nP), ca.SX.zeros(dyn.nx * p)
         if Ps is not None:
             P, D = node_moments(z[Ps], z[Ds] if Ds is not None else Dv, dyn.nx, p, Sigma, covariance)
             Pv, Dv = moments.vech(P), ca.vec(D)
-        ell = running(z[ms], Pv, Dv, z[slices["u"]], lin.y, ca.vec(lin.Cy), ca.vec(lin.Ey))
+        ell = running(z[ms], Pv, Dv, command, lin.y, ca.vec(lin.Cy), ca.vec(lin.Ey))
         Fx, Fs = _covariance_factors(z, Ps, Ds, dyn.nx, p, Sigma, covariance)
         Cs = ca.horzcat(lin.Cy, lin.Ey[:, :p])  # the outputs' Jacobian in (x, ξ)
-        run = [roots["R"] @ z[slices["u"]], roots["Q"] @ z[ms], ca.vec(roots["Q"] @ Fx),
+        run = [roots["R"] @ command, roots["Q"] @ z[ms], ca.vec(roots["Q"] @ Fx),
                roots["Wy"] @ (lin.y - ry), ca.vec(roots["Wy"] @ Cs @ Fs)]
         if fb is not None:
             P, D = moments.unvech(Pv, dyn.nx), ca.reshape(Dv, dyn.nx, p)
@@ -519,15 +547,18 @@ class MixtureTranscription(_Collocated):
     w: np.ndarray
     covariance: str = "direct"
 
-    def pack(self, M, P, u, lift=False):
-        """w from the copies' means M (s, K, nx), covariances P (s, K, nx, nx) and u (K, nu). lift: as
-        `Transcription.pack`, for the joint factors of a cold start."""
+    def pack(self, M, P, u, K=None, lift=False):
+        """w from the copies' means M (s, K, nx), covariances P (s, K, nx, nx), u (K, nu) and, with
+        feedback, the shared gains K (K, nu, ns) (zero when None). lift: as `Transcription.pack`, for
+        the joint factors of a cold start."""
         parts = []
         for Mj, Pj, Ps in zip(M, P, self.covariances):
             parts.append(Mj)
             if Ps is not None:
                 parts.append(_covariance_rows(Pj, self.covariance, lift))
-        return np.concatenate(parts + [u], axis=1).ravel()
+        return np.concatenate(parts + [u, _gain_rows(self.slices, K, len(u))], axis=1).ravel()
+
+    gains = Transcription.gains
 
     def unpack(self, w):
         """(M (s, K, nx), P (s, K, nx, nx), u (K, nu)) from w; P_j = 0 where the copies hold none."""
@@ -538,6 +569,16 @@ class MixtureTranscription(_Collocated):
             if Ps is not None:
                 P[j] = [np.array(_copy_covariance(ca.DM(v), nx, self.covariance)) for v in Z[:, Ps]]
         return np.stack([Z[:, ms] for ms in self.means]), P, Z[:, self.slices["u"]]
+
+
+def _gain_rows(slices, K, n):
+    """(n, nu·ns): vec of each node's gains K (n, nu, ns), column by column (the node's slice K);
+    zeros when K is None (the open loop, or a problem without feedback, whose slice K is empty)."""
+    nK = slices["K"].stop - slices["K"].start
+    Kv = np.zeros((n, nK)) if K is None else np.asarray(K, float).reshape(n, -1, order="F")
+    if Kv.shape != (n, nK):
+        raise ValueError(f"feedback gains must be {n} matrices of {nK} entries, got shape {np.shape(K)}")
+    return Kv
 
 
 def _covariance_rows(P, covariance, lift=False):
@@ -584,11 +625,12 @@ def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="d
     and the copies hold no covariance: the exact ensemble (for which "taylor" is exact, as its defects
     hold no A). probe: the copies' start (M (s, K, nx), u (K, nu)), near which each copy's model is
     detected. covariance: as `transcribe`'s ("joint" holds P_j's factor, there being no D).
-    Raises ValueError for feedback or chance constraints, which the mixture does not take."""
-    dyn = problem.dynamics
-    if problem.feedback is not None or problem.constraints:
-        raise ValueError("the mixture is open-loop: it takes no feedback gains or chance constraints; "
-                         "use the USOOC transcription")
+    With the problem's feedback the copies share its gains K (a slice K of every node, as in
+    `transcribe`), each copy closed about its own mean and mean command (`copies_closed_loop`).
+    Raises ValueError for chance constraints or sd bounds, which the mixture does not take."""
+    dyn, fb = problem.dynamics, problem.feedback
+    if problem.constraints:
+        raise ValueError(MIXTURE_REFUSES)
     if covariance not in COVARIANCES:
         raise ValueError(f"unknown covariance variable {covariance!r}; use one of {list(COVARIANCES)}")
     hessian = check_hessian(dyn, hessian)
@@ -599,28 +641,35 @@ def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="d
     models = [dyn.node_model(t, xj, hessian, (Mj, u0)) for xj, Mj in zip(xi, M0)]
     held = bool(np.any(problem.P0)) or not noise_free(dyn)  # else P_j ≡ 0
     nP = nx * (nx + 1) // 2 if held else 0
-    s = _slices([item for j in range(len(xi)) for item in ((f"m{j}", nx), (f"Pv{j}", nP))] + [("u", nu)])
+    if fb is not None and fb.outputs:
+        _check_sensed_outputs(dyn, problem, (M0[0], u0))
+    nK = nu * fb.ns if fb is not None else 0
+    s = _slices([item for j in range(len(xi)) for item in ((f"m{j}", nx), (f"Pv{j}", nP))]
+                + [("u", nu), ("K", nK)])
     means = [s[f"m{j}"] for j in range(len(xi))]
     covariances = [s[f"Pv{j}"] if held else None for j in range(len(xi))]
     copy_cov = "direct" if covariance == "direct" else "cholesky"
 
-    z0, z1 = ca.SX.sym("z0", s["u"].stop), ca.SX.sym("z1", s["u"].stop)
+    n = _node_size(s)
+    z0, z1 = ca.SX.sym("z0", n), ca.SX.sym("z1", n)
     sizes = np.cumsum([0] + [model.size for model in models])
     p0, p1 = ca.SX.sym("p0", sizes[-1]), ca.SX.sym("p1", sizes[-1])
+    (closed0, closed1) = (copies_closed_loop(models, means, [q[a:b] for a, b in zip(sizes[:-1], sizes[1:])], w, z,
+                                             s, fb) for z, q in ((z0, p0), (z1, p1)))
     none, empty = ca.DM.zeros(nx, 0), ca.DM.zeros(0, 0)
     defects = []
-    for j, (ms, Ps, model) in enumerate(zip(means, covariances, models)):
-        ps = slice(sizes[j], sizes[j + 1])
-        lin0, lin1 = (model.expressions(z[ms], z[s["u"]], q[ps]) for z, q in ((z0, p0), (z1, p1)))
+    for ms, Ps, (lin0, *_), (lin1, *_) in zip(means, covariances, closed0, closed1):
         defects.append(moments.mean_defect(z0[ms], z1[ms], lin0.f, lin1.f, h))
         if Ps is not None:
             P0, P1 = (_copy_covariance(z[Ps], nx, covariance) for z in (z0, z1))
             dP, _ = moments.covariance_defect(P0, none, lin0.A, lin0.C[:, :0], lin0.G, P1, none, lin1.A,
                                               lin1.C[:, :0], lin1.G, empty, h)
             defects.append(moments.vech(dP))
+    if fb is not None and fb.constant:
+        defects.append(z1[s["K"]] - z0[s["K"]])
     interval = ca.Function("mixture_defects", [z0, z1, p0, p1], [ca.vertcat(*defects)])
 
-    zT = ca.SX.sym("z", s["u"].stop)
+    zT = ca.SX.sym("z", n)
     targets = sorted(problem.terminal_mean)
     terminal = ca.Function("terminal_means", [zT], [ca.vertcat(*[sum(wj * zT[ms][i] for wj, ms in zip(w, means))
                                                                  for i in targets])])
@@ -635,6 +684,8 @@ def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="d
     nlp = CollocationNLP(interval, cost, terminal if targets else None, parameters, quadrature_weights(problem),
                          curvature=curvature, residual=_if_gauss_newton(hessian, residual))
     lo, hi = _bounds(problem, s, K, means)
+    if fb is not None and fb.gain_limit is not None:
+        lo[:, s["K"]], hi[:, s["K"]] = -fb.gain_limit, fb.gain_limit
     if held:
         P0 = problem.P0 if covariance == "direct" else moments.lower_factor(problem.P0)
         positive = np.all(np.linalg.eigvalsh(problem.P0) > 0)
