@@ -233,9 +233,10 @@ def _coarse_start(solver, problem, coarse_nodes, warm_start, guess, **options):
 GAIN_STARTS = ("regulated", "zero")  # solve's gain_start: where a feedback problem's gains start
 
 
-def _open_loop_start(problem, warm_start, gain_start=None, **options):
+def _open_loop_start(solver, problem, warm_start, gain_start=None, **options):
     """(open-loop solution or None, warm start): for a problem with feedback and no warm start, the
-    open-loop problem (no feedback, no chance constraints) solved first and, if it converged, its
+    open-loop problem (no feedback, no chance constraints) solved first by `solver` (`solve`, or
+    `solve_mixture`, whose copies then start the feedback problem's) and, if it converged, its
     plan as the start. From the open-loop optimum the closed loop's moments and the gains' gradient
     are those of a plan that works; from a constant-command guess they are not (measured on the
     wrist at α = 0: 2819 iterations without convergence, against 142 from the open-loop optimum).
@@ -256,7 +257,7 @@ def _open_loop_start(problem, warm_start, gain_start=None, **options):
         return None, warm_start
     if gain_start == "regulated" and problem.feedback.constant:
         raise ValueError("gain_start='regulated' needs gains per node; this problem's gains are constant")
-    open_loop = solve(dataclasses.replace(problem, feedback=None, constraints=()), **options)
+    open_loop = solver(dataclasses.replace(problem, feedback=None, constraints=()), **options)
     if not open_loop.converged:
         return open_loop, None
     regulate = (gain_start == "regulated" if gain_start is not None
@@ -308,8 +309,8 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     """
     dyn = problem.dynamics
     hessian = check_hessian(dyn, hessian)
-    open_loop, warm_start = _open_loop_start(problem, warm_start, gain_start, guess=guess, max_iter=max_iter, tol=tol,
-                                             hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
+    open_loop, warm_start = _open_loop_start(solve, problem, warm_start, gain_start, guess=guess, max_iter=max_iter,
+                                             tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
                                              coarse_nodes=coarse_nodes, covariance=covariance, monitor=monitor)
     coarse, warm_start = _coarse_start(solve, problem, coarse_nodes, warm_start, guess, max_iter=max_iter, tol=tol,
                                        hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
@@ -387,8 +388,8 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
     coarse_nodes, covariance, monitor: as in `solve`. transcription: the name the Solution records.
     With the problem's feedback the copies share its gains (`transcription.copies_closed_loop`), and
     without a warm start the open-loop mixture is solved first and the gains start from zero along
-    it, or from the regulator of the cost's weights with gain_start "regulated" (as `solve` starts
-    them, `_open_loop_start`); a warm start's gains are kept where they have the problem's shape.
+    it, or from the regulator of the cost's weights with gain_start "regulated" (`_open_loop_start`,
+    as `solve` starts them); a warm start's gains are kept where they have the problem's shape.
     Raises ValueError for what `mixture_copies` refuses, before anything is solved.
     """
     dyn = problem.dynamics
@@ -397,8 +398,8 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
     options = dict(max_iter=max_iter, tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
                    covariance=covariance, monitor=monitor, points=points, max_copies=max_copies,
                    transcription=transcription)
-    open_loop, warm_start = _open_loop_mixture(problem, warm_start, gain_start, guess=guess,
-                                               coarse_nodes=coarse_nodes, **options)
+    open_loop, warm_start = _open_loop_start(solve_mixture, problem, warm_start, gain_start, guess=guess,
+                                             coarse_nodes=coarse_nodes, **options)
     coarse, warm_start = _coarse_start(solve_mixture, problem, coarse_nodes, warm_start, guess,
                                        gain_start=gain_start, **options)
     Sigma, mu = problem.xi.cov, problem.xi.mean
@@ -423,25 +424,6 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
         control_names=list(dyn.control_names), info=dict(info or {}, transcription=transcription), stats=timing,
         copies=Copies(xi=tr.xi, weights=tr.w, m=M, P=P_j), K=tr.gains(w))
 
-
-def _open_loop_mixture(problem, warm_start, gain_start, **options):
-    """(open-loop solution or None, warm start): `_open_loop_start` for the mixture. Without a warm
-    start a problem with feedback is first solved open-loop by the mixture; from its optimum the gains
-    start at zero, or at the regulator of the cost's own weights along its mean plan with gain_start
-    "regulated" (`gains.regulated_start`; the copies keep the open loop's moments, which the first
-    iterations bring to the closed loop's)."""
-    if gain_start not in (None, *GAIN_STARTS):
-        raise ValueError(f"gain_start must be one of {list(GAIN_STARTS)} or None, got {gain_start!r}")
-    if problem.feedback is None or warm_start is not None or problem.feedback.gain_limit == 0:
-        return None, warm_start
-    if gain_start == "regulated" and problem.feedback.constant:
-        raise ValueError("gain_start='regulated' needs gains per node; this problem's gains are constant")
-    open_loop = solve_mixture(dataclasses.replace(problem, feedback=None), **options)
-    if not open_loop.converged:
-        return open_loop, None
-    if gain_start != "regulated":
-        return open_loop, open_loop
-    return open_loop, dataclasses.replace(open_loop, K=gains.regulated_start(problem, open_loop)[0])
 
 
 def _copies_from(start: Solution, problem: Problem, xi):

@@ -193,7 +193,9 @@ def copies_closed_loop(models, means, params, weights, z, slices, feedback):
     which copy j's mean is not: its mean command is ū_j = u_ff + K (s(m_j) − s(m)), with s(m) the
     sensed states of m and, for sensed outputs, Σ_i w_i (y_i + Cy_i (m − m_i)), each copy's first-order
     prediction at m (exact where y is affine; `usooc_mj.montecarlo` measures y at m itself). One copy
-    (Problem 1) has ū = u_ff."""
+    (Problem 1) has ū = u_ff. Each model's parameters are those of its node at (m_j, u_ff)
+    (`transcribe_mixture`), so that at ū_j the copy's f is exact where f is affine in u (filter
+    activations, motors) and otherwise the backend's second-order model in u about u_ff."""
     u = z[slices["u"]]
     lins = [model.expressions(z[ms], u, q) for model, ms, q in zip(models, means, params)]
     if feedback is None or len(lins) == 1:
