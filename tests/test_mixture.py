@@ -122,6 +122,17 @@ def test_each_copy_holds_the_trials_that_drew_its_value(tmp_path):
     assert record["predicted"]["x_T_sd"] == pytest.approx(np.sqrt(sol.P[-1, 0, 0]))
 
 
+def test_with_regulated_gains_the_mixture_starts_from_problem_1_and_reaches_its_optimum(slider):
+    """gain_start "regulated": Problem 1 with feedback is solved first (its stats say so) and the mixture
+    goes on from its conditional copies to the same optimum (the linear slider: exact both ways)."""
+    problem = read(slider(solver=FEEDBACK)).problem(0.3)
+    usooc = solve(problem, ipopt=TIGHT, gain_start="regulated")
+    mixture = solve_mixture(problem, ipopt=TIGHT, gain_start="regulated")
+    assert mixture.stats["problem_1"]["iterations"] == usooc.iterations
+    assert mixture.iterations > usooc.iterations  # the mixture's own solve came after it
+    _same(mixture, usooc)
+
+
 def test_with_feedback_each_copy_holds_the_trials_that_drew_its_value(slider, tmp_path):
     """The slider with feedback solved by the mixture and replayed under the law u = u_ff + K (s(x) −
     s(m) + w_s), m the whole's mean: the trials split by ξ against each copy's m_j(T), √P_j(T), which
