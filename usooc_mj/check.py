@@ -211,13 +211,16 @@ def _warn_pulses(report: ModelReport, m, system: MjSystem, muscles):
     for prm, members in groups.items():
         hold = relaxed_hold(prm, a, ctrl_min=min(a, max(0.0, min(m.actuator_ctrlrange[i, 0] for i in members))))
         if hold.effort_ratio < 0.99:
+            switching = prm[2] == 0
             report.warnings.append(
                 f"pulsed commands are cheaper than steady ones on {', '.join(system.control_names[i] for i in members)}"
                 f" (τ_act {prm[0]:g} s, τ_deact {prm[1]:g} s, tausmooth {prm[2]:g}): switching fast between ctrl "
                 f"{hold.low:.3f} and {hold.high:.3f} ({100 * hold.duty:.0f} % of the time high) holds activation "
-                f"{a:g} at {100 * hold.effort_ratio:.0f} % of the effort of the steady ctrl {a:g}. With an effort cost "
-                "on ctrl the optimal open-loop command chatters at the grid's resolution instead of being smooth, "
-                "and a solve on these muscles as written cycles (docs/solver.md, \"MuJoCo's muscle switch\")")
+                f"{a:g} at {100 * hold.effort_ratio:.0f} % of the effort of the steady ctrl {a:g}, so under an effort "
+                "cost on ctrl the optimal open-loop command chatters, and a plan on a grid is as smooth as the grid "
+                "makes it" + ("; with tausmooth 0 no collocation solve on such muscles as written has converged "
+                              "(MyoSuite's elbow, the six-muscle arm)" if switching else "") +
+                " (docs/solver.md, \"Why no solve converges on MuJoCo's muscles as written\")")
 
 
 def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):

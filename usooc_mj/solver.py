@@ -437,7 +437,6 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
         copies=Copies(xi=tr.xi, weights=tr.w, m=M, P=P_j), K=tr.gains(w))
 
 
-
 def _copies_from(start: Solution, problem: Problem, xi):
     """(M (s, K, nx), P (s, K, nx, nx)): the copies for the values xi (s, nxi) from a solution of the
     same grid. A mixture's (`Solution.copies`): its copy of each value, and for a value it had none
