@@ -20,6 +20,8 @@ import numpy as np
 def resample(t_from, values, t_to):
     """values (len(t_from), …) linearly interpolated at the times t_to: (len(t_to), …)."""
     values = np.asarray(values, float)
+    if values[0].size == 0:  # e.g. D of a problem whose ξ has no component
+        return np.zeros((len(t_to),) + values.shape[1:])
     flat = values.reshape(len(t_from), -1)
     out = np.stack([np.interp(t_to, t_from, column) for column in flat.T], axis=1)
     return out.reshape((len(t_to),) + values.shape[1:])

@@ -233,7 +233,9 @@ def interval_defects(node_model, nx, p, nu, Sigma, h, covariance="direct", feedb
 
 def cost_terms(problem: Problem, p: int):
     """SX functions of one node: running cost ℓ(m, vech P, vec D, u, y, vec Cy, vec Ey) and terminal
-    cost φ(m, vech P) (Eq. 7, with the outputs' first-order term of QuadraticCost). The outputs'
+    cost φ(m, vech P) (Eq. 7, with the outputs' first-order term of QuadraticCost). A backend with an
+    `effort(m, u, R)` gives the effort term itself (dynamics.pulsed.PulsedMuscles: a switch between two
+    commands, whose effort is not uᵀRu of its controls). The outputs'
     variance is that of y ≈ y(m, μ) + Cy (x − m) + Ey (ξ − μ) over the joint covariance of (x, ξ):
     [Cy Ey] [[P, D], [Dᵀ, Σ]] [Cy Ey]ᵀ, with the first p components of ξ (those with Σ ≠ 0)."""
     dyn = problem.dynamics
@@ -251,7 +253,8 @@ def cost_terms(problem: Problem, p: int):
     P, D, Sigma = moments.unvech(Pv, nx), ca.reshape(Dv, nx, p), ca.DM(np.asarray(problem.xi.cov, float)[:p, :p])
     Cy, Ey = ca.reshape(Cyv, ny, nx), ca.reshape(Eyv, ny, dyn.nxi)[:, :p]
     V = Cy @ P @ Cy.T + Cy @ D @ Ey.T + Ey @ D.T @ Cy.T + Ey @ Sigma @ Ey.T
-    ell = (u.T @ R @ u + moments.expected_quadratic(m, P, Q, ca.DM.zeros(nx))
+    effort = dyn.effort(m, u, R) if hasattr(dyn, "effort") else u.T @ R @ u  # PulsedMuscles' relaxed command
+    ell = (effort + moments.expected_quadratic(m, P, Q, ca.DM.zeros(nx))
            + moments.expected_quadratic(y, V, Wy, ry))
     running = ca.Function("running_cost", [m, Pv, Dv, u, y, Cyv, Eyv], [ell])
     terminal = ca.Function("terminal_cost", [m, Pv], [moments.expected_quadratic(m, P, Qf, r)])

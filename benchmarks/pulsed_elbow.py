@@ -1,0 +1,73 @@
+"""MyoSuite's elbow (studies/myo_elbow.toml) with its muscles commanded by fast pulses
+(usooc_mj.dynamics.pulsed.PulsedMuscles), solved cold at every α and replayed on the model as written.
+
+    python benchmarks/pulsed_elbow.py [--alpha 0,0.25,0.5,0.75,1] [--nodes 50] [--rollouts 1000] [--seed 0]
+
+As written (tausmooth 0) no solve of this task converges, because its optimal command chatters
+(docs/solver.md, "Why no solve converges on MuJoCo's muscles as written"). Here each muscle is
+commanded by the switch itself: a high and a low command and the share of time at the high one. Each
+α is solved from the engine's cold start with no [solver] table, as the study file would be, and the
+plan is played on the model as written: at every MuJoCo step the command whose next activation lies
+nearer the plan's (`pulse_train`). The table gives the solve (Ipopt status, iterations, seconds),
+the cost, the predicted elbow angle at T (mean and sd), the sampled ones over --rollouts trials
+(seeded per α as a sweep seeds them), their ratio and the mean's offset in predicted sd. This is
+issue 27's bar: each cold α ≤ 60 s on 2 cores, the sd within 10 %, the mean within half an sd.
+"""
+
+import argparse
+import dataclasses
+import time
+from pathlib import Path
+
+import numpy as np
+
+from usooc_mj import solver
+from usooc_mj.dynamics.pulsed import PulsedMuscles, pulse_train
+from usooc_mj.solve_alpha import alpha_seed
+from usooc_mj.studyfile import read
+
+STUDY = Path(__file__).parents[1] / "studies" / "myo_elbow.toml"
+
+
+def pulsed_problem(problem):
+    """`problem` on PulsedMuscles, its effort weight padded with zeros for the extra controls."""
+    dyn = PulsedMuscles(problem.dynamics)
+    R = np.zeros((dyn.nu, dyn.nu))
+    R[:dyn.n_plain, :dyn.n_plain] = problem.cost.R
+    return dataclasses.replace(problem, dynamics=dyn, cost=dataclasses.replace(problem.cost, R=R))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--alpha", help="comma-separated α (default: the study file's)")
+    parser.add_argument("--nodes", type=int, help="collocation intervals (default: the study file's)")
+    parser.add_argument("--rollouts", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    spec = read(STUDY)
+    alphas = [float(a) for a in args.alpha.split(",")] if args.alpha else list(spec.alphas)
+    plant = spec.plant()
+    elbow = spec.system().state_names.index("r_elbow_flex")
+    print("| α | status | iterations | solve s | cost | predicted mean, sd (rad, mrad) | sampled mean, sd | sd ratio | mean offset / sd |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for alpha in alphas:
+        written = spec.problem(alpha, nodes=args.nodes)
+        problem = pulsed_problem(written)
+        start = time.perf_counter()
+        sol = solver.solve(problem)
+        seconds = time.perf_counter() - start
+        row = f"| {alpha:g} | {sol.solver_status} | {sol.iterations} | {seconds:.1f} | {sol.cost:.6g} |"
+        if not sol.converged:
+            print(row + " — | — | — | — |", flush=True)
+            continue
+        train = pulse_train(problem.dynamics, sol)
+        mc = plant.replay(train, dataclasses.replace(written, N=len(train.t) - 1), args.rollouts,
+                          alpha_seed(args.seed, alpha))
+        mean, sd = sol.m[-1, elbow], np.sqrt(sol.P[-1, elbow, elbow])
+        sampled_mean, sampled_sd = mc.mean[-1, elbow], np.sqrt(mc.cov[-1, elbow, elbow])
+        print(row + f" {mean:.4f}, {1e3 * sd:.2f} | {sampled_mean:.4f}, {1e3 * sampled_sd:.2f} | "
+              f"{sampled_sd / sd:.3f} | {(sampled_mean - mean) / sd:+.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

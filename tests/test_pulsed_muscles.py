@@ -1,0 +1,137 @@
+"""`dynamics.pulsed.PulsedMuscles`, MuJoCo's switching muscles commanded by a fast switch between two
+commands, against MuJoCo's own activation rate (`mju_muscleDynamics`), its CasADi node model against
+its NumPy linearisation, and `pulse_train` against the closed form of the cheapest hold."""
+
+import casadi as ca
+import mujoco
+import numpy as np
+import pytest
+
+from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
+from usooc_mj.dynamics.pulsed import DUTY_WEIGHT, PulsedMuscles, pulse_train
+from usooc_mj.mjmodels import path
+from usooc_mj.mjsystem import MjSystem
+from usooc_mj.noise import MotorNoise
+from usooc_mj.solution import Solution
+
+SIGMA_M = 0.02
+
+
+@pytest.fixture(scope="module")
+def arm():
+    """The six-muscle arm: six default <muscle> actuators, tausmooth 0, ctrl noise."""
+    return PulsedMuscles(FiniteDifferenceDynamics(MjSystem(path("six_muscle_arm")),
+                                                  MotorNoise(act_additive=1e-3, ctrl_multiplicative=SIGMA_M)))
+
+
+def _node(dyn, seed=0):
+    """A mean state (joint angles, velocities, activations 0.05-0.3) and controls u' inside their bounds."""
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([[0.5, 1.2], rng.uniform(-0.5, 0.5, 2), rng.uniform(0.05, 0.3, 6)])
+    u = rng.uniform(dyn.ctrl_lo + 0.05, dyn.ctrl_hi - 0.05)
+    return x, u
+
+
+def test_the_activation_is_the_duty_mean_of_mujocos_rates_at_the_two_commands(arm):
+    x, u = _node(arm)
+    high, low, duty = arm.commands(x, u)
+    lin = arm.derivatives(np.zeros(1), x[None], u[None], np.zeros((1, 0)))
+    model = arm.system.model
+    for k, j in enumerate(arm.pulsed):
+        a, prm, row = x[arm.act_rows[k]], model.actuator_dynprm[j, :3], arm.act_rows[k]
+        assert low[j] < a < high[j]  # each command on its own side of the switch
+        rate = lambda c, act=a: mujoco.mju_muscleDynamics(c, act, prm)
+        expected = duty[k] * rate(high[j]) + (1 - duty[k]) * rate(low[j])
+        assert lin.f[0, row] == pytest.approx(expected, rel=1e-9)
+        h = 1e-7  # ∂ȧ/∂a at fixed commands, by MuJoCo's function on either smooth side
+        slope = lambda c: (mujoco.mju_muscleDynamics(c, a + h, prm) - mujoco.mju_muscleDynamics(c, a - h, prm)) / (2 * h)
+        assert lin.A[0, row, row] == pytest.approx(duty[k] * slope(high[j]) + (1 - duty[k]) * slope(low[j]), rel=1e-5)
+        gain = lambda c: (rate(c + h) - rate(c - h)) / (2 * h) * SIGMA_M * c  # the ctrl noise's column at c
+        assert lin.G[0, row, 2 * j + 1] == pytest.approx(
+            np.sqrt(duty[k] * gain(high[j]) ** 2 + (1 - duty[k]) * gain(low[j]) ** 2), rel=1e-5)
+    mechanics = arm.inner.derivatives(np.zeros(1), x[None], low[None], np.zeros((1, 0)))
+    np.testing.assert_allclose(lin.f[0, :4], mechanics.f[0, :4], rtol=1e-12)  # the ctrl does not reach the joints
+
+
+def test_the_node_models_expressions_are_the_linearisation(arm):
+    """The CasADi path (two inner node models mixed symbolically) against the NumPy path (derivatives,
+    B by differences of the mixed drift)."""
+    x, u = _node(arm, seed=1)
+    t = np.zeros(1)
+    model = arm.node_model(t, np.zeros(0), "taylor", (x[None], u[None]))
+    p = model.parameters(x[None], u[None], True)[0]
+    xs, us = ca.SX.sym("x", arm.nx), ca.SX.sym("u", arm.nu)
+    lin = model.expressions(xs, us, ca.DM(p))
+    values = ca.Function("lin", [xs, us], [lin.f, lin.A, lin.B, lin.G])(x, u)
+    reference = arm.derivatives(t, x[None], u[None], np.zeros((1, 0)))
+    for value, expected in zip(values, (reference.f[0], reference.A[0], reference.B[0], reference.G[0])):
+        expected = np.asarray(expected).reshape(np.array(value).shape)
+        np.testing.assert_allclose(np.array(value), expected, rtol=1e-5, atol=1e-6 * np.abs(expected).max())
+
+
+def test_the_effort_is_the_duty_mean_of_the_two_commands_squares(arm):
+    x, u = _node(arm, seed=2)
+    high, low, duty = arm.commands(x, u)
+    R = np.diag(np.arange(1.0, arm.nu + 1))
+    expected = sum(R[j, j] * (d * high[j] ** 2 + (1 - d) * low[j] ** 2 + DUTY_WEIGHT * (d ** 2 + u[j] ** 2))
+                   for j, d in zip(arm.pulsed, duty))
+    assert float(arm.effort(x, u, R)) == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_plan_that_holds_an_activation_becomes_a_train_that_holds_it_at_the_closed_forms_effort(arm):
+    """A plan holding every activation at 0.1 by the cheapest switch (for tausmooth 0 the commands
+    2aρ/(1 + ρ) and 2a/(1 + ρ) with ρ = τ_act(a)/τ_deact(a), and the duty that cancels the rates): its
+    train at MuJoCo's 2 ms step keeps the nominal activation within 2 % of 0.1 on average, playing only
+    the two commands, and its mean u² is no more than 4ρ/(1 + ρ)² a² (the closed form of muscle_pulses
+    for the limit of a fast train; MuJoCo's Euler step at 2 ms makes the train cheaper still: 0.295
+    against 0.346 measured, as bench_muscle_pulses' second table has it)."""
+    a, n, ns = 0.1, arm.n_plain, len(arm.pulsed)
+    rho = 0.01 * (0.5 + 1.5 * a) / (0.04 / (0.5 + 1.5 * a))
+    high, low = 2 * a / (1 + rho), 2 * a * rho / (1 + rho)
+    prm = arm.system.model.actuator_dynprm[0, :3]
+    up, down = mujoco.mju_muscleDynamics(high, a, prm), mujoco.mju_muscleDynamics(low, a, prm)
+    duty = -down / (up - down)
+    x = np.concatenate([[0.5, 1.2, 0.0, 0.0], np.full(6, a)])
+    u = np.concatenate([np.full(n, (high - a) / (1 - a)), np.full(ns, (low - arm.smallest[0]) / (a - arm.smallest[0])),
+                        np.full(ns, duty)])
+    t = np.array([0.0, 0.2])
+    plan = Solution(t=t, m=np.tile(x, (2, 1)), P=np.zeros((2, 10, 10)), D=np.zeros((2, 10, 0)), u=np.tile(u, (2, 1)),
+                    cost=0.0, converged=True, solver_status="Solve_Succeeded", iterations=0, solve_time_s=0.0,
+                    backend="mujoco", state_names=list(arm.state_names), control_names=list(arm.control_names))
+    train = pulse_train(arm, plan)
+    dt = arm.system.model.opt.timestep
+    assert train.t[1] == pytest.approx(dt) and train.u.shape == (len(train.t), n)
+    act, acts = a, []
+    for c in train.u[:-1, 0]:
+        act += dt * mujoco.mju_muscleDynamics(c, act, prm)
+        acts.append(act)
+    assert np.mean(acts) == pytest.approx(a, rel=2e-2)
+    assert set(np.round(train.u[:-1, 0], 12)) == {round(high, 12), round(low, 12)}
+    assert 0.5 * 4 * rho / (1 + rho) ** 2 < np.mean(train.u[:-1, 0] ** 2) / a ** 2 <= 4 * rho / (1 + rho) ** 2
+
+
+def test_myosuites_elbow_by_pulses_converges_cold_and_its_train_lands_on_the_plan():
+    """MyoSuite's elbow (studies/myo_elbow.toml) without noise at N = 25, α = 0, commanded by pulses:
+    the solve converges from the engine's cold start, where the muscles as written converge at no N
+    (docs/solver.md), and the train played on the model as written ends within 10 mrad of the
+    planned elbow angle, the target (its muscles' own Euler steps and ripple; measured −2.5 mrad,
+    110 iterations)."""
+    pytest.importorskip("myo_sim", reason="MyoSuite's models: pip install --no-deps myo-sim==0.2.4 (.ci/run does)")
+    import dataclasses
+    from pathlib import Path
+
+    from usooc_mj import solver
+    from usooc_mj.studyfile import read
+
+    spec = read(Path(__file__).parents[1] / "studies" / "myo_elbow.toml")
+    written = spec.problem(0.0, nodes=25, noise_free=True)
+    dyn = PulsedMuscles(written.dynamics)
+    R = np.zeros((dyn.nu, dyn.nu))
+    R[:dyn.n_plain, :dyn.n_plain] = written.cost.R
+    problem = dataclasses.replace(written, dynamics=dyn, cost=dataclasses.replace(written.cost, R=R))
+    plan = solver.solve(problem)
+    assert plan.converged, plan.solver_status
+    train = pulse_train(dyn, plan)
+    mc = spec.plant().replay(train, dataclasses.replace(written, N=len(train.t) - 1), 2, 0)
+    assert plan.m[-1, 0] == pytest.approx(spec.target[0], abs=1e-6)
+    assert abs(mc.mean[-1, 0] - plan.m[-1, 0]) < 0.010

@@ -1,0 +1,210 @@
+"""MuJoCo's switching muscles commanded by fast pulses: the relaxed command of `muscle_pulses`.
+
+MuJoCo's <muscle> with tausmooth 0 makes a fast switch between two commands cheaper than a steady
+one, so that the effort-optimal command of a model written that way chatters and no collocation solve
+of it converges (docs/solver.md, "Why no solve converges on MuJoCo's muscles as written").
+`PulsedMuscles(inner)` wraps the `FiniteDifferenceDynamics` of such a model and commands each such
+muscle j by the switch itself: a high command for a share duty_j of the time and a low one for the
+rest, the limit of a fast train. Its activation follows the mean of MuJoCo's own rates at the two,
+
+    ȧ_j = duty_j ȧ(high_j, a_j) + (1 − duty_j) ȧ(low_j, a_j),
+
+its effort is duty_j high_j² + (1 − duty_j) low_j² (`effort`), and its ctrl noise the mean of the two
+phases' variance rates. Each command stays on its own side of u = a by the bounds of its variable
+(`commands`), where MuJoCo's rate is smooth, so this problem has the smooth optimum that the written
+model lacks. The mechanics do not feel a muscle's ctrl (no actearly), so every row of f but the
+pulsed activations' is the inner model's at either command. The plan is played on the model as
+written by `pulse_train`: at each MuJoCo step the command of the two whose next activation lies
+nearer the plan's mean.
+
+Python only for now (`benchmarks/pulsed_elbow.py` solves and replays MyoSuite's elbow with it); a
+study file cannot ask for it yet.
+"""
+
+import dataclasses
+
+import casadi as ca
+import mujoco
+import numpy as np
+
+from ..solution import Solution, resample
+from . import Linearization
+
+HESSIANS = ("taylor", "lbfgs")
+# The effort and the rate are linear in a duty, so on the trapezoid a duty that alternates node by node
+# costs and moves what its mean does: a flat direction, along which Ipopt wandered without converging
+# (MyoSuite's elbow, N = 20, without noise: 300 iterations at 1e-6, converged in 164 at 1e-3). This
+# weight on duty² and on r² (per unit of the muscle's effort weight) makes the steady choice the
+# cheaper one; it adds at most 1e-3 per muscle-second to the cost.
+DUTY_WEIGHT = 1e-3
+# Each command is kept this share of its range off u = a (r ≥ SIDE_MARGIN, s ≤ 1 − SIDE_MARGIN), so that
+# no finite-difference stencil around it meets MuJoCo's switch. Without it the commands of the noisy
+# elbow sat on the switch, where the ctrl noise has MuJoCo's slower, deactivating gain, and the solve
+# did not converge (500 iterations at N = 20).
+SIDE_MARGIN = 0.01
+
+
+class PulsedMuscles:
+    """The dynamics of `inner` (a FiniteDifferenceDynamics) with its tausmooth-0 muscles commanded by
+    pulses (module docstring). Its controls u' (nu + 2·ns): the inner model's, where a pulsed muscle's
+    entry is r; then s for each pulsed muscle; then its duty. ValueError for a model without such a
+    muscle, or with one whose force feels its ctrl (actearly)."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.pulsed = np.array([j for j in range(inner.nu) if any(inner.kinks[:, 0] == inner.nx + j)], int)
+        if not len(self.pulsed):
+            raise ValueError("PulsedMuscles: the model has no <muscle> whose tausmooth is 0")
+        if inner.system.model.actuator_actearly[self.pulsed].any():
+            raise ValueError("PulsedMuscles: a muscle with actearly feels its ctrl in its force, not only its rate")
+        n, ns = inner.nu, len(self.pulsed)
+        self.n_plain, self.nu = n, n + 2 * ns
+        names = [inner.control_names[j] for j in self.pulsed]
+        self.control_names = ([f"{name}:above" if j in self.pulsed else name for j, name in enumerate(inner.control_names)]
+                              + [f"{name}:below" for name in names] + [f"{name}:duty" for name in names])
+        self.ctrl_lo = np.concatenate([inner.ctrl_lo, np.zeros(2 * ns)])
+        self.ctrl_hi = np.concatenate([inner.ctrl_hi, np.ones(2 * ns)])
+        self.ctrl_lo[self.pulsed], self.ctrl_hi[self.pulsed] = SIDE_MARGIN, 1.0
+        self.ctrl_hi[n:n + ns] = 1.0 - SIDE_MARGIN
+        self.act_rows = inner.system.act_index[self.pulsed]
+        self.smallest = inner.ctrl_lo[self.pulsed]
+        self.hessians = HESSIANS
+
+    def __getattr__(self, name):  # the rest (sizes, names, system, noise, tolerance): the inner model's
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    def with_noise_scaled(self, factor: float) -> "PulsedMuscles":
+        return PulsedMuscles(self.inner.with_noise_scaled(factor))
+
+    def commands(self, x, u):
+        """(high, low, duty): the inner model's controls at the high and at the low commands (…, nu)
+        and the duties (…, ns) of u' at the mean state x. A pulsed muscle's high command is
+        a + (1 − a) r and its low one c + (a − c) s, c its smallest ctrl, a its mean activation: the
+        bounds on r and s keep each on its side of u = a. NumPy arrays (…, nx), (…, nu') or CasADi
+        vectors."""
+        n, ns, rows, c = self.n_plain, len(self.pulsed), self.act_rows, self.smallest
+        if isinstance(u, np.ndarray):
+            a = np.asarray(x, float)[..., rows]
+            high, low = u[..., :n].copy(), u[..., :n].copy()
+            high[..., self.pulsed] = a + (1 - a) * u[..., self.pulsed]
+            low[..., self.pulsed] = c + (a - c) * u[..., n:n + ns]
+            return high, low, u[..., n + ns:]
+        which = {j: k for k, j in enumerate(self.pulsed)}
+        high = ca.vertcat(*[x[rows[which[j]]] + (1 - x[rows[which[j]]]) * u[j] if j in which else u[j]
+                            for j in range(n)])
+        low = ca.vertcat(*[c[which[j]] + (x[rows[which[j]]] - c[which[j]]) * u[n + which[j]] if j in which else u[j]
+                           for j in range(n)])
+        return high, low, u[n + ns:]
+
+    def effort(self, x, u, R):
+        """uᵀRu of the switch: Σ_j R_jj (duty_j high_j² + (1 − duty_j) low_j² + DUTY_WEIGHT (duty_j² + r_j²))
+        over the pulsed muscles and R_ii u_i² over the others, R diagonal (nu', nu') of which the first
+        nu entries count."""
+        high, low, duty = self.commands(x, u)
+        which = {j: k for k, j in enumerate(self.pulsed)}
+        return sum(R[i, i] * (duty[which[i]] * high[i] ** 2 + (1 - duty[which[i]]) * low[i] ** 2
+                              + DUTY_WEIGHT * (duty[which[i]] ** 2 + u[i] ** 2)) if i in which else R[i, i] * low[i] ** 2
+                   for i in range(self.n_plain))
+
+    def mix(self, lo: Linearization, hi: Linearization, duty, cat=np) -> Linearization:
+        """The Linearization of the switch from the inner model's at the low and at the high commands
+        (NumPy arrays with a leading node axis, cat=np, or one node's CasADi expressions, cat=ca): a
+        pulsed muscle's activation row of f and A the duty's mean of the two, its ctrl-noise column
+        (non-zero in that row alone) √(duty β_high² + (1 − duty) β_low²), the root of the phases' mean
+        variance rate; every other entry the low command's. B is left to the caller."""
+        rows, columns = self.act_rows, 2 * self.pulsed + 1
+        if cat is np:
+            f, A, G, d = lo.f.copy(), lo.A.copy(), lo.G.copy(), np.asarray(duty, float)
+            f[..., rows] = d * hi.f[..., rows] + (1 - d) * lo.f[..., rows]
+            A[..., rows, :] = d[..., None] * hi.A[..., rows, :] + (1 - d[..., None]) * lo.A[..., rows, :]
+            G[..., rows, columns] = np.sqrt(d * hi.G[..., rows, columns] ** 2 + (1 - d) * lo.G[..., rows, columns] ** 2)
+            return lo._replace(f=f, A=A, G=G)
+        f_rows = [lo.f[i] for i in range(lo.f.shape[0])]
+        A_rows = [lo.A[i, :] for i in range(lo.A.shape[0])]
+        G_rows = [[lo.G[i, c] for c in range(lo.G.shape[1])] for i in range(lo.G.shape[0])]
+        for k, (i, c) in enumerate(zip(rows, columns)):
+            f_rows[i] = duty[k] * hi.f[i] + (1 - duty[k]) * lo.f[i]
+            A_rows[i] = duty[k] * hi.A[i, :] + (1 - duty[k]) * lo.A[i, :]
+            G_rows[i][c] = ca.sqrt(duty[k] * hi.G[i, c] ** 2 + (1 - duty[k]) * lo.G[i, c] ** 2)
+        return lo._replace(f=ca.vertcat(*f_rows), A=ca.vertcat(*A_rows),
+                           G=ca.vertcat(*[ca.horzcat(*row) for row in G_rows]))
+
+    def derivatives(self, t, x, u, xi) -> Linearization:
+        """The linearisation at K nodes (as FiniteDifferenceDynamics.derivatives), B = ∂f/∂u' by
+        central differences of the mixed f (steps 1e-6)."""
+        u = np.asarray(u, float)
+        high, low, duty = self.commands(x, u)
+        lin = self.mix(self.inner.derivatives(t, x, low, xi), self.inner.derivatives(t, x, high, xi), duty)
+        B = np.zeros(lin.f.shape + (self.nu,))
+        for i in range(self.nu):
+            e = np.zeros(self.nu)
+            e[i] = 1e-6
+            B[..., i] = (self._drift(t, x, u + e, xi) - self._drift(t, x, u - e, xi)) / 2e-6
+        return lin._replace(B=B)
+
+    def _drift(self, t, x, u, xi):
+        high, low, duty = self.commands(x, u)
+        lo, hi = (self.inner.system.evaluate(t, x, c, xi)[0] for c in (low, high))
+        lo[..., self.act_rows] = duty * hi[..., self.act_rows] + (1 - duty) * lo[..., self.act_rows]
+        return lo
+
+    def node_model(self, t_grid, xi, hessian, probe):
+        """`PulsedNodeModel`: the inner model's node models at the probe's low and high commands."""
+        X, U = (np.asarray(a, float) for a in probe)
+        high, low, _ = self.commands(X, U)
+        return PulsedNodeModel(self, self.inner.node_model(t_grid, xi, hessian, (X, low)),
+                               self.inner.node_model(t_grid, xi, hessian, (X, high)))
+
+
+class PulsedNodeModel:
+    """The `NodeModel` of `PulsedMuscles`: the inner node model's parameters at the low and at the high
+    commands side by side, and their mixed Linearization (B and Dy by CasADi from it)."""
+
+    third_order = False
+
+    def __init__(self, dyn: PulsedMuscles, lo, hi):
+        self.dyn, self.lo, self.hi = dyn, lo, hi
+        self.size = lo.size + hi.size
+
+    def parameters(self, x, u, second_order):
+        high, low, _ = self.dyn.commands(np.asarray(x, float), np.asarray(u, float))
+        return np.concatenate([self.lo.parameters(x, low, second_order), self.hi.parameters(x, high, second_order)],
+                              axis=1)
+
+    def third_order_curvature(self, x, u, W):
+        raise ValueError("PulsedMuscles gives no exact Hessian: use hessian 'taylor' or 'lbfgs'")
+
+    def expressions(self, x, u, p):
+        high, low, duty = self.dyn.commands(x, u)
+        lin = self.dyn.mix(self.lo.expressions(x, low, p[:self.lo.size]), self.hi.expressions(x, high, p[self.lo.size:]),
+                           duty, ca)
+        return lin._replace(B=ca.jacobian(lin.f, u), Dy=ca.jacobian(lin.y, u))
+
+
+def pulse_train(dyn: PulsedMuscles, solution: Solution) -> Solution:
+    """The plan `solution` of a problem on `dyn` as the inner model's controls at every MuJoCo step:
+    a Solution on the step grid t_i = i·dt whose u (…, nu) holds, for each pulsed muscle, the high or
+    the low command of the plan (linear between nodes), whichever brings the nominal activation (MuJoCo's
+    own Euler step of mju_muscleDynamics, from m0) nearer the plan's mean activation at the next step;
+    the other controls, m, P and D resampled. Its replay on the model as written (`MujocoPlant.replay`
+    with the problem on that grid) is the plan's."""
+    model = dyn.inner.system.model
+    dt = model.opt.timestep
+    steps = int(round(solution.t[-1] / dt))
+    t = np.arange(steps + 1) * dt
+    high, low, _ = dyn.commands(solution.m, solution.u)
+    high, low, m = (resample(solution.t, v, t) for v in (high, low, solution.m))
+    train = low.copy()
+    a = m[0, dyn.act_rows].copy()
+    for i in range(steps):
+        for k, j in enumerate(dyn.pulsed):
+            prm = model.actuator_dynprm[j, :3]
+            up, down = (a[k] + dt * mujoco.mju_muscleDynamics(c[i, j], a[k], prm) for c in (high, low))
+            target = m[i + 1, dyn.act_rows[k]]
+            train[i, j] = high[i, j] if abs(up - target) < abs(down - target) else low[i, j]
+            a[k] = up if train[i, j] == high[i, j] else down
+    return dataclasses.replace(solution, t=t, m=m, P=resample(solution.t, solution.P, t),
+                               D=resample(solution.t, solution.D, t), u=train,
+                               control_names=list(dyn.inner.control_names))
