@@ -17,7 +17,7 @@ pulsed activations' is the inner model's at either command. The plan is played o
 written by `pulse_train`: at each MuJoCo step the command of the two whose next activation lies
 nearer the plan's mean.
 
-Python only for now (`benchmarks/pulsed_elbow.py` solves and replays MyoSuite's elbow with it); a
+Python only for now (`benchmarks/pulsed_muscles.py` solves and replays MyoSuite's elbow with it); a
 study file cannot ask for it yet.
 """
 

@@ -1,17 +1,20 @@
-"""MyoSuite's elbow (studies/myo_elbow.toml) with its muscles commanded by fast pulses
-(usooc_mj.dynamics.pulsed.PulsedMuscles), solved cold at every α and replayed on the model as written.
+"""A study file's MuJoCo muscles commanded by fast pulses (usooc_mj.dynamics.pulsed.PulsedMuscles),
+every α solved cold and replayed on the model as written.
 
-    python benchmarks/pulsed_elbow.py [--alpha 0,0.25,0.5,0.75,1] [--nodes 50] [--rollouts 1000] [--seed 0]
+    python benchmarks/pulsed_muscles.py [STUDY.toml] [--alpha 0,0.25,0.5,0.75,1] [--nodes 50]
+                                        [--rollouts 1000] [--seed 0]
 
-As written (tausmooth 0) no solve of this task converges, because its optimal command chatters
-(docs/solver.md, "Why no solve converges on MuJoCo's muscles as written"). Here each muscle is
-commanded by the switch itself: a high and a low command and the share of time at the high one. Each
-α is solved from the engine's cold start with no [solver] table, as the study file would be, and the
-plan is played on the model as written: at every MuJoCo step the command whose next activation lies
-nearer the plan's (`pulse_train`). The table gives the solve (Ipopt status, iterations, seconds),
-the cost, the predicted elbow angle at T (mean and sd), the sampled ones over --rollouts trials
-(seeded per α as a sweep seeds them), their ratio and the mean's offset in predicted sd. This is
-issue 27's bar: each cold α ≤ 60 s on 2 cores, the sd within 10 %, the mean within half an sd.
+STUDY defaults to studies/myo_elbow.toml (MyoSuite's elbow). As written (tausmooth 0) no solve of
+such a model converges, because its optimal command chatters (docs/solver.md, "Why no solve
+converges on MuJoCo's muscles as written"). Here each muscle is commanded by the switch itself: a
+high and a low command and the share of time at the high one. Each α is solved from the engine's
+cold start with the file's `[solver]` table set aside, its `tausmooth` too (the muscles are the
+model's as written), and the plan is played on the model as written: at every MuJoCo step the
+command whose next activation lies nearer the plan's (`pulse_train`). The table gives the solve
+(Ipopt status, iterations, seconds), the cost, the study's outcome state at T predicted (mean, sd)
+and sampled over --rollouts trials (seeded per α as a sweep seeds them), their ratio and the mean's
+offset in predicted sd: issue 27's bars (each cold α ≤ 60 s on 2 cores, the sd within 10 %, the mean
+within half an sd).
 """
 
 import argparse
@@ -39,15 +42,16 @@ def pulsed_problem(problem):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("study", nargs="?", default=str(STUDY), help="a study file (default: MyoSuite's elbow)")
     parser.add_argument("--alpha", help="comma-separated α (default: the study file's)")
     parser.add_argument("--nodes", type=int, help="collocation intervals (default: the study file's)")
     parser.add_argument("--rollouts", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    spec = read(STUDY)
+    spec = dataclasses.replace(read(args.study), solver={}, tausmooth=None)
     alphas = [float(a) for a in args.alpha.split(",")] if args.alpha else list(spec.alphas)
     plant = spec.plant()
-    elbow = spec.system().state_names.index("r_elbow_flex")
+    outcome = spec.system().state_names.index(spec.outcome.state)
     print("| α | status | iterations | solve s | cost | predicted mean, sd (rad, mrad) | sampled mean, sd | sd ratio | mean offset / sd |")
     print("|---|---|---|---|---|---|---|---|---|")
     for alpha in alphas:
@@ -63,8 +67,8 @@ def main():
         train = pulse_train(problem.dynamics, sol)
         mc = plant.replay(train, dataclasses.replace(written, N=len(train.t) - 1), args.rollouts,
                           alpha_seed(args.seed, alpha))
-        mean, sd = sol.m[-1, elbow], np.sqrt(sol.P[-1, elbow, elbow])
-        sampled_mean, sampled_sd = mc.mean[-1, elbow], np.sqrt(mc.cov[-1, elbow, elbow])
+        mean, sd = sol.m[-1, outcome], np.sqrt(sol.P[-1, outcome, outcome])
+        sampled_mean, sampled_sd = mc.mean[-1, outcome], np.sqrt(mc.cov[-1, outcome, outcome])
         print(row + f" {mean:.4f}, {1e3 * sd:.2f} | {sampled_mean:.4f}, {1e3 * sampled_sd:.2f} | "
               f"{sampled_sd / sd:.3f} | {(sampled_mean - mean) / sd:+.2f} |", flush=True)
 
