@@ -52,7 +52,8 @@ def main():
     alphas = [float(a) for a in args.alpha.split(",")] if args.alpha else list(spec.alphas)
     plant = spec.plant()
     outcome = spec.system().state_names.index(spec.outcome.state)
-    print("| α | status | iterations | solve s | cost | predicted mean, sd (rad, mrad) | sampled mean, sd | sd ratio | mean offset / sd |")
+    print("| α | status | iterations | solve s | cost | predicted mean, sd (rad, mrad) | sampled mean, sd | "
+          "sd ratio | mean offset / sd |")
     print("|---|---|---|---|---|---|---|---|---|")
     for alpha in alphas:
         written = spec.problem(alpha, nodes=args.nodes)

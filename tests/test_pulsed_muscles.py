@@ -44,7 +44,7 @@ def test_the_activation_is_the_duty_mean_of_mujocos_rates_at_the_two_commands(ar
         expected = duty[k] * rate(high[j]) + (1 - duty[k]) * rate(low[j])
         assert lin.f[0, row] == pytest.approx(expected, rel=1e-9)
         h = 1e-7  # ∂ȧ/∂a at fixed commands, by MuJoCo's function on either smooth side
-        slope = lambda c: (mujoco.mju_muscleDynamics(c, a + h, prm) - mujoco.mju_muscleDynamics(c, a - h, prm)) / (2 * h)
+        slope = lambda c: (rate(c, a + h) - rate(c, a - h)) / (2 * h)
         assert lin.A[0, row, row] == pytest.approx(duty[k] * slope(high[j]) + (1 - duty[k]) * slope(low[j]), rel=1e-5)
         gain = lambda c: (rate(c + h) - rate(c - h)) / (2 * h) * SIGMA_M * c  # the ctrl noise's column at c
         assert lin.G[0, row, 2 * j + 1] == pytest.approx(

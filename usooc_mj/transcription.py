@@ -540,7 +540,8 @@ def _vech_diagonal(n):
 
 @dataclass
 class MixtureTranscription(_Collocated):
-    """The mixture NLP: node k holds z_k = (m_1k, Pv_1k, …, m_sk, Pv_sk, u_k), copy j the system for
+    """The mixture NLP: node k holds z_k = (m_1k, Pv_1k, …, m_sk, Pv_sk, u_k, and with feedback the
+    shared gains vec K_k), copy j the system for
     ξ = xi[j], of probability w[j], with its own mean m_j and covariance P_j; `means` and
     `covariances` hold each copy's slices in z (a covariance slice is None where P_j ≡ 0: the exact
     ensemble). Pv_j holds vech P_j under covariance "direct", else vech of its lower factor L_j,
@@ -659,8 +660,8 @@ def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="d
     z0, z1 = ca.SX.sym("z0", n), ca.SX.sym("z1", n)
     sizes = np.cumsum([0] + [model.size for model in models])
     p0, p1 = ca.SX.sym("p0", sizes[-1]), ca.SX.sym("p1", sizes[-1])
-    (closed0, closed1) = (copies_closed_loop(models, means, [q[a:b] for a, b in zip(sizes[:-1], sizes[1:])], w, z,
-                                             s, fb) for z, q in ((z0, p0), (z1, p1)))
+    closed0, closed1 = (copies_closed_loop(models, means, [q[a:b] for a, b in zip(sizes[:-1], sizes[1:])], w, z, s, fb)
+                        for z, q in ((z0, p0), (z1, p1)))
     none, empty = ca.DM.zeros(nx, 0), ca.DM.zeros(0, 0)
     defects = []
     for ms, Ps, (lin0, *_), (lin1, *_) in zip(means, covariances, closed0, closed1):

@@ -60,7 +60,8 @@ class PulsedMuscles:
         n, ns = inner.nu, len(self.pulsed)
         self.n_plain, self.nu = n, n + 2 * ns
         names = [inner.control_names[j] for j in self.pulsed]
-        self.control_names = ([f"{name}:above" if j in self.pulsed else name for j, name in enumerate(inner.control_names)]
+        self.control_names = ([f"{name}:above" if j in self.pulsed else name
+                               for j, name in enumerate(inner.control_names)]
                               + [f"{name}:below" for name in names] + [f"{name}:duty" for name in names])
         self.ctrl_lo = np.concatenate([inner.ctrl_lo, np.zeros(2 * ns)])
         self.ctrl_hi = np.concatenate([inner.ctrl_hi, np.ones(2 * ns)])
@@ -105,8 +106,8 @@ class PulsedMuscles:
         high, low, duty = self.commands(x, u)
         which = {j: k for k, j in enumerate(self.pulsed)}
         return sum(R[i, i] * (duty[which[i]] * high[i] ** 2 + (1 - duty[which[i]]) * low[i] ** 2
-                              + DUTY_WEIGHT * (duty[which[i]] ** 2 + u[i] ** 2)) if i in which else R[i, i] * low[i] ** 2
-                   for i in range(self.n_plain))
+                              + DUTY_WEIGHT * (duty[which[i]] ** 2 + u[i] ** 2))
+                   if i in which else R[i, i] * low[i] ** 2 for i in range(self.n_plain))
 
     def mix(self, lo: Linearization, hi: Linearization, duty, cat=np) -> Linearization:
         """The Linearization of the switch from the inner model's at the low and at the high commands
@@ -178,8 +179,8 @@ class PulsedNodeModel:
 
     def expressions(self, x, u, p):
         high, low, duty = self.dyn.commands(x, u)
-        lin = self.dyn.mix(self.lo.expressions(x, low, p[:self.lo.size]), self.hi.expressions(x, high, p[self.lo.size:]),
-                           duty, ca)
+        lin = self.dyn.mix(self.lo.expressions(x, low, p[:self.lo.size]),
+                           self.hi.expressions(x, high, p[self.lo.size:]), duty, ca)
         return lin._replace(B=ca.jacobian(lin.f, u), Dy=ca.jacobian(lin.y, u))
 
 
