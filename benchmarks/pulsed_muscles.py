@@ -2,7 +2,7 @@
 every α solved cold and replayed on the model as written.
 
     python benchmarks/pulsed_muscles.py [STUDY.toml] [--alpha 0,0.25,0.5,0.75,1] [--nodes 50]
-                                        [--rollouts 1000] [--seed 0]
+                                        [--max-iter 3000] [--rollouts 1000] [--seed 0]
 
 STUDY defaults to studies/myo_elbow.toml (MyoSuite's elbow). As written (tausmooth 0) no solve of
 such a model converges, because its optimal command chatters (docs/solver.md, "Why no solve
@@ -45,6 +45,7 @@ def main():
     parser.add_argument("study", nargs="?", default=str(STUDY), help="a study file (default: MyoSuite's elbow)")
     parser.add_argument("--alpha", help="comma-separated α (default: the study file's)")
     parser.add_argument("--nodes", type=int, help="collocation intervals (default: the study file's)")
+    parser.add_argument("--max-iter", type=int, default=3000, help="Ipopt's iteration limit")
     parser.add_argument("--rollouts", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
@@ -59,7 +60,7 @@ def main():
         written = spec.problem(alpha, nodes=args.nodes)
         problem = pulsed_problem(written)
         start = time.perf_counter()
-        sol = solver.solve(problem)
+        sol = solver.solve(problem, max_iter=args.max_iter)
         seconds = time.perf_counter() - start
         row = f"| {alpha:g} | {sol.solver_status} | {sol.iterations} | {seconds:.1f} | {sol.cost:.6g} |"
         if not sol.converged:
