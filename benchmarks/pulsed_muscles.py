@@ -2,7 +2,8 @@
 every α solved cold and replayed on the model as written.
 
     python benchmarks/pulsed_muscles.py [STUDY.toml] [--alpha 0,0.25,0.5,0.75,1] [--nodes 50]
-                                        [--max-iter 3000] [--rollouts 1000] [--seed 0]
+                                        [--max-iter 3000] [--noise-steps 0.1,0.5] [--rollouts 1000]
+                                        [--seed 0]
 
 STUDY defaults to studies/myo_elbow.toml (MyoSuite's elbow). As written (tausmooth 0) no solve of
 such a model converges, because its optimal command chatters (docs/solver.md, "Why no solve
@@ -26,7 +27,7 @@ import numpy as np
 
 from usooc_mj import solver
 from usooc_mj.dynamics.pulsed import PulsedMuscles, pulse_train
-from usooc_mj.solve_alpha import alpha_seed
+from usooc_mj.solve_alpha import alpha_seed, noise_continuation
 from usooc_mj.studyfile import read
 
 STUDY = Path(__file__).parents[1] / "studies" / "myo_elbow.toml"
@@ -46,6 +47,8 @@ def main():
     parser.add_argument("--alpha", help="comma-separated α (default: the study file's)")
     parser.add_argument("--nodes", type=int, help="collocation intervals (default: the study file's)")
     parser.add_argument("--max-iter", type=int, default=3000, help="Ipopt's iteration limit")
+    parser.add_argument("--noise-steps", default="", help="comma-separated fractions of the motor noise solved "
+                        "first, each from the one before (solve_alpha.noise_continuation); default: none")
     parser.add_argument("--rollouts", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
@@ -60,9 +63,12 @@ def main():
         written = spec.problem(alpha, nodes=args.nodes)
         problem = pulsed_problem(written)
         start = time.perf_counter()
-        sol = solver.solve(problem, max_iter=args.max_iter)
+        steps = [float(v) for v in args.noise_steps.split(",") if v]
+        start_solve, done = noise_continuation(solver.solve, problem, steps, (), max_iter=args.max_iter)
+        sol = solver.solve(problem, max_iter=args.max_iter, warm_start=start_solve)
         seconds = time.perf_counter() - start
-        row = f"| {alpha:g} | {sol.solver_status} | {sol.iterations} | {seconds:.1f} | {sol.cost:.6g} |"
+        iterations = sol.iterations + sum(step["iterations"] for step in done)  # the steps' count
+        row = f"| {alpha:g} | {sol.solver_status} | {iterations} | {seconds:.1f} | {sol.cost:.6g} |"
         if not sol.converged:
             print(row + " — | — | — | — |", flush=True)
             continue
