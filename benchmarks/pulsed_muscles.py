@@ -26,19 +26,11 @@ from pathlib import Path
 import numpy as np
 
 from usooc_mj import solver
-from usooc_mj.dynamics.pulsed import PulsedMuscles, pulse_train
+from usooc_mj.dynamics.pulsed import pulse_train, pulsed_problem
 from usooc_mj.solve_alpha import alpha_seed, noise_continuation
 from usooc_mj.studyfile import read
 
 STUDY = Path(__file__).parents[1] / "studies" / "myo_elbow.toml"
-
-
-def pulsed_problem(problem):
-    """`problem` on PulsedMuscles, its effort weight padded with zeros for the extra controls."""
-    dyn = PulsedMuscles(problem.dynamics)
-    R = np.zeros((dyn.nu, dyn.nu))
-    R[:dyn.n_plain, :dyn.n_plain] = problem.cost.R
-    return dataclasses.replace(problem, dynamics=dyn, cost=dataclasses.replace(problem.cost, R=R))
 
 
 def main():

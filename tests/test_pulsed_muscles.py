@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
-from usooc_mj.dynamics.pulsed import DUTY_WEIGHT, PulsedMuscles, pulse_train
+from usooc_mj.dynamics.pulsed import DUTY_WEIGHT, PulsedMuscles, pulse_train, pulsed_problem
 from usooc_mj.mjmodels import path
 from usooc_mj.mjsystem import MjSystem
 from usooc_mj.noise import MotorNoise
@@ -54,8 +54,8 @@ def test_the_activation_is_the_duty_mean_of_mujocos_rates_at_the_two_commands(ar
 
 
 def test_the_node_models_expressions_are_the_linearisation(arm):
-    """The CasADi path (two inner node models mixed symbolically) against the NumPy path (derivatives,
-    B by differences of the mixed drift)."""
+    """The CasADi path (two inner node models mixed symbolically, B by CasADi's derivative of the mixed
+    f) against the NumPy path (derivatives, B from the chain rule by hand)."""
     x, u = _node(arm, seed=1)
     t = np.zeros(1)
     model = arm.node_model(t, np.zeros(0), "taylor", (x[None], u[None]))
@@ -125,13 +125,10 @@ def test_myosuites_elbow_by_pulses_converges_cold_and_its_train_lands_on_the_pla
 
     spec = read(Path(__file__).parents[1] / "studies" / "myo_elbow.toml")
     written = spec.problem(0.0, nodes=25, noise_free=True)
-    dyn = PulsedMuscles(written.dynamics)
-    R = np.zeros((dyn.nu, dyn.nu))
-    R[:dyn.n_plain, :dyn.n_plain] = written.cost.R
-    problem = dataclasses.replace(written, dynamics=dyn, cost=dataclasses.replace(written.cost, R=R))
+    problem = pulsed_problem(written)
     plan = solver.solve(problem)
     assert plan.converged, plan.solver_status
-    train = pulse_train(dyn, plan)
+    train = pulse_train(problem.dynamics, plan)
     mc = spec.plant().replay(train, dataclasses.replace(written, N=len(train.t) - 1), 2, 0)
     assert plan.m[-1, 0] == pytest.approx(spec.target[0], abs=1e-6)
     assert abs(mc.mean[-1, 0] - plan.m[-1, 0]) < 0.010

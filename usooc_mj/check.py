@@ -209,7 +209,7 @@ def _warn_pulses(report: ModelReport, m, system: MjSystem, muscles):
         groups.setdefault(tuple(m.actuator_dynprm[i, :3]), []).append(i)
     a = REFERENCE_ACTIVATION
     for prm, members in groups.items():
-        hold = relaxed_hold(prm, a, ctrl_min=min(a, max(0.0, min(m.actuator_ctrlrange[i, 0] for i in members))))
+        hold = relaxed_hold(prm, a, ctrl_min=float(np.clip(m.actuator_ctrlrange[members, 0].min(), 0.0, a)))
         if hold.effort_ratio < 0.99:
             switching = prm[2] == 0
             report.warnings.append(

@@ -404,14 +404,14 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
                    covariance=covariance, monitor=monitor, points=points, max_copies=max_copies,
                    transcription=transcription)
     if problem.feedback is not None and warm_start is None and gain_start == "regulated":
-        first, first_name = solve(problem, guess=guess, coarse_nodes=coarse_nodes, gain_start=gain_start,
-                                  **{k: v for k, v in options.items()
-                                     if k not in ("points", "max_copies", "transcription")}), "problem_1"
+        first_name = "problem_1"
+        first = solve(problem, guess=guess, coarse_nodes=coarse_nodes, gain_start=gain_start,
+                      **{k: v for k, v in options.items() if k not in ("points", "max_copies", "transcription")})
         warm_start = first if first.converged else None
     else:
-        (first, warm_start), first_name = _open_loop_start(solve_mixture, problem, warm_start, gain_start,
-                                                           guess=guess, coarse_nodes=coarse_nodes,
-                                                           **options), "open_loop"
+        first_name = "open_loop"
+        first, warm_start = _open_loop_start(solve_mixture, problem, warm_start, gain_start, guess=guess,
+                                             coarse_nodes=coarse_nodes, **options)
     coarse, warm_start = _coarse_start(solve_mixture, problem, coarse_nodes, warm_start, guess,
                                        gain_start=gain_start, **options)
     Sigma, mu = problem.xi.cov, problem.xi.mean

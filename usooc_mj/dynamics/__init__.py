@@ -75,7 +75,9 @@ class NodeModel(Protocol):
 
 @runtime_checkable
 class Dynamics(Protocol):
-    """What a backend provides: sizes, names, bounds, f and its derivatives, and node models."""
+    """What a backend provides: sizes, names, bounds, f and its derivatives, and node models. A backend
+    whose effort is not uᵀRu of its controls also has effort(m, u, R), the node's effort as CasADi
+    (`pulsed.PulsedMuscles`; the transcription's running cost uses it where present)."""
 
     name: str
     tolerance: float          # Ipopt's default tolerance for this backend's derivatives

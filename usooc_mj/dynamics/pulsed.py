@@ -17,8 +17,8 @@ pulsed activations' is the inner model's at either command. The plan is played o
 written by `pulse_train`: at each MuJoCo step the command of the two whose next activation lies
 nearer the plan's mean.
 
-Python only for now (`benchmarks/pulsed_muscles.py` solves and replays MyoSuite's elbow with it); a
-study file cannot ask for it yet.
+Python only for now (`pulsed_problem`; `benchmarks/pulsed_muscles.py` solves and replays MyoSuite's
+elbow with it); a study file cannot ask for it yet.
 """
 
 import dataclasses
@@ -27,6 +27,7 @@ import casadi as ca
 import mujoco
 import numpy as np
 
+from ..problem import Problem
 from ..solution import Solution, resample
 from . import Linearization
 
@@ -133,23 +134,21 @@ class PulsedMuscles:
                            G=ca.vertcat(*[ca.horzcat(*row) for row in G_rows]))
 
     def derivatives(self, t, x, u, xi) -> Linearization:
-        """The linearisation at K nodes (as FiniteDifferenceDynamics.derivatives), B = ∂f/∂u' by
-        central differences of the mixed f (steps 1e-6)."""
-        u = np.asarray(u, float)
-        high, low, duty = self.commands(x, u)
-        lin = self.mix(self.inner.derivatives(t, x, low, xi), self.inner.derivatives(t, x, high, xi), duty)
+        """The linearisation at K nodes (as FiniteDifferenceDynamics.derivatives), B = ∂f/∂u' from the
+        inner model's B at the two commands: for a pulsed muscle, ∂ȧ/∂r = duty B_high (1 − a),
+        ∂ȧ/∂s = (1 − duty) B_low (a − c), ∂ȧ/∂duty = ȧ(high) − ȧ(low)."""
+        high, low, duty = self.commands(x, np.asarray(u, float))
+        lo, hi = self.inner.derivatives(t, x, low, xi), self.inner.derivatives(t, x, high, xi)
+        lin = self.mix(lo, hi, duty)
+        n, ns, rows = self.n_plain, len(self.pulsed), self.act_rows
         B = np.zeros(lin.f.shape + (self.nu,))
-        for i in range(self.nu):
-            e = np.zeros(self.nu)
-            e[i] = 1e-6
-            B[..., i] = (self._drift(t, x, u + e, xi) - self._drift(t, x, u - e, xi)) / 2e-6
+        B[..., :n] = lo.B
+        for k, (j, i) in enumerate(zip(self.pulsed, rows)):
+            a, d = np.asarray(x, float)[..., i], duty[..., k]
+            B[..., i, j] = d * hi.B[..., i, j] * (1 - a)
+            B[..., i, n + k] = (1 - d) * lo.B[..., i, j] * (a - self.smallest[k])
+            B[..., i, n + ns + k] = hi.f[..., i] - lo.f[..., i]
         return lin._replace(B=B)
-
-    def _drift(self, t, x, u, xi):
-        high, low, duty = self.commands(x, u)
-        lo, hi = (self.inner.system.evaluate(t, x, c, xi)[0] for c in (low, high))
-        lo[..., self.act_rows] = duty * hi[..., self.act_rows] + (1 - duty) * lo[..., self.act_rows]
-        return lo
 
     def node_model(self, t_grid, xi, hessian, probe):
         """`PulsedNodeModel`: the inner model's node models at the probe's low and high commands."""
@@ -209,3 +208,13 @@ def pulse_train(dyn: PulsedMuscles, solution: Solution) -> Solution:
     return dataclasses.replace(solution, t=t, m=m, P=resample(solution.t, solution.P, t),
                                D=resample(solution.t, solution.D, t), u=train,
                                control_names=list(dyn.inner.control_names))
+
+
+def pulsed_problem(problem: Problem) -> Problem:
+    """`problem` (on the MuJoCo backend) with its tausmooth-0 muscles commanded by pulses: its dynamics
+    wrapped in `PulsedMuscles` and its effort weight R padded with zeros for the added controls
+    (`PulsedMuscles.effort` reads the first nu entries)."""
+    dyn = PulsedMuscles(problem.dynamics)
+    R = np.zeros((dyn.nu, dyn.nu))
+    R[:dyn.n_plain, :dyn.n_plain] = problem.cost.R
+    return dataclasses.replace(problem, dynamics=dyn, cost=dataclasses.replace(problem.cost, R=R))
