@@ -1,6 +1,6 @@
 """Ctrl-C during a sweep (issue 14, section 3): exit 130 at once with no record of the α in flight
 and no traceback, the finished α kept and listed in summary.json, and a rerun of the same command that
-completes."""
+completes; a SIGTERM (`timeout`, a scheduler's limit) the same, with exit status 143."""
 
 import json
 import os
@@ -13,7 +13,7 @@ from dataclasses import replace
 import pytest
 
 from usooc_mj import sweep
-from usooc_mj.interrupt import Interrupted
+from usooc_mj.interrupt import Interrupted, catching_stops
 from usooc_mj.report import write_report
 from usooc_mj.results import StudyResults
 from usooc_mj.studies import toy
@@ -24,9 +24,10 @@ COMMAND = [sys.executable, "-m", "usooc_mj.cli", "study", "wrist", "--alpha", "0
            "--rollouts", "20"]
 
 
-@pytest.mark.skipif(os.name != "posix", reason="SIGINT to a child process")
+@pytest.mark.skipif(os.name != "posix", reason="signals to a child process")
 @pytest.mark.slow  # part of the must-holds; slow: `pytest -m slow`
-def test_ctrl_c_during_a_solve_exits_130_at_once_and_the_rerun_resumes(tmp_path):
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_during_a_solve_exits_130_at_once_and_the_rerun_resumes(tmp_path, signum):
     out = tmp_path / "wrist"
     command = COMMAND + ["--out", str(out)]
     child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -39,10 +40,10 @@ def test_ctrl_c_during_a_solve_exits_130_at_once_and_the_rerun_resumes(tmp_path)
         pytest.fail("the sweep never reached α = 0.5: " + "".join(lines) + child.stderr.read())
     time.sleep(1.0)
     sent = time.perf_counter()
-    child.send_signal(signal.SIGINT)
+    child.send_signal(signum)
     stdout, stderr = child.communicate(timeout=30)
     elapsed = time.perf_counter() - sent
-    assert child.returncode == 130, stdout + stderr
+    assert child.returncode == 128 + signum, stdout + stderr
     assert elapsed < 2.0, f"took {elapsed:.1f} s to stop"
     assert "Traceback" not in stderr and "Run the same command again to resume" in stderr
     assert (out / "alpha_0.0000.json").is_file() and not (out / "alpha_0.5000.json").exists()
@@ -80,3 +81,25 @@ def test_an_interrupted_sweep_writes_the_summary_of_the_alpha_it_finished(tmp_pa
     records = sweep.run(study, tmp_path, progress=lambda msg: None)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert [r["alpha"] for r in records] == [0.3, 0.5] and "interrupted" not in summary and "unfinished" not in summary
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGTERM to this process")
+def test_a_sigterm_stops_the_sweep_as_ctrl_c_does_and_its_summary_is_written(tmp_path):
+    """A real SIGTERM to this process as the second α starts (as `timeout` sends one), inside
+    catching_stops: the solve in flight stops with Interrupted, which names the signal and gives exit
+    status 143, and summary.json holds the first α and lists the second as unfinished. Leaving the
+    block restores the handler that was there before."""
+    study = replace(toy.STUDY, alphas=(0.3, 0.5), rollouts=10, nodes=10)
+    before = signal.getsignal(signal.SIGTERM)
+
+    def progress(message):
+        if "α = 0.5000: solving" in message:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    with catching_stops(), pytest.raises(Interrupted) as stop:
+        sweep.run(study, tmp_path, progress=progress)
+    assert stop.value.signum == signal.SIGTERM and stop.value.exit_status == 143 and "SIGTERM" in str(stop.value)
+    assert signal.getsignal(signal.SIGTERM) is before
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["unfinished"] == [0.5]
+    assert [r["alpha"] for r in summary["records"]] == [0.3]

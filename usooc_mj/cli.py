@@ -21,7 +21,7 @@ from pathlib import Path
 from . import studies
 from .dynamics import HESSIANS
 from .errors import ModelError, SimulationError
-from .interrupt import Interrupted, catching_sigint
+from .interrupt import Interrupted, catching_stops
 from .modelpath import resolve_model
 from .progress import reporter_for
 from .registry import default_out, programs
@@ -89,12 +89,12 @@ def cmd_program(args, program):
     out = Path(args.out) if args.out else default_out(program.name)
     check_writable(out)
     options = {k: getattr(args, k) for k in program.options if getattr(args, k) is not None}
-    with catching_sigint():
+    with catching_stops():
         try:
             records = program.run(out, **options)
-        except Interrupted:
-            print(f"\ninterrupted: every finished record is kept in {out}", file=sys.stderr)
-            return 130
+        except Interrupted as stop:
+            print(f"\n{stop}: every finished record is kept in {out}", file=sys.stderr)
+            return stop.exit_status
     print(f"\nresults: {out}/summary.json")
     if args.report:
         from .report import write_report
@@ -132,7 +132,7 @@ def cmd_study(args):
                    noise_free=args.noise_free, warm_start=args.warm_start, hessian=args.hessian,
                    reporter=reporter_for(args.quiet))
     try:
-        with catching_sigint():
+        with catching_stops():
             if args.scheduler is None and args.workers == 1:
                 records = run(study, out, **options)
             else:
@@ -141,11 +141,11 @@ def cmd_study(args):
                 check(study, out, **{k: v for k, v in options.items() if k != "reporter"})  # before a cluster starts
                 with client_for(args.workers, args.scheduler) as client:
                     records = run(study, out, distributed=client, **options)
-    except Interrupted:
-        print(f"\ninterrupted: the α in flight was not recorded; every finished α is kept in {out} and listed "
+    except Interrupted as stop:
+        print(f"\n{stop}: the α in flight was not recorded; every finished α is kept in {out} and listed "
               f"in {out}/summary.json (usooc validate and usooc report read it). Run the same command again "
               "to resume.", file=sys.stderr)
-        return 130
+        return stop.exit_status
     print()
     _print_table(records, study.outcome.key, list(dict.fromkeys(p.key for p in study.panels)))
     written = []
@@ -189,7 +189,7 @@ def cmd_validate(args):
         if args.alpha is not None or args.model is not None:
             raise ValueError("--task replays a reaching task's plan on its own model: give no --alpha or --model")
         options.update(tasks=args.task)
-    with catching_sigint():
+    with catching_stops():
         try:
             if args.scheduler is None and args.workers == 1:
                 report = validate(args.results, **options)
@@ -198,9 +198,9 @@ def cmd_validate(args):
 
                 with client_for(args.workers, args.scheduler) as client:
                     report = validate(args.results, client=client, **options)
-        except Interrupted:
-            print("\ninterrupted: nothing was written", file=sys.stderr)
-            return 130
+        except Interrupted as stop:
+            print(f"\n{stop}: nothing was written", file=sys.stderr)
+            return stop.exit_status
     print(f"\n{'α':>6} {'state':>22} {'pred sd':>10} {'MC sd':>10} {'z sd':>7} {'z mean':>7}")
     for entry in report["alphas"].values():
         if "title" in entry:

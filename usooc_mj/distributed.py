@@ -65,7 +65,7 @@ def run_chains(client, study, alphas: Sequence[float], todo: Sequence[float], re
                reporter) -> Iterator[Tuple[float, object]]:
     """Solve the α in `todo` on the client's workers in chains (`chains`, one per worker) and yield
     (α, solve_alpha.AlphaResult) as each arrives. `reused`: α → the Solution of an α already done, which
-    starts the α after it in its chain. Raises interrupt.Interrupted on Ctrl-C (the tasks in flight
+    starts the α after it in its chain. Raises interrupt.Interrupted on Ctrl-C or SIGTERM (the tasks in flight
     are cancelled), and whatever a task raised."""
     from dask.distributed import as_completed
 

@@ -1,53 +1,69 @@
-"""Ctrl-C that stops a sweep at once, cleanly.
+"""Ctrl-C (or a SIGTERM, as `timeout`, a batch scheduler or `kill` sends) that stops a sweep at once,
+cleanly.
 
 CasADi runs Ipopt's callbacks in Python, so a KeyboardInterrupt raised inside one becomes a failed
 evaluation that Ipopt steps around: the solve goes on, or ends as a convergence failure that a
 sweep would record (measured: SIGINT 12 s into an arm solve at N = 25, and the solve returned
-Solve_Succeeded 40 s later). Inside `catching_sigint()` a SIGINT only sets a flag instead; the
-solver's iteration callback asks Ipopt to stop when it is set, and the engine's loops (`check`)
-raise `Interrupted`, which the command line turns into exit status 130 without recording the α in
-flight.
+Solve_Succeeded 40 s later). Inside `catching_stops()` a SIGINT or SIGTERM only records which signal
+came; the solver's iteration callback asks Ipopt to stop when one has, and the engine's loops
+(`check`) raise `Interrupted`, which the command line turns into exit status 128 + the signal's number
+(130 for Ctrl-C, 143 for SIGTERM) without recording the α in flight; the sweep first writes the
+summary of the α it finished. Without it a SIGTERM killed the process where it stood, and no
+summary.json said what was done.
 """
 
 import signal
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
+from typing import Optional
 
-_requested = False
+STOPS = (signal.SIGINT, signal.SIGTERM)
+_requested: Optional[int] = None  # the signal that asked for the stop, or None
 
 
 class Interrupted(Exception):
-    """The user pressed Ctrl-C (SIGINT) inside `catching_sigint()`."""
+    """A SIGINT (Ctrl-C) or SIGTERM arrived inside `catching_stops()`; `signum` says which."""
+
+    def __init__(self, message: str, signum: int = signal.SIGINT):
+        super().__init__(message)
+        self.signum = int(signum)
+
+    @property
+    def exit_status(self) -> int:
+        """128 + the signal's number, the shell's status for a process the signal stopped."""
+        return 128 + self.signum
 
 
 def requested() -> bool:
-    """Whether a SIGINT arrived inside `catching_sigint()`."""
-    return _requested
+    """Whether a SIGINT or SIGTERM arrived inside `catching_stops()`."""
+    return _requested is not None
 
 
 def check() -> None:
-    """Raise Interrupted if a SIGINT arrived inside `catching_sigint()`."""
-    if _requested:
-        raise Interrupted("interrupted by Ctrl-C")
+    """Raise Interrupted if a SIGINT or SIGTERM arrived inside `catching_stops()`."""
+    if _requested is not None:
+        what = "Ctrl-C" if _requested == signal.SIGINT else signal.Signals(_requested).name
+        raise Interrupted(f"interrupted by {what}", _requested)
 
 
 @contextmanager
-def catching_sigint():
-    """Within the block, SIGINT sets the flag that `requested` and `check` read (in the main thread;
-    elsewhere the block does nothing). The previous handler is restored on leaving."""
+def catching_stops():
+    """Within the block, SIGINT and SIGTERM record the signal that `requested` and `check` read (in
+    the main thread; elsewhere the block does nothing). The previous handlers are restored on leaving."""
     global _requested
-    try:
-        previous = signal.signal(signal.SIGINT, _on_sigint)
-    except ValueError:  # not the main thread: signals cannot be caught here
-        yield
-        return
-    _requested = False
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        _requested = False
+    with ExitStack() as restore:
+        try:
+            for signum in STOPS:
+                restore.callback(signal.signal, signum, signal.signal(signum, _on_stop))
+        except ValueError:  # not the main thread: signals cannot be caught here
+            yield
+            return
+        _requested = None
+        try:
+            yield
+        finally:
+            _requested = None
 
 
-def _on_sigint(signum, frame):
+def _on_stop(signum, frame):
     global _requested
-    _requested = True
+    _requested = signum

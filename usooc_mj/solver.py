@@ -160,7 +160,7 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_ite
     the arm's monotone barrier) and, from a warm start, by WARM_START_OPTIONS; returns (w, cost, Ipopt status, iterations, success, seconds,
     stats). A failed solve is not an exception: its last iterate and status come back. Only
     Solve_Succeeded counts as converged (not Solved_To_Acceptable_Level). Raises
-    usooc_mj.interrupt.Interrupted when Ctrl-C stopped it (inside interrupt.catching_sigint)."""
+    usooc_mj.interrupt.Interrupted when Ctrl-C or SIGTERM stopped it (inside interrupt.catching_stops)."""
     nlp = tr.nlp
     nlp.var_scale = _variable_scale(tr, w0)
     options = {"max_iter": max_iter, "tol": dyn.tolerance, "print_level": 5 if verbose else 0, "sb": "yes",
@@ -195,7 +195,7 @@ def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_ite
             (contextlib.redirect_stdout(log) if log is not None else contextlib.nullcontext()):
         result = solver(x0=w0 / s, lbx=tr.lbw / s, ubx=tr.ubw / s, lbg=tr.lbg, ubg=tr.ubg)
     elapsed = time.perf_counter() - start
-    interrupt.check()  # a solve stopped by Ctrl-C is no answer, converged or not
+    interrupt.check()  # a solve stopped by a signal is no answer, converged or not
     stats = solver.stats()
     status = stats.get("return_status", "unknown")
     w, cost = np.array(result["x"]).ravel() * s, float(result["f"])

@@ -333,7 +333,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
 
 def _write_summary(out: Path, study: Study, inputs, start: float, records, unfinished=()) -> None:
     """summary.json: the study, its inputs, the package versions, the wall time and `records` (in
-    the sweep's order). A sweep stopped by Ctrl-C writes the records it finished, with
+    the sweep's order). A sweep stopped by Ctrl-C or SIGTERM writes the records it finished, with
     "interrupted": true and its `unfinished` α, so that `usooc validate` and `usooc report` read what
     is done; a rerun that completes writes the whole summary over it."""
     summary = {"study": study.name, "source": study.source, "inputs": inputs, "versions": versions(),
