@@ -6,16 +6,17 @@ every α solved cold and replayed on the model as written.
                                         [--seed 0]
 
 STUDY defaults to studies/myo_elbow.toml (MyoSuite's elbow). As written (tausmooth 0) no solve of
-such a model converges, because its optimal command chatters (docs/solver.md, "Why no solve
-converges on MuJoCo's muscles as written"). Here each muscle is commanded by the switch itself: a
-high and a low command and the share of time at the high one. Each α is solved from the engine's
-cold start with the file's `[solver]` table set aside, its `tausmooth` too (the muscles are the
-model's as written), and the plan is played on the model as written: at every MuJoCo step the
-command whose next activation lies nearer the plan's (`pulse_train`). The table gives the solve
-(Ipopt status, iterations, seconds), the cost, the study's outcome state at T predicted (mean, sd)
-and sampled over --rollouts trials (seeded per α as a sweep seeds them), their ratio and the mean's
-offset in predicted sd: issue 27's bars (each cold α ≤ 60 s on 2 cores, the sd within 10 %, the mean
-within half an sd).
+such a model's own ctrl converges, because its optimal command chatters (docs/solver.md, "Why no
+solve converges on MuJoCo's muscles as written"), so a study file commands each such muscle by the
+switch itself (`[solver] muscle_commands = "pulsed"`, the default): a high and a low command and the
+share of time at the high one. Here each α is solved from the engine's cold start with the file's
+`[solver]` table set aside, its `tausmooth` too (the muscles are the model's as written), and the
+plan is played on the model as written: at every MuJoCo step the command whose next activation lies
+nearer the plan's (`PulsedMuscles.step_commands`). The table gives the solve (Ipopt status,
+iterations, seconds), the cost, the study's outcome state at T predicted (mean, sd) and sampled over
+--rollouts trials (seeded per α as a sweep seeds them), their ratio and the mean's offset in
+predicted sd: issue 27's bars (each cold α ≤ 60 s on 2 cores, the sd within 10 %, the mean within
+half an sd).
 """
 
 import argparse
@@ -26,7 +27,6 @@ from pathlib import Path
 import numpy as np
 
 from usooc_mj import solver
-from usooc_mj.dynamics.pulsed import pulse_train, pulsed_problem
 from usooc_mj.solve_alpha import alpha_seed, noise_continuation
 from usooc_mj.studyfile import read
 
@@ -44,7 +44,7 @@ def main():
     parser.add_argument("--rollouts", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    spec = dataclasses.replace(read(args.study), solver={}, tausmooth=None)
+    spec = dataclasses.replace(read(args.study), solver={}, tausmooth=None, muscle_commands="pulsed")
     alphas = [float(a) for a in args.alpha.split(",")] if args.alpha else list(spec.alphas)
     plant = spec.plant()
     outcome = spec.system().state_names.index(spec.outcome.state)
@@ -52,8 +52,7 @@ def main():
           "sd ratio | mean offset / sd |")
     print("|---|---|---|---|---|---|---|---|---|")
     for alpha in alphas:
-        written = spec.problem(alpha, nodes=args.nodes)
-        problem = pulsed_problem(written)
+        problem = spec.problem(alpha, nodes=args.nodes)
         start = time.perf_counter()
         steps = [float(v) for v in args.noise_steps.split(",") if v]
         start_solve, done = noise_continuation(solver.solve, problem, steps, (), max_iter=args.max_iter)
@@ -64,9 +63,7 @@ def main():
         if not sol.converged:
             print(row + " — | — | — | — |", flush=True)
             continue
-        train = pulse_train(problem.dynamics, sol)
-        mc = plant.replay(train, dataclasses.replace(written, N=len(train.t) - 1), args.rollouts,
-                          alpha_seed(args.seed, alpha))
+        mc = plant.replay(sol, problem, args.rollouts, alpha_seed(args.seed, alpha))
         mean, sd = sol.m[-1, outcome], np.sqrt(sol.P[-1, outcome, outcome])
         sampled_mean, sampled_sd = mc.mean[-1, outcome], np.sqrt(mc.cov[-1, outcome, outcome])
         print(row + f" {mean:.4f}, {1e3 * sd:.2f} | {sampled_mean:.4f}, {1e3 * sampled_sd:.2f} | "

@@ -2,11 +2,13 @@
 the Gauss–Newton Hessian to the Newton one inside a solve, and reaches the Newton solve's optimum; a
 solve that fails keeps its best iterate, not its last."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from usooc_mj.solver import BestIterate, HessianWeights, Monitor, solve
-from usooc_mj.studyfile import load
+from usooc_mj.studyfile import load, read
 
 
 def test_adaptive_weights_switch_once_the_iterates_are_feasible():
@@ -32,11 +34,12 @@ def test_best_iterate_is_the_least_infeasible_then_the_cheapest():
 
 
 def test_a_failed_solve_returns_its_best_iterate():
-    """MyoSuite's elbow at N = 10 stopped after 40 iterations: its last iterate is more infeasible
-    than one before it (the solve wanders across the muscles' switch), and that earlier one comes back."""
+    """MyoSuite's elbow at N = 10, its muscles commanded by their own ctrl, stopped after 40
+    iterations: its last iterate is more infeasible than one before it (the solve wanders across the
+    muscles' switch), and that earlier one comes back."""
     pytest.importorskip("myo_sim")
-    study = load("studies/myo_elbow.toml")
-    problem = study.problem(0.0, "mujoco", None, 10, False)
+    spec = dataclasses.replace(read("studies/myo_elbow.toml"), muscle_commands="written")
+    problem = spec.problem(0.0, "mujoco", None, 10, False)
     seen, commands = [], []
     sol = solve(problem, max_iter=40, monitor=Monitor(on_iteration=lambda k, f, v: seen.append((max(v, 1e-6), f))),
                 on_iterate=lambda m, P, D, u: commands.append(u))

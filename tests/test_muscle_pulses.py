@@ -67,7 +67,7 @@ def test_usooc_check_states_the_pulses_saving_for_the_models_muscles(capsys):
     at a = 0.1 the closed form gives 35 %."""
     assert main(["check", str(path("six_muscle_arm"))]) == 0
     text = capsys.readouterr().out
-    line = next(s for s in text.splitlines() if "pulsed" in s)
+    line = next(s for s in text.splitlines() if "pulsed commands are cheaper" in s)
     ratio = _closed_form(0.01, 0.04, 0.1)[2]
     assert f"at {100 * ratio:.0f} % of the effort" in line
     assert "SF, SE, EF, EE, BF, BE" in line

@@ -94,3 +94,40 @@ def test_the_disturbance_is_an_extending_quarter_newton_metre_from_a_quarter_sec
         calm, _ = system.evaluate(np.array([t]), x, u, np.zeros((1, 1)))
         assert struck[0, 1] - calm[0, 1] == pytest.approx(expected, rel=1e-9, abs=1e-12)
 
+
+
+def _sd_ratio(folder, record):
+    """The elbow's Monte Carlo sd at T over its predicted sd, for one α of a sweep's output folder."""
+    from usooc_mj.montecarlo import MonteCarlo
+    from usooc_mj.solution import Solution
+
+    solution = Solution.load(folder / record["files"]["solution"])
+    mc = MonteCarlo.load(folder / record["files"]["montecarlo"])
+    return float(np.sqrt(mc.cov[-1, 0, 0] / solution.P[-1, 0, 0]))
+
+
+def test_the_study_as_written_solves_cold_and_its_sd_holds_on_the_model_as_written(tmp_path):
+    """`usooc study studies/myo_elbow.toml` at reduced size (α = 0.5, N = 25, 400 trials): with no
+    [solver] table its muscles are commanded by pulses (the default for tausmooth 0), the solve
+    converges from the cold start, and the replay on the model as written has the elbow's predicted
+    sd at T within 10 % (issue 27's bar; measured 0.99 at N = 25, 200 trials)."""
+    from usooc_mj.resolve import resolve
+    from usooc_mj.sweep import run
+
+    [record] = run(resolve(str(FILE)), tmp_path, alphas=[0.5], nodes=25, rollouts=400, progress=lambda msg: None)
+    assert record["converged"], record["solver_status"]
+    assert _sd_ratio(tmp_path, record) == pytest.approx(1.0, abs=0.10)
+
+
+@pytest.mark.slow  # about 6 min on 2 cores
+def test_every_alpha_of_the_study_converges_cold_and_its_sd_holds_on_the_model_as_written(tmp_path):
+    """The task of issue 27 at full size, every α cold (the file does not warm-start), 1000 trials
+    each: converged, and the elbow's sd at T within 10 % of the prediction on the model as written."""
+    from usooc_mj.resolve import resolve
+    from usooc_mj.sweep import run
+
+    records = run(resolve(str(FILE)), tmp_path, progress=lambda msg: None)
+    assert [r["alpha"] for r in records] == [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert all(r["converged"] for r in records), [r["solver_status"] for r in records]
+    for record in records:
+        assert _sd_ratio(tmp_path, record) == pytest.approx(1.0, abs=0.10), record["alpha"]

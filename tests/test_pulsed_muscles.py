@@ -1,6 +1,7 @@
 """`dynamics.pulsed.PulsedMuscles`, MuJoCo's switching muscles commanded by a fast switch between two
 commands, against MuJoCo's own activation rate (`mju_muscleDynamics`), its CasADi node model against
-its NumPy linearisation, and `pulse_train` against the closed form of the cheapest hold."""
+its NumPy linearisation, and the train that plays a plan (`step_commands`) against the closed form
+of the cheapest hold."""
 
 import casadi as ca
 import mujoco
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
-from usooc_mj.dynamics.pulsed import DUTY_WEIGHT, PulsedMuscles, pulse_train, pulsed_problem
+from usooc_mj.dynamics.pulsed import DUTY_WEIGHT, PulsedMuscles
 from usooc_mj.mjmodels import path
 from usooc_mj.mjsystem import MjSystem
 from usooc_mj.noise import MotorNoise
@@ -98,37 +99,125 @@ def test_a_plan_that_holds_an_activation_becomes_a_train_that_holds_it_at_the_cl
     plan = Solution(t=t, m=np.tile(x, (2, 1)), P=np.zeros((2, 10, 10)), D=np.zeros((2, 10, 0)), u=np.tile(u, (2, 1)),
                     cost=0.0, converged=True, solver_status="Solve_Succeeded", iterations=0, solve_time_s=0.0,
                     backend="mujoco", state_names=list(arm.state_names), control_names=list(arm.control_names))
-    train = pulse_train(arm, plan)
+    train = arm.step_commands(plan)
     dt = arm.system.model.opt.timestep
-    assert train.t[1] == pytest.approx(dt) and train.u.shape == (len(train.t), n)
+    assert train.shape == (int(round(0.2 / dt)), n)
     act, acts = a, []
-    for c in train.u[:-1, 0]:
+    for c in train[:, 0]:
         act += dt * mujoco.mju_muscleDynamics(c, act, prm)
         acts.append(act)
     assert np.mean(acts) == pytest.approx(a, rel=2e-2)
-    assert set(np.round(train.u[:-1, 0], 12)) == {round(high, 12), round(low, 12)}
-    assert 0.5 * 4 * rho / (1 + rho) ** 2 < np.mean(train.u[:-1, 0] ** 2) / a ** 2 <= 4 * rho / (1 + rho) ** 2
+    assert set(np.round(train[:, 0], 12)) == {round(high, 12), round(low, 12)}
+    assert 0.5 * 4 * rho / (1 + rho) ** 2 < np.mean(train[:, 0] ** 2) / a ** 2 <= 4 * rho / (1 + rho) ** 2
 
 
 def test_myosuites_elbow_by_pulses_converges_cold_and_its_train_lands_on_the_plan():
-    """MyoSuite's elbow (studies/myo_elbow.toml) without noise at N = 25, α = 0, commanded by pulses:
-    the solve converges from the engine's cold start, where the muscles as written converge at no N
-    (docs/solver.md), and the train played on the model as written ends within 10 mrad of the
-    planned elbow angle, the target (its muscles' own Euler steps and ripple; measured −2.5 mrad,
-    110 iterations)."""
+    """MyoSuite's elbow (studies/myo_elbow.toml, whose muscles a study file commands by pulses by
+    default) without noise at N = 25, α = 0: the solve converges from the engine's cold start, where
+    the muscles' own ctrl converges at no N (docs/solver.md), and its replay on the model as written
+    ends within 10 mrad of the planned elbow angle, the target (the muscles' own Euler steps and
+    ripple; measured −2.5 mrad, 110 iterations)."""
     pytest.importorskip("myo_sim", reason="MyoSuite's models: pip install --no-deps myo-sim==0.2.4 (.ci/run does)")
-    import dataclasses
     from pathlib import Path
 
     from usooc_mj import solver
     from usooc_mj.studyfile import read
 
     spec = read(Path(__file__).parents[1] / "studies" / "myo_elbow.toml")
-    written = spec.problem(0.0, nodes=25, noise_free=True)
-    problem = pulsed_problem(written)
+    problem = spec.problem(0.0, nodes=25, noise_free=True)
+    assert isinstance(problem.dynamics, PulsedMuscles)
     plan = solver.solve(problem)
     assert plan.converged, plan.solver_status
-    train = pulse_train(problem.dynamics, plan)
-    mc = spec.plant().replay(train, dataclasses.replace(written, N=len(train.t) - 1), 2, 0)
+    mc = spec.plant().replay(plan, problem, 2, 0)
     assert plan.m[-1, 0] == pytest.approx(spec.target[0], abs=1e-6)
     assert abs(mc.mean[-1, 0] - plan.m[-1, 0]) < 0.010
+
+
+SIX_MUSCLE_REACH = path("six_muscle_arm").parents[1] / "studies" / "six_muscle_reach.toml"
+
+
+def _reach_file(tmp_path, solver_table: str, extra: str = ""):
+    """studies/six_muscle_reach.toml with its [solver] table replaced by `solver_table` (and `extra`
+    tables added), its model named by absolute path, in tmp_path; returns the file's path."""
+    text = SIX_MUSCLE_REACH.read_text()
+    text = text[:text.index("[solver]")] + extra + ("\n[solver]\n" + solver_table if solver_table else "")
+    file = tmp_path / "reach.toml"
+    file.write_text(text.replace('"../mjmodels/six_muscle_arm.xml"', f'"{path("six_muscle_arm")}"'))
+    return file
+
+
+def test_a_study_file_pulses_switching_muscles_by_default_and_as_written_on_request(tmp_path):
+    """Without [solver] the six-muscle arm's muscles (tausmooth 0) are pulsed: three controls each, the
+    effort weight on the first six; muscle_commands = "written" keeps the model's six ctrl; the file's
+    tausmooth (the solver's smoothed copy) or a [feedback] table keeps them too. The two problems'
+    digests differ, so a sweep never reuses one's result for the other."""
+    from usooc_mj.fingerprint import problem_fingerprint
+    from usooc_mj.studyfile import read
+
+    pulsed = read(_reach_file(tmp_path, "")).problem(0.0, nodes=10)
+    assert isinstance(pulsed.dynamics, PulsedMuscles) and pulsed.dynamics.nu == 18
+    np.testing.assert_array_equal(np.diag(pulsed.cost.R), [1.0] * 6 + [0.0] * 12)
+    written = read(_reach_file(tmp_path, 'muscle_commands = "written"\n')).problem(0.0, nodes=10)
+    assert isinstance(written.dynamics, FiniteDifferenceDynamics) and written.dynamics.nu == 6
+    assert problem_fingerprint(pulsed) != problem_fingerprint(written)
+    assert read(_reach_file(tmp_path, "tausmooth = 0.2\n")).muscle_commands == "written"
+    feedback = '[feedback]\nstates = ["elbow"]\nnoise = 1e-6\n'
+    assert read(_reach_file(tmp_path, "", extra=feedback)).muscle_commands == "written"
+
+
+@pytest.mark.parametrize("solver_table, extra, match", [
+    ('muscle_commands = "pulsed"\ntausmooth = 0.2\n', "", "tausmooth smooths the switch"),
+    ('muscle_commands = "pulsed"\n', '[feedback]\nstates = ["elbow"]\nnoise = 1e-6\n', "no feedback gains"),
+    ('muscle_commands = "steady"\n', "", r"one of \['pulsed', 'written'\]"),
+])
+def test_pulses_a_study_file_cannot_have_are_refused_naming_the_key(tmp_path, solver_table, extra, match):
+    from usooc_mj.studyfile import StudyFileError, read
+
+    with pytest.raises(StudyFileError, match=r"solver\.muscle_commands.*" + match):
+        read(_reach_file(tmp_path, solver_table, extra))
+
+
+def test_pulses_on_a_model_without_a_switching_muscle_are_refused(tmp_path):
+    """The tendon reach's muscles are written with tausmooth 0.2: nothing to pulse."""
+    from usooc_mj.studyfile import StudyFileError, read
+
+    text = (SIX_MUSCLE_REACH.parent / "tendon_reach.toml").read_text()
+    file = tmp_path / "tendon.toml"
+    file.write_text(text.replace('"../mjmodels/tendon_arm.xml"', f'"{path("tendon_arm")}"')
+                    .replace("[solver]\n", '[solver]\nmuscle_commands = "pulsed"\n'))
+    with pytest.raises(StudyFileError, match=r"solver\.muscle_commands.*no <muscle>"):
+        read(file)
+
+
+def test_the_replay_plays_the_train_as_a_plan_on_the_step_grid_would(arm):
+    """MujocoPlant.replay of a pulsed plan (its train passed step by step, the statistics on the plan's
+    nodes) against the same train written as a plan of its own on MuJoCo's step grid, whose command
+    interpolates to the train's at every step: the same draws, so the same trials to rounding."""
+    from usooc_mj.build import problem as build_problem
+    from usooc_mj.plant import MujocoPlant
+    from usooc_mj.problem import Bernoulli, QuadraticCost
+
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 0.1, 6)
+    x0 = np.concatenate([[0.5, 1.2, 0.0, 0.0], np.full(6, 0.1)])
+    m = np.tile(x0, (len(t), 1))
+    m[:, 4:] += 0.05 * rng.random((len(t), 6))
+    u = np.column_stack([rng.uniform(0.1, 0.9, (len(t), 12)), rng.uniform(0.2, 0.8, (len(t), 6))])
+    plan = Solution(t=t, m=m, P=np.zeros((len(t), 10, 10)), D=np.zeros((len(t), 10, 0)), u=u, cost=0.0,
+                    converged=True, solver_status="Solve_Succeeded", iterations=0, solve_time_s=0.0, backend="mujoco",
+                    state_names=list(arm.state_names), control_names=list(arm.control_names))
+    cost = QuadraticCost(R=np.eye(arm.nu), Qf=np.zeros((10, 10)), r=np.zeros(10))
+    problem = build_problem(arm, Bernoulli(0.0), x0, 1e-6 * np.eye(10), 0.1, 5, cost, {})
+    plant = MujocoPlant(arm.system, antagonists=())
+    pulsed = plant.replay(plan, problem, 8, 11)
+    train = arm.step_commands(plan)
+    steps = np.arange(len(train) + 1) * arm.system.model.opt.timestep
+    on_steps = Solution(t=steps, m=np.zeros((len(steps), 10)), P=np.zeros((len(steps), 10, 10)),
+                        D=np.zeros((len(steps), 10, 0)), u=np.vstack([train, train[-1:]]), cost=0.0, converged=True,
+                        solver_status="Solve_Succeeded", iterations=0, solve_time_s=0.0, backend="mujoco",
+                        state_names=list(arm.state_names), control_names=list(arm.inner.control_names))
+    written = build_problem(arm.inner, Bernoulli(0.0), x0, 1e-6 * np.eye(10), 0.1, len(train), QuadraticCost(
+        R=np.eye(6), Qf=np.zeros((10, 10)), r=np.zeros(10)), {})
+    direct = plant.replay(on_steps, written, 8, 11)
+    np.testing.assert_allclose(pulsed.final, direct.final, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pulsed.mean, direct.mean[::len(train) // 5], rtol=0, atol=1e-12)

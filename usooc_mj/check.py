@@ -218,8 +218,9 @@ def _warn_pulses(report: ModelReport, m, system: MjSystem, muscles):
                 f"{hold.low:.3f} and {hold.high:.3f} ({100 * hold.duty:.0f} % of the time high) holds activation "
                 f"{a:g} at {100 * hold.effort_ratio:.0f} % of the effort of the steady ctrl {a:g}, so under an effort "
                 "cost on ctrl the optimal open-loop command chatters, and a plan on a grid is as smooth as the grid "
-                "makes it" + ("; with tausmooth 0 no collocation solve on such muscles as written has converged "
-                              "(MyoSuite's elbow, the six-muscle arm)" if switching else "") +
+                "makes it" + ("; with tausmooth 0 no collocation solve of such muscles' own ctrl has converged "
+                              "(MyoSuite's elbow, the six-muscle arm), so a study file commands them by these "
+                              "pulses by default ([solver] muscle_commands = \"pulsed\")" if switching else "") +
                 " (docs/solver.md, \"Why no solve converges on MuJoCo's muscles as written\")")
 
 
@@ -234,9 +235,11 @@ def _warn(report: ModelReport, m, system: MjSystem, duration, nodes):
     switching = unsmoothed_muscles(m)
     if switching:
         warn(f"tausmooth 0 on {', '.join(system.control_names[i] for i in switching)}: MuJoCo switches the "
-             "activation time constant at ctrl = act, a kink in u on which Newton-type solves stall; give the "
-             "solver a smooth blend in the study file ([solver] tausmooth = 0.2: the solver's model only, the "
-             "replay keeps yours) or set tausmooth on each <muscle> (MuJoCo rejects it in <default>)")
+             "activation time constant at ctrl = act, a kink in u on which Newton-type solves stall; a study file "
+             "commands such muscles by fast pulses between a high and a low ctrl, each on its own side of the "
+             "switch (the default, [solver] muscle_commands = \"pulsed\"; its plan replays on your model as "
+             "written), or give the solver a smooth blend ([solver] tausmooth = 0.2: the solver's model only) "
+             "or set tausmooth on each <muscle> (MuJoCo rejects it in <default>)")
     _warn_pulses(report, m, system, muscles)
     for j in range(m.njnt):
         limit = joint_limit(m, j, m.qpos0[m.jnt_qposadr[j]])

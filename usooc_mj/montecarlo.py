@@ -244,10 +244,13 @@ def _feedback_part(solution, feedback, Ls, ti, x, y, rng, dt):
 
 
 def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_dist, m0, P0, n: int,
-                  seed: int, feedback=None, progress=None) -> MonteCarlo:
+                  seed: int, feedback=None, progress=None, commands=None) -> MonteCarlo:
     """Simulate n trials of the plan on `system` and return their statistics on the grid: the
     open-loop command solution.u(t), or with `feedback` (the problem's Feedback; the plan holds its
-    gains) the control law of the module docstring.
+    gains) the control law of the module docstring. commands: the open-loop command at every MuJoCo
+    step instead, (steps, nu) on the step grid i·dt, i < steps = T/dt (a plan whose own controls are
+    not the model's, as `dynamics.pulsed.PulsedMuscles.step_commands` plays one); the statistics stay
+    on the plan's grid.
 
     x0 ~ N(m0, P0), ξ ~ xi_dist (one draw per trial), noise as in the module docstring; all from
     numpy.random.default_rng(seed). Raises SimulationError if a trial goes non-finite or MuJoCo
@@ -264,6 +267,11 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
     t = solution.t
     spi = _steps_per_interval(t, dt)
     nsteps = spi * (len(t) - 1)
+    if commands is not None:
+        commands = np.asarray(commands, float)
+        if commands.shape != (nsteps, system.nu) or feedback is not None:
+            raise ValueError(f"step commands must be ({nsteps}, {system.nu}) for an open-loop plan on this grid, "
+                             f"got {commands.shape}{' with feedback' if feedback is not None else ''}")
 
     rng = np.random.default_rng(seed)
     x0, xi = _initial_draws(rng, m0, P0, n, xi_dist)
@@ -301,7 +309,7 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
         if i == nsteps:
             break
         ti = i * dt
-        u = solution.control(ti)[0]
+        u = solution.control(ti)[0] if commands is None else commands[i]
         dW = rng.standard_normal((n, 2 * system.nu)) * np.sqrt(dt)
         increment = noise.control_gains(u) * dW[:, 1::2]  # (σm·u + σc)·ΔW per actuator
         command = np.tile(u, (n, 1))

@@ -21,6 +21,7 @@ import numpy as np
 
 from . import build, profiles
 from .dynamics import HESSIANS
+from .dynamics.pulsed import pulsed_problem
 from .errors import ModelError
 from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, SitePositionField, SiteVelocityField
 from .feedback import ChanceConstraint, Feedback, SdBound
@@ -41,6 +42,11 @@ ACTIONS = ("joint_force", "site_force", "velocity_field", "position_field", "par
 # the key of the swept values for each distribution of ξ, and the Study.variable it is
 SWEEPS = {"bernoulli": ("alphas", "alpha"), "gaussian": ("sds", "sd"), "discrete": ("scales", "scale")}
 GUESSES = ("constant", "minimum_jerk")  # [solver] guess: where a solve that is not warm-started starts
+# [solver] muscle_commands: how the solver commands a <muscle> whose tausmooth is 0. "pulsed": by a fast
+# switch between a high and a low command (usooc_mj.dynamics.pulsed), the default for such muscles,
+# whose steady command as written chatters at the optimum and converges at no α (docs/solver.md);
+# "written": by the model's own ctrl, as every other actuator
+MUSCLE_COMMANDS = ("pulsed", "written")
 _REQUIRED = object()
 
 
@@ -146,6 +152,7 @@ class StudySpec:
     feedback: Optional[Feedback] = None
     constraints: Tuple[Any, ...] = ()
     tausmooth: Optional[float] = None  # [solver] tausmooth: the solver's muscles only (MjSystem)
+    muscle_commands: str = "written"   # [solver] muscle_commands after its default (MUSCLE_COMMANDS)
 
     def system(self, model_path=None, solver: bool = False) -> MjSystem:
         """The MJCF model (`model_path` instead of the file's, e.g. `usooc study --model`) with ξ's
@@ -162,7 +169,9 @@ class StudySpec:
         J = E[(x_T − r)ᵀ Qf (x_T − r) + ∫ uᵀ R u + xᵀ Q x + yᵀ Wy y dt] with the file's weights (R, Q,
         Wy diagonal; Qf the state weights plus the sites' endpoint variances; r the target where the
         file gives one, else 0), E[x_T] = target, and the file's feedback and constraints. noise_free:
-        no motor noise and x0 = m0 exactly, as the exact ensemble needs."""
+        no motor noise and x0 = m0 exactly, as the exact ensemble needs. With muscle_commands
+        "pulsed" the muscles whose tausmooth is 0 are commanded by pulses (dynamics.pulsed.pulsed_problem):
+        the problem's controls are then each such muscle's high and low commands and duty."""
         nx = len(self.m0)
         r = np.zeros(nx)
         for i, value in self.target.items():
@@ -172,9 +181,10 @@ class StudySpec:
         cost = QuadraticCost(R=np.diag(self.effort), Qf=self.terminal, r=r,
                              Q=np.diag(self.running) if self.running.any() else None,
                              Wy=np.diag(self.output_weights) if any(self.output_weights) else None)
-        return build.problem(dyn, self.xi(alpha), self.m0, self.initial_sd ** 2 * np.eye(nx), self.duration,
-                             self.nodes if nodes is None else nodes, cost, self.target, noise_free=noise_free,
-                             feedback=self.feedback, constraints=self.constraints)
+        problem = build.problem(dyn, self.xi(alpha), self.m0, self.initial_sd ** 2 * np.eye(nx), self.duration,
+                                self.nodes if nodes is None else nodes, cost, self.target, noise_free=noise_free,
+                                feedback=self.feedback, constraints=self.constraints)
+        return pulsed_problem(problem) if self.muscle_commands == "pulsed" else problem
 
     def xi(self, value: float):
         """ξ's distribution at the swept value."""
@@ -763,6 +773,7 @@ def read(path) -> StudySpec:
     tausmooth = solver_table.number("tausmooth", None, low=0.0, high=1.0, strict_low=True)
     if tausmooth is not None and not unsmoothed_muscles(system.model):
         raise solver_table.error("tausmooth", f"{model.name} has no <muscle> actuator whose tausmooth is 0")
+    muscle_commands = _muscle_commands(solver_table, system, model, tausmooth, feedback)
     solver_table.done()
     top.done()
 
@@ -772,4 +783,27 @@ def read(path) -> StudySpec:
                      m0=m0, initial_sd=sd, target=target, effort=effort, terminal=terminal, running=running,
                      outputs=outputs, output_weights=output_weights,
                      antagonists=tuple(tuple(p) for p in pairs), outcome=outcome, solver=solver,
-                     reference=reference, feedback=feedback, constraints=tuple(constraints), tausmooth=tausmooth)
+                     reference=reference, feedback=feedback, constraints=tuple(constraints), tausmooth=tausmooth,
+                     muscle_commands=muscle_commands)
+
+
+def _muscle_commands(table: _Table, system: MjSystem, model: Path, tausmooth, feedback) -> str:
+    """[solver] muscle_commands, or its default: "pulsed" where the model has a <muscle> whose
+    tausmooth is 0 (none with actearly, whose force feels its ctrl), the file smooths none
+    (`tausmooth`) and has no [feedback]; else "written". StudyFileError, naming the key, for pulses
+    the file cannot have."""
+    switching = unsmoothed_muscles(system.model)
+    early = [system.control_names[i] for i in switching if system.model.actuator_actearly[i]]
+    if "muscle_commands" not in table.data:
+        return "pulsed" if switching and not early and tausmooth is None and feedback is None else "written"
+    value = table.take("muscle_commands", str, check=lambda v: v in MUSCLE_COMMANDS,
+                       what=f"one of {list(MUSCLE_COMMANDS)}")
+    if value == "pulsed":
+        why = (f"{model.name} has no <muscle> actuator whose tausmooth is 0" if not switching else
+               f"the muscles {early} have actearly: their force feels the ctrl, not only their rate" if early else
+               "tausmooth smooths the switch that the pulses take: give one or the other" if tausmooth is not None else
+               "pulses take no feedback gains: use muscle_commands = \"written\" with [feedback]"
+               if feedback is not None else None)
+        if why:
+            raise table.error("muscle_commands", why)
+    return value

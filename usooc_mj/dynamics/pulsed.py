@@ -14,11 +14,11 @@ phases' variance rates. Each command stays on its own side of u = a by the bound
 (`commands`), where MuJoCo's rate is smooth, so this problem has the smooth optimum that the written
 model lacks. The mechanics do not feel a muscle's ctrl (no actearly), so every row of f but the
 pulsed activations' is the inner model's at either command. The plan is played on the model as
-written by `pulse_train`: at each MuJoCo step the command of the two whose next activation lies
-nearer the plan's mean.
+written (`MujocoPlant.replay`) by `PulsedMuscles.step_commands`: at each MuJoCo step the command of
+the two whose next activation lies nearer the plan's mean.
 
-Python only for now (`pulsed_problem`; `benchmarks/pulsed_muscles.py` solves and replays MyoSuite's
-elbow with it); a study file cannot ask for it yet.
+A study file's problems are built this way by default where its model has such a muscle
+(`[solver] muscle_commands`, usooc_mj.studyfile; `pulsed_problem` from Python).
 """
 
 import dataclasses
@@ -157,6 +157,30 @@ class PulsedMuscles:
         return PulsedNodeModel(self, self.inner.node_model(t_grid, xi, hessian, (X, low)),
                                self.inner.node_model(t_grid, xi, hessian, (X, high)))
 
+    def step_commands(self, solution: Solution) -> np.ndarray:
+        """The plan `solution` of a problem on this model as the inner model's ctrl at every MuJoCo step,
+        (steps, nu) on the step grid t_i = i·dt, i < steps = T/dt: for each pulsed muscle the high or
+        the low command of the plan (linear between nodes), whichever brings the nominal activation
+        (MuJoCo's own Euler step of mju_muscleDynamics, from m0) nearer the plan's mean activation at
+        the next step; the other controls the plan's, linear between nodes. What `MujocoPlant.replay`
+        plays on the model as written (montecarlo.replay_mujoco's `commands`)."""
+        model = self.inner.system.model
+        dt = model.opt.timestep
+        steps = int(round(solution.t[-1] / dt))
+        t = np.arange(steps + 1) * dt
+        high, low, _ = self.commands(solution.m, solution.u)
+        high, low, m = (resample(solution.t, v, t) for v in (high, low, solution.m))
+        train = low[:-1].copy()
+        a = m[0, self.act_rows].copy()
+        for i in range(steps):
+            for k, j in enumerate(self.pulsed):
+                prm = model.actuator_dynprm[j, :3]
+                up, down = (a[k] + dt * mujoco.mju_muscleDynamics(c[i, j], a[k], prm) for c in (high, low))
+                target = m[i + 1, self.act_rows[k]]
+                train[i, j] = high[i, j] if abs(up - target) < abs(down - target) else low[i, j]
+                a[k] = up if train[i, j] == high[i, j] else down
+        return train
+
 
 class PulsedNodeModel:
     """The `NodeModel` of `PulsedMuscles`: the inner node model's parameters at the low and at the high
@@ -181,33 +205,6 @@ class PulsedNodeModel:
         lin = self.dyn.mix(self.lo.expressions(x, low, p[:self.lo.size]),
                            self.hi.expressions(x, high, p[self.lo.size:]), duty, ca)
         return lin._replace(B=ca.jacobian(lin.f, u), Dy=ca.jacobian(lin.y, u))
-
-
-def pulse_train(dyn: PulsedMuscles, solution: Solution) -> Solution:
-    """The plan `solution` of a problem on `dyn` as the inner model's controls at every MuJoCo step:
-    a Solution on the step grid t_i = i·dt whose u (…, nu) holds, for each pulsed muscle, the high or
-    the low command of the plan (linear between nodes), whichever brings the nominal activation (MuJoCo's
-    own Euler step of mju_muscleDynamics, from m0) nearer the plan's mean activation at the next step;
-    the other controls, m, P and D resampled. Its replay on the model as written (`MujocoPlant.replay`
-    with the problem on that grid) is the plan's."""
-    model = dyn.inner.system.model
-    dt = model.opt.timestep
-    steps = int(round(solution.t[-1] / dt))
-    t = np.arange(steps + 1) * dt
-    high, low, _ = dyn.commands(solution.m, solution.u)
-    high, low, m = (resample(solution.t, v, t) for v in (high, low, solution.m))
-    train = low.copy()
-    a = m[0, dyn.act_rows].copy()
-    for i in range(steps):
-        for k, j in enumerate(dyn.pulsed):
-            prm = model.actuator_dynprm[j, :3]
-            up, down = (a[k] + dt * mujoco.mju_muscleDynamics(c[i, j], a[k], prm) for c in (high, low))
-            target = m[i + 1, dyn.act_rows[k]]
-            train[i, j] = high[i, j] if abs(up - target) < abs(down - target) else low[i, j]
-            a[k] = up if train[i, j] == high[i, j] else down
-    return dataclasses.replace(solution, t=t, m=m, P=resample(solution.t, solution.P, t),
-                               D=resample(solution.t, solution.D, t), u=train,
-                               control_names=list(dyn.inner.control_names))
 
 
 def pulsed_problem(problem: Problem) -> Problem:
