@@ -221,3 +221,18 @@ def test_the_replay_plays_the_train_as_a_plan_on_the_step_grid_would(arm):
     direct = plant.replay(on_steps, written, 8, 11)
     np.testing.assert_allclose(pulsed.final, direct.final, rtol=0, atol=1e-12)
     np.testing.assert_allclose(pulsed.mean, direct.mean[::len(train) // 5], rtol=0, atol=1e-12)
+
+
+def test_pulsed_problems_get_the_monotone_barrier_and_a_studys_own_options_still_win(arm):
+    """The engine's Ipopt options for a pulsed problem take its monotone barrier (IPOPT_DEFAULTS, the
+    measured default for these muscles); a study's own Ipopt options override it, and a warm start's
+    μ overrides both; a backend without defaults keeps the engine's adaptive barrier."""
+    from usooc_mj.dynamics.pulsed import IPOPT_DEFAULTS
+    from usooc_mj.solver import WARM_START_OPTIONS, ipopt_options
+
+    pulsed = ipopt_options(arm, "taylor", 100, None, False, False, None)
+    assert pulsed["mu_strategy"] == IPOPT_DEFAULTS["mu_strategy"] == "monotone"
+    assert pulsed["mu_init"] == IPOPT_DEFAULTS["mu_init"]
+    assert ipopt_options(arm, "taylor", 100, None, False, False, {"mu_strategy": "adaptive"})["mu_strategy"] == "adaptive"
+    assert ipopt_options(arm, "taylor", 100, None, True, False, None)["mu_init"] == WARM_START_OPTIONS["mu_init"]
+    assert ipopt_options(arm.inner, "taylor", 100, None, False, False, None)["mu_strategy"] == "adaptive"

@@ -12,8 +12,8 @@ number that changes the answer and nothing that differs between two identical ru
   asset counts and the file's path does not), the finite-difference steps, the noise, the outputs,
   and the disturbances and reference with their time profiles sampled at the times the solve and
   the replay evaluate them (the grid nodes and every MuJoCo step);
-- muscles commanded by pulses (dynamics.pulsed.PulsedMuscles): the relaxed command's constants
-  and which muscles it pulses, beside the MuJoCo dynamics it wraps;
+- muscles commanded by pulses (dynamics.pulsed.PulsedMuscles): the relaxed command's constants,
+  its Ipopt defaults and which muscles it pulses, beside the MuJoCo dynamics it wraps;
 - symbolic dynamics: sizes, bounds, names, the noise it says it implements, and f, G, y evaluated at
   seeded states, controls and ξ at the grid nodes and every step of the symbolic replay. A
   black-box function is known only by its values: a change confined to states no sample visits is
@@ -178,7 +178,8 @@ def describe_dynamics(dynamics, t) -> dict:
         return describe_symbolic(dynamics, t)
     if isinstance(dynamics, PulsedMuscles):  # the relaxed command's own constants, then the model it commands
         return {"type": "PulsedMuscles", "duty_weight": DUTY_WEIGHT, "side_margin": SIDE_MARGIN,
-                "pulsed": canonical(dynamics.pulsed), "inner": describe_dynamics(dynamics.inner, t)}
+                "ipopt_defaults": canonical(dynamics.ipopt_defaults), "pulsed": canonical(dynamics.pulsed),
+                "inner": describe_dynamics(dynamics.inner, t)}
     raise TypeError(f"cannot fingerprint the dynamics {type(dynamics).__name__}")
 
 

@@ -155,24 +155,33 @@ class Monitor:
     on_iteration: Optional[Callable[[int, float, float], None]] = None
 
 
-def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_iterate=None, monitor=None):
-    """Solve the transcription from w0 with Ipopt's options updated by `ipopt` (a study's own, e.g.
-    the arm's monotone barrier) and, from a warm start, by WARM_START_OPTIONS; returns (w, cost, Ipopt status, iterations, success, seconds,
-    stats). A failed solve is not an exception: its last iterate and status come back. Only
-    Solve_Succeeded counts as converged (not Solved_To_Acceptable_Level). Raises
-    usooc_mj.interrupt.Interrupted when Ctrl-C or SIGTERM stopped it (inside interrupt.catching_stops)."""
-    nlp = tr.nlp
-    nlp.var_scale = _variable_scale(tr, w0)
+def ipopt_options(dyn, hessian, max_iter, tol, warm, verbose, ipopt) -> dict:
+    """Ipopt's options for a solve: the engine's (the backend's tolerance, the adaptive barrier, the
+    Hessian mode's approximation), updated in turn by the dynamics' own where it has them
+    (`ipopt_defaults`, dynamics.pulsed), by `ipopt` (a study's own, e.g. the arm's monotone barrier),
+    by an explicit `tol` (a fallback step's) and, from a warm start, by WARM_START_OPTIONS."""
     options = {"max_iter": max_iter, "tol": dyn.tolerance, "print_level": 5 if verbose else 0, "sb": "yes",
                "mu_strategy": "adaptive",
                "hessian_approximation": "limited-memory" if hessian == "lbfgs" else "exact"}
     if hessian == "lbfgs":
         options["limited_memory_max_history"] = LBFGS_HISTORY
+    options.update(getattr(dyn, "ipopt_defaults", {}))
     options.update(ipopt or {})
     if tol is not None:  # an explicit tolerance (a fallback step's) wins over a study's Ipopt "tol"
         options["tol"] = tol
     if warm:
         options.update(WARM_START_OPTIONS)
+    return options
+
+
+def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_iterate=None, monitor=None):
+    """Solve the transcription from w0 with `ipopt_options`; returns (w, cost, Ipopt status, iterations, success, seconds,
+    stats). A failed solve is not an exception: its last iterate and status come back. Only
+    Solve_Succeeded counts as converged (not Solved_To_Acceptable_Level). Raises
+    usooc_mj.interrupt.Interrupted when Ctrl-C or SIGTERM stopped it (inside interrupt.catching_stops)."""
+    nlp = tr.nlp
+    nlp.var_scale = _variable_scale(tr, w0)
+    options = ipopt_options(dyn, hessian, max_iter, tol, warm, verbose, ipopt)
     interrupt.check()
     monitor = monitor or Monitor()
     weights, best, count = HessianWeights(hessian), BestIterate(), itertools.count()

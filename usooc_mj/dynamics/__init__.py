@@ -77,7 +77,9 @@ class NodeModel(Protocol):
 class Dynamics(Protocol):
     """What a backend provides: sizes, names, bounds, f and its derivatives, and node models. A backend
     whose effort is not uᵀRu of its controls also has effort(m, u, R), the node's effort as CasADi
-    (`pulsed.PulsedMuscles`; the transcription's running cost uses it where present)."""
+    (`pulsed.PulsedMuscles`; the transcription's running cost uses it where present); one whose
+    problems solve better under other Ipopt options than the engine's has them as `ipopt_defaults`
+    (a dict; the solver applies it before a study's own options)."""
 
     name: str
     tolerance: float          # Ipopt's default tolerance for this backend's derivatives

@@ -43,6 +43,12 @@ DUTY_WEIGHT = 1e-3
 # elbow sat on the switch, where the ctrl noise has MuJoCo's slower, deactivating gain, and the solve
 # did not converge (500 iterations at N = 20).
 SIDE_MARGIN = 0.01
+# Ipopt's barrier for a problem with pulsed muscles: monotone from μ = 1e-3 (the engine's default is
+# the adaptive one; a study's own Ipopt options still override this). Measured on MyoSuite's elbow
+# (studies/myo_elbow.toml, N = 50, α = 0, 0.25, 0.5, 0.75, 1, each cold, 2 cores): 133/114/132/232/122
+# iterations, 20-39 s, where the adaptive barrier took 244/267/436/232/210 (34-80 s) and the monotone
+# one from μ = 1e-2, 139/566/292/126/126; the optima agree to 7e-6 in cost.
+IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mu_init": 1e-3}
 
 
 class PulsedMuscles:
@@ -71,6 +77,7 @@ class PulsedMuscles:
         self.act_rows = inner.system.act_index[self.pulsed]
         self.smallest = inner.ctrl_lo[self.pulsed]
         self.hessians = HESSIANS
+        self.ipopt_defaults = IPOPT_DEFAULTS
 
     def __getattr__(self, name):  # the rest (sizes, names, system, noise, tolerance): the inner model's
         if name == "inner":
