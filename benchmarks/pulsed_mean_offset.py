@@ -16,12 +16,12 @@ Prints three tables:
 3. per muscle: the share of active nodes (a > 0.01) whose high command sits on its lower bound
    a + SIDE_MARGIN (1 − a), and the mean there of the margin in predicted sd of the activation.
 
-Measured (2 cores, α = 1, issue 27's note): the ctrl noise alone gives the whole offset, +17.4 mrad
-(+0.73 sd; +1.1 mrad without noise, the train's own); the replay's flexor activations run 2-3 % above
+Measured (2 cores, α = 1, issue 27's note): the ctrl noise alone gives the whole offset, +17.7 mrad
+(+0.75 sd; +1.5 mrad without noise, the train's own); the replay's flexor activations run 2-3 % above
 the nominal in the rise, the one-muscle simulation the same; the flexors' high command is on its
-bound at 94-100 % of their active nodes, 0.6-1.1 sd of the activation above it (the triceps':
-57-87 %, 2.6-3.2 sd): trials above the high command relax at MuJoCo's slow rate and those below it
-activate at the fast one.
+bound at 94-100 % of their active nodes, 0.6-1.1 sd of the activation above it (the triceps': 0-9 %,
+3.2-3.7 sd): trials above the high command relax at MuJoCo's slow rate and those below it activate
+at the fast one.
 """
 
 import argparse
