@@ -119,7 +119,7 @@ def test_the_study_as_written_solves_cold_and_its_sd_holds_on_the_model_as_writt
     assert _sd_ratio(tmp_path, record) == pytest.approx(1.0, abs=0.10)
 
 
-@pytest.mark.slow  # about 6 min on 2 cores
+@pytest.mark.slow  # about 3 min on 2 cores
 def test_every_alpha_of_the_study_converges_cold_and_its_sd_holds_on_the_model_as_written(tmp_path):
     """The task of issue 27 at full size, every α cold (the file does not warm-start), 1000 trials
     each: converged, and the elbow's sd at T within 10 % of the prediction on the model as written."""

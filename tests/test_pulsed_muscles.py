@@ -1,21 +1,33 @@
 """`dynamics.pulsed.PulsedMuscles`, MuJoCo's switching muscles commanded by a fast switch between two
 commands, against MuJoCo's own activation rate (`mju_muscleDynamics`), its CasADi node model against
-its NumPy linearisation, and the train that plays a plan (`step_commands`) against the closed form
-of the cheapest hold."""
+its NumPy linearisation, the train that plays a plan (`step_commands`) against the closed form of
+the cheapest hold and against a plan on MuJoCo's step grid, and a study file's
+`[solver] muscle_commands`: its default, what it refuses, its barrier."""
+
+from pathlib import Path
 
 import casadi as ca
 import mujoco
 import numpy as np
 import pytest
 
+from usooc_mj import solver
+from usooc_mj.build import problem as build_problem
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
-from usooc_mj.dynamics.pulsed import DUTY_WEIGHT, PulsedMuscles
+from usooc_mj.dynamics.pulsed import DUTY_WEIGHT, IPOPT_DEFAULTS, PulsedMuscles
+from usooc_mj.fingerprint import problem_fingerprint
 from usooc_mj.mjmodels import path
 from usooc_mj.mjsystem import MjSystem
 from usooc_mj.noise import MotorNoise
+from usooc_mj.plant import MujocoPlant
+from usooc_mj.problem import Bernoulli, QuadraticCost
 from usooc_mj.solution import Solution
+from usooc_mj.solver import WARM_START_OPTIONS, ipopt_options
+from usooc_mj.studyfile import StudyFileError, read
 
 SIGMA_M = 0.02
+STUDIES = Path(__file__).parents[1] / "studies"
+SIX_MUSCLE_REACH = STUDIES / "six_muscle_reach.toml"
 
 
 @pytest.fixture(scope="module")
@@ -118,12 +130,7 @@ def test_myosuites_elbow_by_pulses_converges_cold_and_its_train_lands_on_the_pla
     ends within 10 mrad of the planned elbow angle, the target (the muscles' own Euler steps and
     ripple; measured −2.5 mrad, 110 iterations)."""
     pytest.importorskip("myo_sim", reason="MyoSuite's models: pip install --no-deps myo-sim==0.2.4 (.ci/run does)")
-    from pathlib import Path
-
-    from usooc_mj import solver
-    from usooc_mj.studyfile import read
-
-    spec = read(Path(__file__).parents[1] / "studies" / "myo_elbow.toml")
+    spec = read(STUDIES / "myo_elbow.toml")
     problem = spec.problem(0.0, nodes=25, noise_free=True)
     assert isinstance(problem.dynamics, PulsedMuscles)
     plan = solver.solve(problem)
@@ -131,9 +138,6 @@ def test_myosuites_elbow_by_pulses_converges_cold_and_its_train_lands_on_the_pla
     mc = spec.plant().replay(plan, problem, 2, 0)
     assert plan.m[-1, 0] == pytest.approx(spec.target[0], abs=1e-6)
     assert abs(mc.mean[-1, 0] - plan.m[-1, 0]) < 0.010
-
-
-SIX_MUSCLE_REACH = path("six_muscle_arm").parents[1] / "studies" / "six_muscle_reach.toml"
 
 
 def _reach_file(tmp_path, solver_table: str, extra: str = ""):
@@ -151,9 +155,6 @@ def test_a_study_file_pulses_switching_muscles_by_default_and_as_written_on_requ
     effort weight on the first six; muscle_commands = "written" keeps the model's six ctrl; the file's
     tausmooth (the solver's smoothed copy) or a [feedback] table keeps them too. The two problems'
     digests differ, so a sweep never reuses one's result for the other."""
-    from usooc_mj.fingerprint import problem_fingerprint
-    from usooc_mj.studyfile import read
-
     pulsed = read(_reach_file(tmp_path, "")).problem(0.0, nodes=10)
     assert isinstance(pulsed.dynamics, PulsedMuscles) and pulsed.dynamics.nu == 18
     np.testing.assert_array_equal(np.diag(pulsed.cost.R), [1.0] * 6 + [0.0] * 12)
@@ -171,17 +172,13 @@ def test_a_study_file_pulses_switching_muscles_by_default_and_as_written_on_requ
     ('muscle_commands = "steady"\n', "", r"one of \['pulsed', 'written'\]"),
 ])
 def test_pulses_a_study_file_cannot_have_are_refused_naming_the_key(tmp_path, solver_table, extra, match):
-    from usooc_mj.studyfile import StudyFileError, read
-
     with pytest.raises(StudyFileError, match=r"solver\.muscle_commands.*" + match):
         read(_reach_file(tmp_path, solver_table, extra))
 
 
 def test_pulses_on_a_model_without_a_switching_muscle_are_refused(tmp_path):
     """The tendon reach's muscles are written with tausmooth 0.2: nothing to pulse."""
-    from usooc_mj.studyfile import StudyFileError, read
-
-    text = (SIX_MUSCLE_REACH.parent / "tendon_reach.toml").read_text()
+    text = (STUDIES / "tendon_reach.toml").read_text()
     file = tmp_path / "tendon.toml"
     file.write_text(text.replace('"../mjmodels/tendon_arm.xml"', f'"{path("tendon_arm")}"')
                     .replace("[solver]\n", '[solver]\nmuscle_commands = "pulsed"\n'))
@@ -193,10 +190,6 @@ def test_the_replay_plays_the_train_as_a_plan_on_the_step_grid_would(arm):
     """MujocoPlant.replay of a pulsed plan (its train passed step by step, the statistics on the plan's
     nodes) against the same train written as a plan of its own on MuJoCo's step grid, whose command
     interpolates to the train's at every step: the same draws, so the same trials to rounding."""
-    from usooc_mj.build import problem as build_problem
-    from usooc_mj.plant import MujocoPlant
-    from usooc_mj.problem import Bernoulli, QuadraticCost
-
     rng = np.random.default_rng(3)
     t = np.linspace(0.0, 0.1, 6)
     x0 = np.concatenate([[0.5, 1.2, 0.0, 0.0], np.full(6, 0.1)])
@@ -227,9 +220,6 @@ def test_pulsed_problems_get_the_monotone_barrier_and_a_studys_own_options_still
     """The engine's Ipopt options for a pulsed problem take its monotone barrier (IPOPT_DEFAULTS, the
     measured default for these muscles); a study's own Ipopt options override it, and a warm start's
     μ overrides both; a backend without defaults keeps the engine's adaptive barrier."""
-    from usooc_mj.dynamics.pulsed import IPOPT_DEFAULTS
-    from usooc_mj.solver import WARM_START_OPTIONS, ipopt_options
-
     pulsed = ipopt_options(arm, "taylor", 100, None, False, False, None)
     assert pulsed["mu_strategy"] == IPOPT_DEFAULTS["mu_strategy"] == "monotone"
     assert pulsed["mu_init"] == IPOPT_DEFAULTS["mu_init"]
