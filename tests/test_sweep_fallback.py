@@ -108,6 +108,30 @@ def test_noise_steps_start_the_cold_alpha_and_land_on_its_optimum(tmp_path):
     assert not any("reusing" in m for m in messages) and any("× 0.5 Solve_Succeeded" in m for m in messages)
 
 
+def test_a_noise_stepped_record_is_reused_under_a_limit_that_bounds_each_of_its_solves(tmp_path, monkeypatch):
+    """The limit bounds each solve, not their sum: a cold α solved through a step in the noise is
+    reused under any limit that its step and its last solve each stayed within, though their total
+    exceeds it (before, such a record was solved again: the six-muscle reach's α = 0, 16 minutes),
+    and solved again under one its last solve did not stay within."""
+    stepped = replace(TOY, solver=SolverSettings(noise_steps=(0.3,)))
+    [first, warm] = sweep.run(stepped, tmp_path, progress=lambda msg: None)
+    [step] = first["noise_steps"]
+    last = first["iterations"] - step["iterations"]
+    within = max(step["iterations"], last, warm["iterations"])  # the warm α = 0.5 within it too
+    assert within < first["iterations"]  # the case this is about: the total exceeds the limit
+    calls = []
+
+    def recording(problem, **kwargs):
+        calls.append(kwargs["max_iter"])
+        return solver.solve(problem, **kwargs)
+
+    monkeypatch.setitem(solve_alpha.TRANSCRIPTIONS, "usooc", recording)
+    sweep.run(stepped, tmp_path, max_iter=within, progress=lambda msg: None)
+    assert calls == []
+    sweep.run(stepped, tmp_path, max_iter=last - 1, progress=lambda msg: None)
+    assert calls and set(calls) == {last - 1}
+
+
 def _failing_cold(calls, fail):
     """A solve that stops after 2 iterations at the α in `fail` when it starts cold, and solves as
     usual from a warm start."""

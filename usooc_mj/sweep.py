@@ -57,6 +57,8 @@ def _record(study, alpha, sol: Solution, mc: Optional[MonteCarlo], plant, seed, 
     rec = {"alpha": alpha, "cost": sol.cost, "converged": sol.converged, "solver_status": sol.solver_status,
            "iterations": sol.iterations, "solve_time_s": sol.solve_time_s, "backend": sol.backend,
            "seed": seed, "files": files}
+    if sol.info.get("noise_steps"):  # the steps in the noise that started it, counted in its iterations
+        rec["noise_steps"] = sol.info["noise_steps"]
     if not sol.converged:
         return rec
     rec.update(plant.metrics(sol))
@@ -280,7 +282,15 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
             return False
         if old.get("fallback") is not None:  # defined by its steps, and by the limit its first solve hit
             return old.get("fallback_steps") == list(map(dict, study.solver.fallback)) and old_limit == max_iter
-        return old["iterations"] <= max_iter
+        # the limit bounds each solve, so the steps in the noise before the last solve count one by one
+        # (a record from before they were recorded counts them with the last); a step that stopped at
+        # the limit, or needed its fallback, is defined by that limit
+        steps = old.get("noise_steps") or ()
+        for step in steps:
+            at_limit = step["status"] != "Solve_Succeeded" or step["iterations"] > (old_limit or 0)
+            if (old_limit != max_iter) if at_limit else step["iterations"] > max_iter:
+                return False
+        return old["iterations"] - sum(step["iterations"] for step in steps) <= max_iter
 
     reporter = reporter or Reporter(progress)
     start = time.perf_counter()
