@@ -110,7 +110,7 @@ def test_the_study_as_written_solves_cold_and_its_sd_holds_on_the_model_as_writt
     """`usooc study studies/myo_elbow.toml` at reduced size (α = 0.5, N = 25, 400 trials): with no
     [solver] table its muscles are commanded by pulses (the default for tausmooth 0), the solve
     converges from the cold start, and the replay on the model as written has the elbow's predicted
-    sd at T within 10 % (issue 27's bar; measured 0.99 at N = 25, 200 trials)."""
+    sd at T within 10 % (issue 27's bar; measured 0.946, 344 iterations)."""
     from usooc_mj.resolve import resolve
     from usooc_mj.sweep import run
 
