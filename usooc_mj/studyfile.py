@@ -798,12 +798,16 @@ def _muscle_commands(table: _Table, system: MjSystem, model: Path, tausmooth, fe
         return "pulsed" if switching and not early and tausmooth is None and feedback is None else "written"
     value = table.take("muscle_commands", str, check=lambda v: v in MUSCLE_COMMANDS,
                        what=f"one of {list(MUSCLE_COMMANDS)}")
-    if value == "pulsed":
-        why = (f"{model.name} has no <muscle> actuator whose tausmooth is 0" if not switching else
-               f"the muscles {early} have actearly: their force feels the ctrl, not only their rate" if early else
-               "tausmooth smooths the switch that the pulses take: give one or the other" if tausmooth is not None else
-               "pulses take no feedback gains: use muscle_commands = \"written\" with [feedback]"
-               if feedback is not None else None)
-        if why:
-            raise table.error("muscle_commands", why)
+    if value == "written":
+        return value
+    if not switching:
+        raise table.error("muscle_commands", f"{model.name} has no <muscle> actuator whose tausmooth is 0")
+    if early:
+        raise table.error("muscle_commands", f"the muscles {early} have actearly: their force feels the ctrl, "
+                                             "not only their rate")
+    if tausmooth is not None:
+        raise table.error("muscle_commands", "tausmooth smooths the switch that the pulses take: give one or the other")
+    if feedback is not None:
+        raise table.error("muscle_commands", "pulses take no feedback gains: use muscle_commands = \"written\" "
+                                             "with [feedback]")
     return value
