@@ -1,9 +1,10 @@
 """`dynamics.pulsed.PulsedMuscles`, MuJoCo's switching muscles commanded by a fast switch between two
-commands, against MuJoCo's own activation rate (`mju_muscleDynamics`), its CasADi node model against
-its NumPy linearisation, the train that plays a plan (`step_commands`) against the closed form of
+commands, against MuJoCo's own activation rate (`mju_muscleDynamics`, and its average over a Gaussian
+activation for the mean's drift), its CasADi node model against its NumPy linearisation, the train that plays a plan (`step_commands`) against the closed form of
 the cheapest hold and against a plan on MuJoCo's step grid, and a study file's
 `[solver] muscle_commands`: its default, what it refuses, its barrier."""
 
+import dataclasses
 from pathlib import Path
 
 import casadi as ca
@@ -14,7 +15,7 @@ import pytest
 from usooc_mj import solver
 from usooc_mj.build import problem as build_problem
 from usooc_mj.dynamics.mujoco_fd import FiniteDifferenceDynamics
-from usooc_mj.dynamics.pulsed import DUTY_WEIGHT, IPOPT_DEFAULTS, PulsedMuscles
+from usooc_mj.dynamics.pulsed import DUTY_WEIGHT, IPOPT_DEFAULTS, PulsedMuscles, expected_rate
 from usooc_mj.fingerprint import problem_fingerprint
 from usooc_mj.mjmodels import path
 from usooc_mj.mjsystem import MjSystem
@@ -64,6 +65,49 @@ def test_the_activation_is_the_duty_mean_of_mujocos_rates_at_the_two_commands(ar
             np.sqrt(duty[k] * gain(high[j]) ** 2 + (1 - duty[k]) * gain(low[j]) ** 2), rel=1e-5)
     mechanics = arm.inner.derivatives(np.zeros(1), x[None], low[None], np.zeros((1, 0)))
     np.testing.assert_allclose(lin.f[0, :4], mechanics.f[0, :4], rtol=1e-12)  # the ctrl does not reach the joints
+
+
+def _gaussian_mean_of_mujocos_rate(u, m, sd, prm, points=200001):
+    """E[mju_muscleDynamics(u, a)] over a ~ N(m, sd²), by the rectangle rule on ±8 sd."""
+    a = np.linspace(m - 8 * sd, m + 8 * sd, points)
+    w = np.exp(-0.5 * ((a - m) / sd) ** 2)
+    return float(np.sum(w * np.array([mujoco.mju_muscleDynamics(u, x, prm) for x in a])) / np.sum(w))
+
+
+@pytest.mark.parametrize("u, m, sd", [(0.109, 0.1, 0.016), (0.12, 0.1, 0.01), (0.5, 0.1, 0.01),
+                                      (0.05, 0.1, 0.02), (0.03, 0.04, 0.008), (0.3, 0.25, 0.03)])
+def test_the_expected_rate_is_mujocos_rate_averaged_over_the_activations_gaussian(u, m, sd):
+    """Across MuJoCo's switch (the high command 0.6 sd above the mean, as the elbow's plans had it)
+    and away from it, on the activating and the relaxing side: the closed form's bias E[ȧ] − ȧ(m)
+    within 1 % of the quadrature's,
+    and at var = 0 MuJoCo's rate itself."""
+    prm = np.array([0.01, 0.04, 0.0])  # MyoSuite's τ_act, τ_deact, tausmooth 0
+    at_mean = mujoco.mju_muscleDynamics(u, m, prm)
+    assert float(expected_rate(u, m, 0.0, *prm[:2])) == pytest.approx(at_mean, rel=1e-9)
+    bias = float(expected_rate(u, m, sd ** 2, *prm[:2])) - at_mean
+    assert bias == pytest.approx(_gaussian_mean_of_mujocos_rate(u, m, sd, prm) - at_mean, rel=1e-2)
+
+
+def test_the_means_drift_is_the_rate_expected_over_the_nodes_spread_in_each_phase(arm):
+    """`PulsedNodeModel.mean_drift`, which the mean's defects use: for each pulsed activation the duty's
+    mean of MuJoCo's rate averaged over the node's a ~ N(m_a, P_aa) at each phase's command (by
+    quadrature of mju_muscleDynamics), every other row f(m) itself; f(m) where P = 0."""
+    x, u = _node(arm, seed=3)
+    model = arm.node_model(np.zeros(1), np.zeros(0), "taylor", (x[None], u[None]))
+    p = model.parameters(x[None], u[None], True)[0]
+    xs, us, Ps = ca.SX.sym("x", arm.nx), ca.SX.sym("u", arm.nu), ca.SX.sym("P", arm.nx, arm.nx)
+    lin = model.expressions(xs, us, ca.DM(p))
+    drift_at = ca.Function("drift", [xs, us, Ps], [lin.f, model.mean_drift(xs, us, Ps, lin)])
+    f, drift = (np.array(v).ravel() for v in drift_at(x, u, np.diag(np.full(arm.nx, 0.02 ** 2))))
+    np.testing.assert_allclose(np.array(drift_at(x, u, np.zeros((arm.nx, arm.nx)))[1]).ravel(), f, rtol=1e-12)
+    mechanics = np.setdiff1d(np.arange(arm.nx), arm.act_rows)
+    np.testing.assert_allclose(drift[mechanics], f[mechanics], rtol=1e-12)
+    high, low, duty = arm.commands(x, u)
+    for k, (j, i) in enumerate(zip(arm.pulsed, arm.act_rows)):
+        prm = arm.system.model.actuator_dynprm[j, :3]
+        bias = sum(d * (_gaussian_mean_of_mujocos_rate(c[j], x[i], 0.02, prm, 20001) - mujoco.mju_muscleDynamics(c[j], x[i], prm))
+                   for d, c in ((duty[k], high), (1 - duty[k], low)))
+        assert drift[i] - f[i] == pytest.approx(bias, rel=1e-2, abs=1e-4)
 
 
 def test_the_node_models_expressions_are_the_linearisation(arm):
@@ -154,9 +198,12 @@ def test_a_study_file_pulses_switching_muscles_by_default_and_as_written_on_requ
     """Without [solver] the six-muscle arm's muscles (tausmooth 0) are pulsed: three controls each, the
     effort weight on the first six; muscle_commands = "written" keeps the model's six ctrl; the file's
     tausmooth (the solver's smoothed copy) or a [feedback] table keeps them too. The two problems'
-    digests differ, so a sweep never reuses one's result for the other."""
+    digests differ, so a sweep never reuses one's result for the other; nor do those of a pulsed
+    problem whose mean takes the rates over the spread (the default) and one that takes f(m)."""
     pulsed = read(_reach_file(tmp_path, "")).problem(0.0, nodes=10)
-    assert isinstance(pulsed.dynamics, PulsedMuscles) and pulsed.dynamics.nu == 18
+    assert isinstance(pulsed.dynamics, PulsedMuscles) and pulsed.dynamics.nu == 18 and pulsed.dynamics.spread
+    at_mean = dataclasses.replace(pulsed, dynamics=PulsedMuscles(pulsed.dynamics.inner, spread=False))
+    assert problem_fingerprint(pulsed) != problem_fingerprint(at_mean)
     np.testing.assert_array_equal(np.diag(pulsed.cost.R), [1.0] * 6 + [0.0] * 12)
     written = read(_reach_file(tmp_path, 'muscle_commands = "written"\n')).problem(0.0, nodes=10)
     assert isinstance(written.dynamics, FiniteDifferenceDynamics) and written.dynamics.nu == 6

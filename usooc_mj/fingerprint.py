@@ -13,7 +13,8 @@ number that changes the answer and nothing that differs between two identical ru
   and the disturbances and reference with their time profiles sampled at the times the solve and
   the replay evaluate them (the grid nodes and every MuJoCo step);
 - muscles commanded by pulses (dynamics.pulsed.PulsedMuscles): the relaxed command's constants,
-  its Ipopt defaults and which muscles it pulses, beside the MuJoCo dynamics it wraps;
+  the form of its mean's activation rates, its Ipopt defaults and which muscles it pulses, beside
+  the MuJoCo dynamics it wraps;
 - symbolic dynamics: sizes, bounds, names, the noise it says it implements, and f, G, y evaluated at
   seeded states, controls and ξ at the grid nodes and every step of the symbolic replay. A
   black-box function is known only by its values: a change confined to states no sample visits is
@@ -37,7 +38,7 @@ import mujoco
 import numpy as np
 
 from .dynamics.mujoco_fd import FiniteDifferenceDynamics
-from .dynamics.pulsed import DUTY_WEIGHT, SIDE_MARGIN, PulsedMuscles
+from .dynamics.pulsed import DUTY_WEIGHT, MEAN_RATES, SIDE_MARGIN, PulsedMuscles
 from .dynamics.symbolic import SymbolicDynamics
 from .mjsystem import MjSystem
 from .plant import MujocoPlant, SymbolicPlant
@@ -178,7 +179,7 @@ def describe_dynamics(dynamics, t) -> dict:
         return describe_symbolic(dynamics, t)
     if isinstance(dynamics, PulsedMuscles):  # the relaxed command's own constants, then the model it commands
         return {"type": "PulsedMuscles", "duty_weight": DUTY_WEIGHT, "side_margin": SIDE_MARGIN,
-                "ipopt_defaults": canonical(dynamics.ipopt_defaults), "pulsed": canonical(dynamics.pulsed),
+                "mean_rates": MEAN_RATES if dynamics.spread else "at the mean", "ipopt_defaults": canonical(dynamics.ipopt_defaults), "pulsed": canonical(dynamics.pulsed),
                 "inner": describe_dynamics(dynamics.inner, t)}
     raise TypeError(f"cannot fingerprint the dynamics {type(dynamics).__name__}")
 

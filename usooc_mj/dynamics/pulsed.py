@@ -13,9 +13,17 @@ its effort is duty_j high_j² + (1 − duty_j) low_j² (`effort`), and its ctrl 
 phases' variance rates. Each command stays on its own side of u = a by the bounds of its variable
 (`commands`), where MuJoCo's rate is smooth, so this problem has the smooth optimum that the written
 model lacks. The mechanics do not feel a muscle's ctrl (no actearly), so every row of f but the
-pulsed activations' is the inner model's at either command. The plan is played on the model as
-written (`MujocoPlant.replay`) by `PulsedMuscles.step_commands`: at each MuJoCo step the command of
-the two whose next activation lies nearer the plan's mean.
+pulsed activations' is the inner model's at either command.
+
+The commands sit close to the mean activation (the high one on its bound, within an sd of it, in the
+elbow's plans), so a share of the trials lies across the switch, relaxing slowly where the mean
+activates or activating fast where it relaxes: their mean activation is not the one that f(m)
+carries (the elbow ended 0.5-0.75 predicted sd past its target that way). The mean's defects
+therefore take each pulsed activation's rate in expectation over the node's a ~ N(m_a, P_aa) at the
+fixed commands (`PulsedNodeModel.mean_drift`, `expected_rate`: statistical linearisation of the
+switch, in the mean only; A, B, G stay the Jacobians at the mean). The plan is played on the model
+as written (`MujocoPlant.replay`) by `PulsedMuscles.step_commands`: at each MuJoCo step the command of
+the two whose next expected activation lies nearer the plan's mean.
 
 A study file's problems are built this way by default where its model has such a muscle
 (`[solver] muscle_commands`, usooc_mj.studyfile; `pulsed_problem` from Python).
@@ -49,16 +57,55 @@ SIDE_MARGIN = 0.01
 # iterations, 20-39 s, where the adaptive barrier took 244/267/436/232/210 (34-80 s) and the monotone
 # one from μ = 1e-2, 139/566/292/126/126; the optima agree to 7e-6 in cost.
 IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mu_init": 1e-3}
+# The form of the mean's activation rates where `PulsedMuscles.spread` is on (`expected_rate`), as the
+# fingerprint records it: a plan solved under another form is another problem.
+MEAN_RATES = "expected over N(m_a, P_aa), time constants to second order"
+
+
+def expected_rate(u, m, var, tau_act, tau_deact):
+    """E[ȧ] in 1/s of MuJoCo's muscle with tausmooth 0 at the fixed command u, over its activation
+    a ~ N(m, var): ȧ = (u − a) c₊(a) where u > a (activating, c₊ = 1 / (τ_act (0.5 + 1.5 a))) and
+    (u − a) c₋(a) where u < a (relaxing, c₋ = (0.5 + 1.5 a) / τ_deact), as mju_muscleDynamics. With
+    each c to second order about m and δ = a − m, each side is a cubic in δ, and the Gaussian's
+    truncated moments at the switch δ = u − m give its share in closed form: a smooth function of
+    (u, m, var) that is MuJoCo's rate itself at var = 0 and carries, for var > 0, the kink of the
+    switch (a trial across it moves at the other side's rate) and the curvature of the time
+    constants. CasADi expressions or floats (then a CasADi DM); m and u in (0, 1)."""
+    s = ca.sqrt(ca.fmax(var, 0.0) + 1e-12)
+    e = u - m
+    k = e / s
+    below = 0.5 * (1 + ca.erf(k / np.sqrt(2)))  # P(δ < u − m): the share of trials activating
+    density = ca.exp(-0.5 * k ** 2) / np.sqrt(2 * np.pi)
+    third = s ** 3 * (k ** 2 + 2) * density
+    moments = {1: (below, -s * density, var * (below - k * density), -third),  # E[δ⁰…δ³; δ < u − m]
+               -1: (1 - below, s * density, var * (1 - below + k * density), third)}  # E[…; δ > u − m]
+    speed = 0.5 + 1.5 * m
+    slopes = {1: (1 / (tau_act * speed), -1.5 / (tau_act * speed ** 2), 4.5 / (tau_act * speed ** 3)),  # c₊, c₊', c₊''
+              -1: (speed / tau_deact, 1.5 / tau_deact, 0.0)}  # c₋, c₋', c₋'' at m
+    total = 0
+    for side, (c, dc, ddc) in slopes.items():  # ȧ = (e − δ)(c + c' δ + c'' δ²/2)
+        M0, M1, M2, M3 = moments[side]
+        total = total + e * c * M0 + (e * dc - c) * M1 + (e * ddc / 2 - dc) * M2 - ddc / 2 * M3
+    return total
+
+
+def spread_bias(u, m, var, tau_act, tau_deact):
+    """E[ȧ] − ȧ(u, m) in 1/s: what the spread var of the activation adds to MuJoCo's mean rate at the
+    command u (`expected_rate` at var less its value at var = 0, which is MuJoCo's rate)."""
+    bias = expected_rate(u, m, var, tau_act, tau_deact) - expected_rate(u, m, 0.0, tau_act, tau_deact)
+    return float(bias) if isinstance(bias, ca.DM) else bias
 
 
 class PulsedMuscles:
     """The dynamics of `inner` (a FiniteDifferenceDynamics) with its tausmooth-0 muscles commanded by
     pulses (module docstring). Its controls u' (nu + 2·ns): the inner model's, where a pulsed muscle's
-    entry is r; then s for each pulsed muscle; then its duty. ValueError for a model without such a
-    muscle, or with one whose force feels its ctrl (actearly)."""
+    entry is r; then s for each pulsed muscle; then its duty. spread: the mean's activation rates in
+    expectation over the node's spread (the default), or False for f(m) of Problem 1 (what the plans
+    were before; `benchmarks/pulsed_mean_offset.py` sets the two side by side). ValueError for a
+    model without such a muscle, or with one whose force feels its ctrl (actearly)."""
 
-    def __init__(self, inner):
-        self.inner = inner
+    def __init__(self, inner, spread: bool = True):
+        self.inner, self.spread = inner, spread
         self.pulsed = np.array([j for j in range(inner.nu) if any(inner.kinks[:, 0] == inner.nx + j)], int)
         if not len(self.pulsed):
             raise ValueError("PulsedMuscles: the model has no <muscle> whose tausmooth is 0")
@@ -85,7 +132,7 @@ class PulsedMuscles:
         return getattr(self.inner, name)
 
     def with_noise_scaled(self, factor: float) -> "PulsedMuscles":
-        return PulsedMuscles(self.inner.with_noise_scaled(factor))
+        return PulsedMuscles(self.inner.with_noise_scaled(factor), self.spread)
 
     def commands(self, x, u):
         """(high, low, duty): the inner model's controls at the high and at the low commands (…, nu)
@@ -167,8 +214,9 @@ class PulsedMuscles:
     def step_commands(self, solution: Solution) -> np.ndarray:
         """The plan `solution` of a problem on this model as the inner model's ctrl at every MuJoCo step,
         (steps, nu) on the step grid t_i = i·dt, i < steps = T/dt: for each pulsed muscle the high or
-        the low command of the plan (linear between nodes), whichever brings the nominal activation
-        (MuJoCo's own Euler step of mju_muscleDynamics, from m0) nearer the plan's mean activation at
+        the low command of the plan (linear between nodes), whichever brings the expected activation
+        (from m0, Euler steps of MuJoCo's rate, mju_muscleDynamics, plus the `spread_bias` of the
+        plan's variance P_aa where the plan's mean defects take it, `spread`) nearer the plan's mean activation at
         the next step; the other controls the plan's, linear between nodes. What `MujocoPlant.replay`
         plays on the model as written (montecarlo.replay_mujoco's `commands`)."""
         model = self.inner.system.model
@@ -176,13 +224,17 @@ class PulsedMuscles:
         steps = int(round(solution.t[-1] / dt))
         t = np.arange(steps + 1) * dt
         high, low, _ = self.commands(solution.m, solution.u)
-        high, low, m = (resample(solution.t, v, t) for v in (high, low, solution.m))
+        rows = self.act_rows
+        var = solution.P[:, rows, rows] * self.spread
+        high, low, m, var = (resample(solution.t, v, t) for v in (high, low, solution.m, var))
         train = low[:-1].copy()
-        a = m[0, self.act_rows].copy()
+        a = m[0, rows].copy()
         for i in range(steps):
             for k, j in enumerate(self.pulsed):
                 prm = model.actuator_dynprm[j, :3]
-                up, down = (a[k] + dt * mujoco.mju_muscleDynamics(c[i, j], a[k], prm) for c in (high, low))
+                up, down = (a[k] + dt * (mujoco.mju_muscleDynamics(c[i, j], a[k], prm)
+                                         + spread_bias(c[i, j], a[k], var[i, k], *prm[:2]))
+                            for c in (high, low))
                 target = m[i + 1, self.act_rows[k]]
                 train[i, j] = high[i, j] if abs(up - target) < abs(down - target) else low[i, j]
                 a[k] = up if train[i, j] == high[i, j] else down
@@ -213,12 +265,33 @@ class PulsedNodeModel:
                            self.hi.expressions(x, high, p[self.lo.size:]), duty, ca)
         return lin._replace(B=ca.jacobian(lin.f, u), Dy=ca.jacobian(lin.y, u))
 
+    def mean_drift(self, x, u, P, lin):
+        """The mean's drift at one node (CasADi): lin.f (this model's `expressions` at x, u) with each
+        pulsed activation's rate its expectation over the node's a ~ N(x_a, P_aa), in each phase at
+        its fixed command (`expected_rate`, duty-weighted): MuJoCo's rate at the mean plus what the
+        trials' spread across the switch and the curvature of the time constants add to it. lin.f
+        itself where the dynamics' `spread` is off."""
+        dyn = self.dyn
+        if not dyn.spread:
+            return lin.f
+        high, low, duty = dyn.commands(x, u)
+        rates = [lin.f[i] for i in range(lin.f.shape[0])]
+        for k, (j, i) in enumerate(zip(dyn.pulsed, dyn.act_rows)):
+            tau_act, tau_deact = dyn.inner.system.model.actuator_dynprm[j, :2]
+            bias = sum(share * spread_bias(c[j], x[i], P[i, i], tau_act, tau_deact)
+                       for share, c in ((duty[k], high), (1 - duty[k], low)))
+            rates[i] = rates[i] + bias
+        return ca.vertcat(*rates)
 
-def pulsed_problem(problem: Problem) -> Problem:
+
+def pulsed_problem(problem: Problem, spread: bool = True) -> Problem:
     """`problem` (on the MuJoCo backend) with its tausmooth-0 muscles commanded by pulses: its dynamics
     wrapped in `PulsedMuscles` and its effort weight R padded with zeros for the added controls
-    (`PulsedMuscles.effort` reads the first nu entries)."""
-    dyn = PulsedMuscles(problem.dynamics)
+    (`PulsedMuscles.effort` reads the first nu entries). spread: as PulsedMuscles'; off where the
+    problem has neither motor noise nor an initial spread, whose P ≡ 0 has none to take (and whose
+    iterates' P, off 0, would meet the expectation's √P_aa where its slope is unbounded)."""
+    noisy = np.any(problem.P0) or any(vars(problem.dynamics.noise).values())
+    dyn = PulsedMuscles(problem.dynamics, spread and bool(noisy))
     R = np.zeros((dyn.nu, dyn.nu))
     R[:dyn.n_plain, :dyn.n_plain] = problem.cost.R
     return dataclasses.replace(problem, dynamics=dyn, cost=dataclasses.replace(problem.cost, R=R))
