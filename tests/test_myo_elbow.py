@@ -96,33 +96,39 @@ def test_the_disturbance_is_an_extending_quarter_newton_metre_from_a_quarter_sec
 
 
 
-def _sd_ratio(folder, record):
-    """The elbow's Monte Carlo sd at T over its predicted sd, for one α of a sweep's output folder."""
+def _offsets(folder, record):
+    """(sd ratio, mean offset): the elbow's Monte Carlo sd at T over its predicted sd, and its Monte
+    Carlo mean at T less the predicted one in predicted sd, for one α of a sweep's output folder."""
     from usooc_mj.montecarlo import MonteCarlo
     from usooc_mj.solution import Solution
 
     solution = Solution.load(folder / record["files"]["solution"])
     mc = MonteCarlo.load(folder / record["files"]["montecarlo"])
-    return float(np.sqrt(mc.cov[-1, 0, 0] / solution.P[-1, 0, 0]))
+    sd = np.sqrt(solution.P[-1, 0, 0])
+    return float(np.sqrt(mc.cov[-1, 0, 0]) / sd), float((mc.mean[-1, 0] - solution.m[-1, 0]) / sd)
 
 
-def test_the_study_as_written_solves_cold_and_its_sd_holds_on_the_model_as_written(tmp_path):
+def test_the_study_as_written_solves_cold_and_its_moments_hold_on_the_model_as_written(tmp_path):
     """`usooc study studies/myo_elbow.toml` at reduced size (α = 0.5, N = 25, 400 trials): with no
     [solver] table its muscles are commanded by pulses (the default for tausmooth 0), the solve
     converges from the cold start, and the replay on the model as written has the elbow's predicted
-    sd at T within 10 % (issue 27's bar; measured 0.946, 344 iterations)."""
+    sd at T within 10 % and its mean within half a predicted sd (issue 27's bars; measured 0.956 and
+    −0.18, 220 iterations; the mean's standard error at 400 trials is 0.05 sd)."""
     from usooc_mj.resolve import resolve
     from usooc_mj.sweep import run
 
     [record] = run(resolve(str(FILE)), tmp_path, alphas=[0.5], nodes=25, rollouts=400, progress=lambda msg: None)
     assert record["converged"], record["solver_status"]
-    assert _sd_ratio(tmp_path, record) == pytest.approx(1.0, abs=0.10)
+    ratio, offset = _offsets(tmp_path, record)
+    assert ratio == pytest.approx(1.0, abs=0.10)
+    assert abs(offset) < 0.5
 
 
 @pytest.mark.slow  # about 3 min on 2 cores
-def test_every_alpha_of_the_study_converges_cold_and_its_sd_holds_on_the_model_as_written(tmp_path):
+def test_every_alpha_of_the_study_converges_cold_and_its_moments_hold_on_the_model_as_written(tmp_path):
     """The task of issue 27 at full size, every α cold (the file does not warm-start), 1000 trials
-    each: converged, and the elbow's sd at T within 10 % of the prediction on the model as written."""
+    each: converged, and the elbow's sd at T within 10 % of the prediction and its mean within half a
+    predicted sd on the model as written."""
     from usooc_mj.resolve import resolve
     from usooc_mj.sweep import run
 
@@ -130,4 +136,6 @@ def test_every_alpha_of_the_study_converges_cold_and_its_sd_holds_on_the_model_a
     assert [r["alpha"] for r in records] == [0.0, 0.25, 0.5, 0.75, 1.0]
     assert all(r["converged"] for r in records), [r["solver_status"] for r in records]
     for record in records:
-        assert _sd_ratio(tmp_path, record) == pytest.approx(1.0, abs=0.10), record["alpha"]
+        ratio, offset = _offsets(tmp_path, record)
+        assert ratio == pytest.approx(1.0, abs=0.10), record["alpha"]
+        assert abs(offset) < 0.5, record["alpha"]
