@@ -90,9 +90,11 @@ def test_the_expected_rate_is_mujocos_rate_averaged_over_the_activations_gaussia
 
 def test_the_means_drift_is_the_rate_expected_over_the_nodes_spread_in_each_phase(arm):
     """`PulsedNodeModel.mean_drift`, which the mean's defects use: for each pulsed activation the duty's
-    mean of MuJoCo's rate averaged over the node's a ~ N(m_a, P_aa) at each phase's command (by
-    quadrature of mju_muscleDynamics), every other row f(m) itself; f(m) where P = 0."""
+    mean of MuJoCo's rate averaged over the node's a ~ N(m_a, P_aa) at the high command (by
+    quadrature of mju_muscleDynamics) and of its rate at the mean at the low one, every other row
+    f(m) itself; f(m) where P = 0."""
     x, u = _node(arm, seed=3)
+    u[arm.pulsed] = 0.015  # each high command 0.6 sd above its mean activation: trials on both sides of it
     model = arm.node_model(np.zeros(1), np.zeros(0), "taylor", (x[None], u[None]))
     p = model.parameters(x[None], u[None], True)[0]
     xs, us, Ps = ca.SX.sym("x", arm.nx), ca.SX.sym("u", arm.nu), ca.SX.sym("P", arm.nx, arm.nx)
@@ -102,12 +104,11 @@ def test_the_means_drift_is_the_rate_expected_over_the_nodes_spread_in_each_phas
     np.testing.assert_allclose(np.array(drift_at(x, u, np.zeros((arm.nx, arm.nx)))[1]).ravel(), f, rtol=1e-12)
     mechanics = np.setdiff1d(np.arange(arm.nx), arm.act_rows)
     np.testing.assert_allclose(drift[mechanics], f[mechanics], rtol=1e-12)
-    high, low, duty = arm.commands(x, u)
+    high, _, duty = arm.commands(x, u)
     for k, (j, i) in enumerate(zip(arm.pulsed, arm.act_rows)):
         prm = arm.system.model.actuator_dynprm[j, :3]
-        bias = sum(d * (_gaussian_mean_of_mujocos_rate(c[j], x[i], 0.02, prm, 20001) - mujoco.mju_muscleDynamics(c[j], x[i], prm))
-                   for d, c in ((duty[k], high), (1 - duty[k], low)))
-        assert drift[i] - f[i] == pytest.approx(bias, rel=1e-2, abs=1e-4)
+        spread = _gaussian_mean_of_mujocos_rate(high[j], x[i], 0.02, prm, 20001) - mujoco.mju_muscleDynamics(high[j], x[i], prm)
+        assert drift[i] - f[i] == pytest.approx(duty[k] * spread, rel=1e-2, abs=1e-4)
 
 
 def test_the_node_models_expressions_are_the_linearisation(arm):

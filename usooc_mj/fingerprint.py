@@ -179,7 +179,8 @@ def describe_dynamics(dynamics, t) -> dict:
         return describe_symbolic(dynamics, t)
     if isinstance(dynamics, PulsedMuscles):  # the relaxed command's own constants, then the model it commands
         return {"type": "PulsedMuscles", "duty_weight": DUTY_WEIGHT, "side_margin": SIDE_MARGIN,
-                "mean_rates": MEAN_RATES if dynamics.spread else "at the mean", "ipopt_defaults": canonical(dynamics.ipopt_defaults), "pulsed": canonical(dynamics.pulsed),
+                "mean_rates": MEAN_RATES if dynamics.spread else "at the mean",
+                "ipopt_defaults": canonical(dynamics.ipopt_defaults), "pulsed": canonical(dynamics.pulsed),
                 "inner": describe_dynamics(dynamics.inner, t)}
     raise TypeError(f"cannot fingerprint the dynamics {type(dynamics).__name__}")
 

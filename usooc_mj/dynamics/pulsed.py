@@ -20,8 +20,9 @@ elbow's plans), so a share of the trials lies across the switch, relaxing slowly
 activates or activating fast where it relaxes: their mean activation is not the one that f(m)
 carries (the elbow ended 0.5-0.75 predicted sd past its target that way). The mean's defects
 therefore take each pulsed activation's rate in expectation over the node's a ~ N(m_a, P_aa) at the
-fixed commands (`PulsedNodeModel.mean_drift`, `expected_rate`: statistical linearisation of the
-switch, in the mean only; A, B, G stay the Jacobians at the mean). The plan is played on the model
+fixed high command (`PulsedNodeModel.mean_drift`, `expected_rate`: statistical linearisation of the
+switch, in the mean only; the low phase at the mean, why in MEAN_RATES' comment; A, B, G stay the
+Jacobians at the mean). The plan is played on the model
 as written (`MujocoPlant.replay`) by `PulsedMuscles.step_commands`: at each MuJoCo step the command of
 the two whose next expected activation lies nearer the plan's mean.
 
@@ -58,8 +59,17 @@ SIDE_MARGIN = 0.01
 # one from μ = 1e-2, 139/566/292/126/126; the optima agree to 7e-6 in cost.
 IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mu_init": 1e-3}
 # The form of the mean's activation rates where `PulsedMuscles.spread` is on (`expected_rate`), as the
-# fingerprint records it: a plan solved under another form is another problem.
-MEAN_RATES = "expected over N(m_a, P_aa), time constants to second order"
+# fingerprint records it: a plan solved under another form is another problem. The low phase keeps
+# MuJoCo's rate at the mean: its command sits at the activation's floor (the smallest ctrl) at most
+# nodes, where a trial below it is the Gaussian's tail rather than a trial (nothing but the activation
+# noise takes one there, and the fast activating rate returns it at once, which the covariance at the
+# mean does not see), and there the expectation is a free activation the optimum takes. With both
+# phases in expectation the six-muscle reach at α = 0 (studies/six_muscle_reach.toml without
+# tausmooth, its noise steps and fallback, 800 iterations) lowered its cost to 0.080 and on, 35 %
+# below the plan at the mean, without converging; with the high phase alone it converged in 277
+# iterations at cost 0.1275 (0.1238 at the mean), and MyoSuite's elbow in 168-203 at every α, both
+# means within 0.25 predicted sd of the replay (docs/solver.md).
+MEAN_RATES = "high phase expected over N(m_a, P_aa), time constants to second order; low phase at the mean"
 
 
 def expected_rate(u, m, var, tau_act, tau_deact):
@@ -215,8 +225,8 @@ class PulsedMuscles:
         """The plan `solution` of a problem on this model as the inner model's ctrl at every MuJoCo step,
         (steps, nu) on the step grid t_i = i·dt, i < steps = T/dt: for each pulsed muscle the high or
         the low command of the plan (linear between nodes), whichever brings the expected activation
-        (from m0, Euler steps of MuJoCo's rate, mju_muscleDynamics, plus the `spread_bias` of the
-        plan's variance P_aa where the plan's mean defects take it, `spread`) nearer the plan's mean activation at
+        (from m0, Euler steps of MuJoCo's rate, mju_muscleDynamics, plus in the high phase the
+        `spread_bias` of the plan's variance P_aa where the plan's mean defects take it, `spread`) nearer the plan's mean activation at
         the next step; the other controls the plan's, linear between nodes. What `MujocoPlant.replay`
         plays on the model as written (montecarlo.replay_mujoco's `commands`)."""
         model = self.inner.system.model
@@ -232,9 +242,9 @@ class PulsedMuscles:
         for i in range(steps):
             for k, j in enumerate(self.pulsed):
                 prm = model.actuator_dynprm[j, :3]
-                up, down = (a[k] + dt * (mujoco.mju_muscleDynamics(c[i, j], a[k], prm)
-                                         + spread_bias(c[i, j], a[k], var[i, k], *prm[:2]))
-                            for c in (high, low))
+                up = a[k] + dt * (mujoco.mju_muscleDynamics(high[i, j], a[k], prm)
+                                  + spread_bias(high[i, j], a[k], var[i, k], *prm[:2]))
+                down = a[k] + dt * mujoco.mju_muscleDynamics(low[i, j], a[k], prm)
                 target = m[i + 1, self.act_rows[k]]
                 train[i, j] = high[i, j] if abs(up - target) < abs(down - target) else low[i, j]
                 a[k] = up if train[i, j] == high[i, j] else down
@@ -267,20 +277,19 @@ class PulsedNodeModel:
 
     def mean_drift(self, x, u, P, lin):
         """The mean's drift at one node (CasADi): lin.f (this model's `expressions` at x, u) with each
-        pulsed activation's rate its expectation over the node's a ~ N(x_a, P_aa), in each phase at
-        its fixed command (`expected_rate`, duty-weighted): MuJoCo's rate at the mean plus what the
-        trials' spread across the switch and the curvature of the time constants add to it. lin.f
-        itself where the dynamics' `spread` is off."""
+        pulsed activation's rate in its high phase the expectation over the node's a ~ N(x_a, P_aa)
+        at the fixed high command (`spread_bias`, times the duty): MuJoCo's rate at the mean plus
+        what the trials above the command (relaxing at the slow rate) and the curvature of the time
+        constants add to it. The low phase keeps MuJoCo's rate at the mean (why: MEAN_RATES'
+        comment). lin.f itself where the dynamics' `spread` is off."""
         dyn = self.dyn
         if not dyn.spread:
             return lin.f
-        high, low, duty = dyn.commands(x, u)
+        high, _, duty = dyn.commands(x, u)
         rates = [lin.f[i] for i in range(lin.f.shape[0])]
         for k, (j, i) in enumerate(zip(dyn.pulsed, dyn.act_rows)):
             tau_act, tau_deact = dyn.inner.system.model.actuator_dynprm[j, :2]
-            bias = sum(share * spread_bias(c[j], x[i], P[i, i], tau_act, tau_deact)
-                       for share, c in ((duty[k], high), (1 - duty[k], low)))
-            rates[i] = rates[i] + bias
+            rates[i] = rates[i] + duty[k] * spread_bias(high[j], x[i], P[i, i], tau_act, tau_deact)
         return ca.vertcat(*rates)
 
 
