@@ -1,10 +1,13 @@
-"""Where the pulsed elbow's mean offset comes from: MyoSuite's elbow (studies/myo_elbow.toml, its muscles
-commanded by pulses) solved cold at one α and replayed on the model as written under each part of the
-noise alone, and its muscles' activations replayed as one-muscle simulations of the same train.
+"""Where the pulsed elbow's mean offset came from, and what the mean over the trials' spread does to it:
+MyoSuite's elbow (studies/myo_elbow.toml, its muscles commanded by pulses) solved cold at one α twice,
+the plan's mean at f(m) of Problem 1 (`PulsedMuscles(spread=False)`) and with its high commands'
+rates in expectation over the trials' spread (the default), each replayed on the model as written
+under each part of the noise alone, its muscles' activations beside one-muscle simulations of the
+same train.
 
     python benchmarks/pulsed_mean_offset.py [--alpha 1] [--rollouts 1000] [--seed 7]
 
-Prints three tables:
+Prints, for each of the two plans, three tables:
 
 1. the elbow's mean at T minus the plan's (mrad, and in predicted sd) and its sampled sd, with all the
    noise, the ctrl noise alone, the activation noise alone, the initial spread alone and none;
@@ -16,15 +19,19 @@ Prints three tables:
 3. per muscle: the share of active nodes (a > 0.01) whose high command sits on its lower bound
    a + SIDE_MARGIN (1 − a), and the mean there of the margin in predicted sd of the activation.
 
-Measured (2 cores, α = 1, issue 27's note): the ctrl noise alone gives the whole offset, +17.7 mrad
-(+0.75 sd; +1.5 mrad without noise, the train's own); the replay's flexor activations run 2-3 % above
-the nominal in the rise, the one-muscle simulation the same; the flexors' high command is on its
-bound at 94-100 % of their active nodes, 0.6-1.1 sd of the activation above it (the triceps': 0-9 %,
-3.2-3.7 sd): trials above the high command relax at MuJoCo's slow rate and those below it activate
-at the fast one.
+Measured (2 cores, α = 1). At f(m): the ctrl noise alone gives the whole offset, +17.7 mrad (+0.75
+sd; +1.5 mrad without noise, the train's own); the replay's flexor activations run 2-3 % above the
+nominal in the rise, the one-muscle simulation the same; the flexors' high command is on its bound
+at 94-100 % of their active nodes, 0.6-1.1 sd of the activation above it (the triceps': 0-9 %,
+3.2-3.7 sd): trials above the high command relax at MuJoCo's slow rate. Over the spread (cost
+0.096285 against 0.0919578, 171 iterations against 122): −5.0 mrad (−0.20 sd) with all the noise
+and with the ctrl noise alone; without the ctrl noise −16.3 mrad (−0.66 sd), the train being built
+for the noisy trials' activation, which a noise-free one undershoots; the high commands ride their
+bound as before, the plan's mean now following the trials'.
 """
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -32,7 +39,7 @@ import mujoco
 import numpy as np
 
 from usooc_mj import solver
-from usooc_mj.dynamics.pulsed import SIDE_MARGIN
+from usooc_mj.dynamics.pulsed import SIDE_MARGIN, PulsedMuscles
 from usooc_mj.montecarlo import replay_mujoco
 from usooc_mj.noise import MotorNoise
 from usooc_mj.solution import resample
@@ -59,21 +66,16 @@ def one_muscle_means(model, j, a0, train, sigma_m, n, seed):
     return np.array(nominals), np.array(means)
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--alpha", type=float, default=1.0)
-    parser.add_argument("--rollouts", type=int, default=1000)
-    parser.add_argument("--seed", type=int, default=7)
-    args = parser.parse_args()
-    spec = read(STUDY)
-    problem = spec.problem(args.alpha)
+def report(spec, problem, args):
+    """Solve `problem` cold, replay it under each part of the noise and print the three tables."""
     dyn = problem.dynamics
     begin = time.perf_counter()
     sol = solver.solve(problem)
     print(f"α = {args.alpha:g}: {sol.solver_status} in {sol.iterations} iterations, "
           f"{time.perf_counter() - begin:.1f} s, cost {sol.cost:.6g}\n")
     if not sol.converged:
-        raise SystemExit("the solve did not converge: nothing to replay")
+        print("the solve did not converge: nothing to replay\n")
+        return
     system, commands = spec.plant().system, dyn.step_commands(sol)
     noise, sd = dyn.noise, np.sqrt(sol.P[-1, 0, 0])
     print("| noise | mean − plan at T, mrad | in predicted sd | sampled sd, mrad |\n|---|---|---|---|")
@@ -109,6 +111,20 @@ def main():
     print("\n| muscle | active nodes with the high command on its bound | its margin in sd of a |\n|---|---|---|")
     for name, share, margin in rows:
         print(f"| {name} | {share:.2f} | {margin:.2f} |")
+    print()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--alpha", type=float, default=1.0)
+    parser.add_argument("--rollouts", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=7)
+    args = parser.parse_args()
+    spec = read(STUDY)
+    problem = spec.problem(args.alpha)
+    for spread in (False, True):
+        print(f"## the mean's activation rates {'over the spread (the default)' if spread else 'at the mean, f(m)'}\n")
+        report(spec, dataclasses.replace(problem, dynamics=PulsedMuscles(problem.dynamics.inner, spread)), args)
 
 
 if __name__ == "__main__":

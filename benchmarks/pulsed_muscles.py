@@ -11,8 +11,8 @@ solve converges on MuJoCo's muscles as written"), so a study file commands each 
 switch itself (`[solver] muscle_commands = "pulsed"`, the default): a high and a low command and the
 share of time at the high one. Here each α is solved from the engine's cold start with the file's
 `[solver]` table set aside, its `tausmooth` too (the muscles are the model's as written), and the
-plan is played on the model as written: at every MuJoCo step the command whose next activation lies
-nearer the plan's (`PulsedMuscles.step_commands`). The table gives the solve (Ipopt status,
+plan is played on the model as written: at every MuJoCo step the command whose next expected
+activation lies nearer the plan's (`PulsedMuscles.step_commands`). The table gives the solve (Ipopt status,
 iterations, seconds), the cost, the study's outcome state at T predicted (mean, sd) and sampled over
 --rollouts trials (seeded per α as a sweep seeds them), their ratio and the mean's offset in
 predicted sd: issue 27's bars (each cold α ≤ 60 s on 2 cores, the sd within 10 %, the mean within

@@ -18,7 +18,7 @@ pulsed activations' is the inner model's at either command.
 The commands sit close to the mean activation (the high one on its bound, within an sd of it, in the
 elbow's plans), so a share of the trials lies across the switch, relaxing slowly where the mean
 activates or activating fast where it relaxes: their mean activation is not the one that f(m)
-carries (the elbow ended 0.5-0.75 predicted sd past its target that way). The mean's defects
+carries (the elbow ended 0.52-0.73 predicted sd past its target that way). The mean's defects
 therefore take each pulsed activation's rate in expectation over the node's a ~ N(m_a, P_aa) at the
 fixed high command (`PulsedNodeModel.mean_drift`, `expected_rate`: statistical linearisation of the
 switch, in the mean only; the low phase at the mean, why in MEAN_RATES' comment; A, B, G stay the
@@ -226,9 +226,10 @@ class PulsedMuscles:
         (steps, nu) on the step grid t_i = i·dt, i < steps = T/dt: for each pulsed muscle the high or
         the low command of the plan (linear between nodes), whichever brings the expected activation
         (from m0, Euler steps of MuJoCo's rate, mju_muscleDynamics, plus in the high phase the
-        `spread_bias` of the plan's variance P_aa where the plan's mean defects take it, `spread`) nearer the plan's mean activation at
-        the next step; the other controls the plan's, linear between nodes. What `MujocoPlant.replay`
-        plays on the model as written (montecarlo.replay_mujoco's `commands`)."""
+        `spread_bias` of the plan's variance P_aa where the plan's mean defects take it, `spread`)
+        nearer the plan's mean activation at the next step; the other controls the plan's, linear
+        between nodes. What `MujocoPlant.replay` plays on the model as written
+        (montecarlo.replay_mujoco's `commands`)."""
         model = self.inner.system.model
         dt = model.opt.timestep
         steps = int(round(solution.t[-1] / dt))
