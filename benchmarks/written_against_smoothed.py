@@ -10,9 +10,11 @@ study"). For each α the plan is replayed --rollouts times on both models with t
 the two sampled ones and their relative errors, with each sampled mean minus the predicted one. The
 plans come from a finished sweep of the file (`usooc study STUDY.toml --out FOLDER`) with --results;
 otherwise the α of --alpha (default 0) are solved here as the study solves them, into a temporary
-folder (the six-muscle reach's cold α = 0 takes about 8 min on two cores). Not a test: that the plan
-holds on the model it was solved for is one (tests/test_studyfile.py); how far it misses the model as
-written is a figure of that model's muscles, which a better method may shrink.
+folder (the smoothed six-muscle reach's cold α = 0 takes about 8 min on two cores). The shipped
+six-muscle reach pulses its muscles instead and has no `tausmooth`; the file it had before, at the
+repository's root: `git show 9012f02:studies/six_muscle_reach.toml | sed 's#"\.\./mjmodels#"mjmodels#'
+> smoothed.toml` (docs/study-files.md). Not a test: how far a smoothed plan misses the model as
+written is a figure of that model's muscles.
 """
 
 import argparse

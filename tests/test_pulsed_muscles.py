@@ -186,10 +186,9 @@ def test_myosuites_elbow_by_pulses_converges_cold_and_its_train_lands_on_the_pla
 
 
 def _reach_file(tmp_path, solver_table: str, extra: str = ""):
-    """studies/six_muscle_reach.toml with its [solver] table replaced by `solver_table` (and `extra`
-    tables added), its model named by absolute path, in tmp_path; returns the file's path."""
-    text = SIX_MUSCLE_REACH.read_text()
-    text = text[:text.index("[solver]")] + extra + ("\n[solver]\n" + solver_table if solver_table else "")
+    """studies/six_muscle_reach.toml (which has no [solver] table) with `extra` tables and the [solver]
+    table `solver_table` added, its model named by absolute path, in tmp_path; returns the file's path."""
+    text = SIX_MUSCLE_REACH.read_text() + extra + ("\n[solver]\n" + solver_table if solver_table else "")
     file = tmp_path / "reach.toml"
     file.write_text(text.replace('"../mjmodels/six_muscle_arm.xml"', f'"{path("six_muscle_arm")}"'))
     return file

@@ -468,11 +468,17 @@ def test_a_start_or_target_outside_a_joints_range_exits_2_naming_the_key(tmp_pat
     assert not out.exists()
 
 
-def test_the_solvers_tausmooth_smooths_the_solvers_muscles_and_the_replay_keeps_the_model():
-    """[solver] tausmooth = 0.2 (studies/six_muscle_reach.toml): the problem's drift ȧ is MuJoCo's
-    muscle activation with dynprm (0.01, 0.04, 0.2), compared with mju_muscleDynamics (an independent
-    path); the replay's model keeps the file's tausmooth 0, whose ȧ is the switched one."""
-    spec = read(Path(__file__).parents[1] / "studies" / "six_muscle_reach.toml")
+def test_the_solvers_tausmooth_smooths_the_solvers_muscles_and_the_replay_keeps_the_model(tmp_path):
+    """[solver] tausmooth = 0.2 (studies/six_muscle_reach.toml with that line added, as the file had it
+    before its muscles were pulsed): the problem's drift ȧ is MuJoCo's muscle activation with dynprm
+    (0.01, 0.04, 0.2), compared with mju_muscleDynamics (an independent path); the replay's model
+    keeps the file's tausmooth 0, whose ȧ is the switched one."""
+    text = (Path(__file__).parents[1] / "studies" / "six_muscle_reach.toml").read_text()
+    file = tmp_path / "reach.toml"
+    file.write_text(text.replace('"../mjmodels/six_muscle_arm.xml"', f'"{mjmodels.path("six_muscle_arm")}"')
+                    + "\n[solver]\ntausmooth = 0.2\n")
+    spec = read(file)
+    assert spec.tausmooth == 0.2
     solver_system, replay_system = spec.problem(0.5).dynamics.system, spec.plant().system
     n = replay_system.nu
     x = np.concatenate([spec.m0[:4], np.full(n, 0.3)])[None]
@@ -542,23 +548,23 @@ def test_effort_defaults_to_one_on_every_actuator(slider):
     np.testing.assert_array_equal(read(slider).problem(0.2).cost.R, np.eye(2))
 
 
-@pytest.mark.slow  # about 8 min on 2 cores
-def test_the_six_muscle_reach_converges_from_cold_and_its_sd_holds_on_the_solvers_model(tmp_path):
-    """studies/six_muscle_reach.toml at α = 0, solved cold through its steps in the noise (issue 13
-    §4): converged, every step too; the elbow's sd at T within 10 % of 2000 trials replayed on the
-    model the plan was solved for (the file's muscles with tausmooth 0.2; measured −1.3 % at 4000).
-    How far it misses the model as written, which lacks the smoothing the plan leans on, is a
-    measured figure (README, "Your own study"): benchmarks/written_against_smoothed.py prints it."""
-    from usooc_mj.plant import MujocoPlant, replay_chunked
+@pytest.mark.slow  # about 3 min on 2 cores
+def test_the_six_muscle_reach_converges_from_cold_and_its_moments_hold_on_the_model_as_written(tmp_path):
+    """studies/six_muscle_reach.toml at α = 0 (issue 13 §4, issue 27): with no [solver] table its
+    muscles (tausmooth 0) are pulsed and the solve converges from the engine's cold start; the
+    elbow's sd at T is within 10 % of 2000 trials replayed on the model as written, its mean within
+    half a predicted sd (measured 0.932 and −0.12 at 1000 trials, 882 iterations)."""
+    from usooc_mj.plant import replay_chunked
     from usooc_mj.solution import Solution
 
     file = Path(__file__).parents[1] / "studies" / "six_muscle_reach.toml"
     spec = read(file)
+    assert spec.solver == {} and spec.muscle_commands == "pulsed"
     [record] = run(resolve(str(file)), tmp_path, alphas=[0.0], rollouts=2, progress=lambda msg: None)  # replayed below
-    assert record["converged"]
+    assert record["converged"], record["solver_status"]
     solution = Solution.load(tmp_path / record["files"]["solution"])
-    assert [step["status"] for step in solution.info["noise_steps"]] == ["Solve_Succeeded"] * 5
     elbow = solution.state_names.index("elbow")
     predicted = solution.sd(elbow)[-1]
-    smoothed = replay_chunked(MujocoPlant(spec.system(solver=True), antagonists=()), solution, spec.problem(0.0), 2000, seed=1)
-    assert abs(smoothed.final[:, elbow].std(ddof=1) / predicted - 1) < 0.1
+    mc = replay_chunked(spec.plant(), solution, spec.problem(0.0), 2000, seed=1)
+    assert abs(mc.final[:, elbow].std(ddof=1) / predicted - 1) < 0.1
+    assert abs(mc.final[:, elbow].mean() - solution.m[-1, elbow]) < 0.5 * predicted
