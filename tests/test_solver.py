@@ -18,9 +18,12 @@ def test_mujoco_and_symbolic_paths_reach_the_same_optimum(solutions, alpha):
     mj, sym = solutions[alpha, "mujoco"], solutions[alpha, "symbolic"]
     assert mj.converged and sym.converged, (mj.solver_status, sym.solver_status)
     # measured: costs 1.4e-12-1.2e-8 apart (1.2e-8 at α = 1, with the disturbance zero before its
-    # onset), u up to 2.2e-7 (the MuJoCo path's Hessian is exact here)
+    # onset), u up to 2.2e-7 (the MuJoCo path's Hessian is exact here). A control at its bound 0 sits
+    # where Ipopt's barrier leaves it, which differs between machines (on one, 5.6e-6 against 3.9e-6
+    # at α = 0.5): there both must be within 1e-5 of the bound, elsewhere within 1e-6 of each other
     assert abs(mj.cost - sym.cost) / sym.cost <= 3e-8
-    np.testing.assert_allclose(mj.u, sym.u, atol=1e-6)
+    on_bound = np.maximum(mj.u, sym.u) < 1e-5
+    np.testing.assert_allclose(mj.u[~on_bound], sym.u[~on_bound], atol=1e-6)
 
 
 @pytest.mark.parametrize("alpha", [0.0, 0.5, 1.0])
