@@ -1,8 +1,9 @@
 """`dynamics.pulsed.PulsedMuscles`, MuJoCo's switching muscles commanded by a fast switch between two
 commands, against MuJoCo's own activation rate (`mju_muscleDynamics`, and its average over a Gaussian
-activation for the mean's drift), its CasADi node model against its NumPy linearisation, the train that plays a plan (`step_commands`) against the closed form of
-the cheapest hold and against a plan on MuJoCo's step grid, and a study file's
-`[solver] muscle_commands`: its default, what it refuses, its barrier."""
+activation for the mean's drift), its CasADi node model against its NumPy linearisation, the train
+that plays a plan (`step_commands`) against the closed form of the cheapest hold and against a plan
+on MuJoCo's step grid, and a study file's `[solver] muscle_commands`: its default, what it refuses,
+its barrier."""
 
 import dataclasses
 from pathlib import Path
@@ -79,8 +80,7 @@ def _gaussian_mean_of_mujocos_rate(u, m, sd, prm, points=200001):
 def test_the_expected_rate_is_mujocos_rate_averaged_over_the_activations_gaussian(u, m, sd):
     """Across MuJoCo's switch (the high command 0.6 sd above the mean, as the elbow's plans had it)
     and away from it, on the activating and the relaxing side: the closed form's bias E[ȧ] − ȧ(m)
-    within 1 % of the quadrature's,
-    and at var = 0 MuJoCo's rate itself."""
+    within 1 % of the quadrature's, and at var = 0 MuJoCo's rate itself."""
     prm = np.array([0.01, 0.04, 0.0])  # MyoSuite's τ_act, τ_deact, tausmooth 0
     at_mean = mujoco.mju_muscleDynamics(u, m, prm)
     assert float(expected_rate(u, m, 0.0, *prm[:2])) == pytest.approx(at_mean, rel=1e-9)
@@ -88,7 +88,7 @@ def test_the_expected_rate_is_mujocos_rate_averaged_over_the_activations_gaussia
     assert bias == pytest.approx(_gaussian_mean_of_mujocos_rate(u, m, sd, prm) - at_mean, rel=1e-2)
 
 
-def test_the_means_drift_is_the_rate_expected_over_the_nodes_spread_in_each_phase(arm):
+def test_the_means_drift_is_the_rate_expected_over_the_nodes_spread_at_the_high_command(arm):
     """`PulsedNodeModel.mean_drift`, which the mean's defects use: for each pulsed activation the duty's
     mean of MuJoCo's rate averaged over the node's a ~ N(m_a, P_aa) at the high command (by
     quadrature of mju_muscleDynamics) and of its rate at the mean at the low one, every other row
@@ -107,7 +107,8 @@ def test_the_means_drift_is_the_rate_expected_over_the_nodes_spread_in_each_phas
     high, _, duty = arm.commands(x, u)
     for k, (j, i) in enumerate(zip(arm.pulsed, arm.act_rows)):
         prm = arm.system.model.actuator_dynprm[j, :3]
-        spread = _gaussian_mean_of_mujocos_rate(high[j], x[i], 0.02, prm, 20001) - mujoco.mju_muscleDynamics(high[j], x[i], prm)
+        spread = (_gaussian_mean_of_mujocos_rate(high[j], x[i], 0.02, prm, 20001)
+                  - mujoco.mju_muscleDynamics(high[j], x[i], prm))
         assert drift[i] - f[i] == pytest.approx(duty[k] * spread, rel=1e-2, abs=1e-4)
 
 

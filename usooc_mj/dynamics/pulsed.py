@@ -22,9 +22,9 @@ carries (the elbow ended 0.52-0.73 predicted sd past its target that way). The m
 therefore take each pulsed activation's rate in expectation over the node's a ~ N(m_a, P_aa) at the
 fixed high command (`PulsedNodeModel.mean_drift`, `expected_rate`: statistical linearisation of the
 switch, in the mean only; the low phase at the mean, why in MEAN_RATES' comment; A, B, G stay the
-Jacobians at the mean). The plan is played on the model
-as written (`MujocoPlant.replay`) by `PulsedMuscles.step_commands`: at each MuJoCo step the command of
-the two whose next expected activation lies nearer the plan's mean.
+Jacobians at the mean). The plan is played on the model as written (`MujocoPlant.replay`) by
+`PulsedMuscles.step_commands`: at each MuJoCo step the command of the two whose next expected
+activation lies nearer the plan's mean.
 
 A study file's problems are built this way by default where its model has such a muscle
 (`[solver] muscle_commands`, usooc_mj.studyfile; `pulsed_problem` from Python).
@@ -90,8 +90,8 @@ def expected_rate(u, m, var, tau_act, tau_deact):
     moments = {1: (below, -s * density, var * (below - k * density), -third),  # E[δ⁰…δ³; δ < u − m]
                -1: (1 - below, s * density, var * (1 - below + k * density), third)}  # E[…; δ > u − m]
     speed = 0.5 + 1.5 * m
-    slopes = {1: (1 / (tau_act * speed), -1.5 / (tau_act * speed ** 2), 4.5 / (tau_act * speed ** 3)),  # c₊, c₊', c₊''
-              -1: (speed / tau_deact, 1.5 / tau_deact, 0.0)}  # c₋, c₋', c₋'' at m
+    slopes = {1: (1 / (tau_act * speed), -1.5 / (tau_act * speed ** 2), 4.5 / (tau_act * speed ** 3)),
+              -1: (speed / tau_deact, 1.5 / tau_deact, 0.0)}  # (c, c', c'') of each side at m
     total = 0
     for side, (c, dc, ddc) in slopes.items():  # ȧ = (e − δ)(c + c' δ + c'' δ²/2)
         M0, M1, M2, M3 = moments[side]
