@@ -81,14 +81,15 @@ def expected_rate(u, m, var, tau_act, tau_deact):
     (u, m, var) that is MuJoCo's rate itself at var = 0 and carries, for var > 0, the kink of the
     switch (a trial across it moves at the other side's rate) and the curvature of the time
     constants. CasADi expressions or floats (then a CasADi DM); m and u in (0, 1)."""
-    s = ca.sqrt(ca.fmax(var, 0.0) + 1e-12)
+    s = ca.sqrt(ca.fmax(var, 0.0) + 1e-12)  # an iterate's var < 0 (P held directly) counts as 0
+    s2 = s ** 2
     e = u - m
     k = e / s
     below = 0.5 * (1 + ca.erf(k / np.sqrt(2)))  # P(δ < u − m): the share of trials activating
     density = ca.exp(-0.5 * k ** 2) / np.sqrt(2 * np.pi)
     third = s ** 3 * (k ** 2 + 2) * density
-    moments = {1: (below, -s * density, var * (below - k * density), -third),  # E[δ⁰…δ³; δ < u − m]
-               -1: (1 - below, s * density, var * (1 - below + k * density), third)}  # E[…; δ > u − m]
+    moments = {1: (below, -s * density, s2 * (below - k * density), -third),  # E[δ⁰…δ³; δ < u − m]
+               -1: (1 - below, s * density, s2 * (1 - below + k * density), third)}  # E[…; δ > u − m]
     speed = 0.5 + 1.5 * m
     slopes = {1: (1 / (tau_act * speed), -1.5 / (tau_act * speed ** 2), 4.5 / (tau_act * speed ** 3)),
               -1: (speed / tau_deact, 1.5 / tau_deact, 0.0)}  # (c, c', c'') of each side at m
@@ -246,7 +247,7 @@ class PulsedMuscles:
                 up = a[k] + dt * (mujoco.mju_muscleDynamics(high[i, j], a[k], prm)
                                   + spread_bias(high[i, j], a[k], var[i, k], *prm[:2]))
                 down = a[k] + dt * mujoco.mju_muscleDynamics(low[i, j], a[k], prm)
-                target = m[i + 1, self.act_rows[k]]
+                target = m[i + 1, rows[k]]
                 train[i, j] = high[i, j] if abs(up - target) < abs(down - target) else low[i, j]
                 a[k] = up if train[i, j] == high[i, j] else down
         return train
