@@ -113,7 +113,7 @@ def test_the_study_as_written_solves_cold_and_its_moments_hold_on_the_model_as_w
     [solver] table its muscles are commanded by pulses (the default for tausmooth 0), the solve
     converges from the cold start, and the replay on the model as written has the elbow's predicted
     sd at T within 10 % and its mean within half a predicted sd (issue 27's bars; measured 0.962 and
-    −0.23, 191 iterations; the mean's standard error at 400 trials is 0.05 sd)."""
+    −0.23, 217 iterations; the mean's standard error at 400 trials is 0.05 sd)."""
     from usooc_mj.resolve import resolve
     from usooc_mj.sweep import run
 

@@ -57,7 +57,13 @@ SIDE_MARGIN = 0.01
 # (studies/myo_elbow.toml, N = 50, α = 0, 0.25, 0.5, 0.75, 1, each cold, 2 cores): 133/114/132/232/122
 # iterations, 20-39 s, where the adaptive barrier took 244/267/436/232/210 (34-80 s) and the monotone
 # one from μ = 1e-2, 139/566/292/126/126; the optima agree to 7e-6 in cost.
-IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mu_init": 1e-3}
+# Ipopt's acceptable stop waits 40 iterations at its acceptable level (1e-6), not its default 15: the
+# engine counts only Solve_Succeeded, and under the "taylor" Hessian (the curvature of A and G
+# dropped) the last approach to tol is linear, the error falling about 0.7× an iteration. At 15 the
+# elbow at α = 0.5, N = 25 stopped Solved_To_Acceptable_Level at iteration 216, one short of tol
+# (and met tol at 191 on an earlier tree: round-off decides the race). At 40 a tail as slow as 0.89×
+# an iteration still goes from 1e-6 to 1e-8, and a solve stuck above tol still stops.
+IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mu_init": 1e-3, "acceptable_iter": 40}
 # The form of the mean's activation rates where `PulsedMuscles.spread` is on (`expected_rate`), as the
 # fingerprint records it: a plan solved under another form is another problem. The low phase keeps
 # MuJoCo's rate at the mean: its command sits at the activation's floor (the smallest ctrl) at most
