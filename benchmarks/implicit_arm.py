@@ -278,7 +278,7 @@ def solve_implicit(problem, guess=None, hessian="taylor", ipopt=None, max_iter=3
     X, A, U = implicit_guess(problem, guess)
     tr = transcribe_implicit(problem, (X, A))
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(X, A, U), problem.dynamics, hessian, max_iter, tol, False, False, ipopt)
+        tr, tr.pack(X, A, U), problem.dynamics, hessian, max_iter, tol, None, False, ipopt)
     x, a, u = tr.unpack(w)
     return dict(status=status, converged=converged, iterations=iterations, cost=cost, seconds=elapsed,
                 x=x, a=a, u=u, timing=timing, pattern_size=tr.pattern.size, rows=tr.model.rows_evaluated)

@@ -268,9 +268,9 @@ def test_pulsed_problems_get_the_monotone_barrier_and_a_studys_own_options_still
     """The engine's Ipopt options for a pulsed problem take its monotone barrier (IPOPT_DEFAULTS, the
     measured default for these muscles); a study's own Ipopt options override it, and a warm start's
     μ overrides both; a backend without defaults keeps the engine's adaptive barrier."""
-    pulsed = ipopt_options(arm, "taylor", 100, None, False, False, None)
+    pulsed = ipopt_options(arm, "taylor", 100, None, None, False, None)
     assert pulsed["mu_strategy"] == IPOPT_DEFAULTS["mu_strategy"] == "monotone"
     assert pulsed["mu_init"] == IPOPT_DEFAULTS["mu_init"]
-    assert ipopt_options(arm, "taylor", 100, None, False, False, {"mu_strategy": "adaptive"})["mu_strategy"] == "adaptive"
-    assert ipopt_options(arm, "taylor", 100, None, True, False, None)["mu_init"] == WARM_START_OPTIONS["mu_init"]
-    assert ipopt_options(arm.inner, "taylor", 100, None, False, False, None)["mu_strategy"] == "adaptive"
+    assert ipopt_options(arm, "taylor", 100, None, None, False, {"mu_strategy": "adaptive"})["mu_strategy"] == "adaptive"
+    assert ipopt_options(arm, "taylor", 100, None, WARM_START_OPTIONS, False, None)["mu_init"] == WARM_START_OPTIONS["mu_init"]
+    assert ipopt_options(arm.inner, "taylor", 100, None, None, False, None)["mu_strategy"] == "adaptive"

@@ -92,6 +92,15 @@ def _variable_scale(tr, w0):
 # iterates stay where the start is. Measured on the arm at N = 75 from its N = 25 optimum: 29
 # iterations with these, 118 with μ0 = 1e-4 and push 1e-6, 331 with the adaptive barrier from 1e-3.
 WARM_START_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
+# The same for a start from the problem's optimum on the coarse grid (`_coarse_start`), with the barrier
+# from 1e-9, near where that solve ended (the arm's compl_inf_tol of 1e-10 takes μ to about 4e-11):
+# from 1e-6 the barrier first pushes the 130-190 commands at their bounds back off them (the cost
+# rose for the first 50 iterations) and then returns them. Measured on the arm at N = 75 from
+# N = 25, cold at 10 α from 0.0027 to 0.9755 (`benchmarks/bench_mixture.py`): from 1e-9 Problem 1
+# took 93-137 iterations (6.3-9.6 s) and the mixture 81-110 (12.5-18.6 s); from 1e-6 at 5 of them
+# 143-182 (16-21 s) and 167-218 (48-69 s), the same optima to 1e-7 in cost. From 1e-8 and 1e-10
+# 2 and 3 of 5 Problem 1 solves took 310-561 iterations.
+COARSE_START_OPTIONS = {**WARM_START_OPTIONS, "mu_init": 1e-9}
 
 
 class HessianWeights:
@@ -155,11 +164,12 @@ class Monitor:
     on_iteration: Optional[Callable[[int, float, float], None]] = None
 
 
-def ipopt_options(dyn, hessian, max_iter, tol, warm, verbose, ipopt) -> dict:
+def ipopt_options(dyn, hessian, max_iter, tol, start, verbose, ipopt) -> dict:
     """Ipopt's options for a solve: the engine's (the backend's tolerance, the adaptive barrier, the
     Hessian mode's approximation), updated in turn by the dynamics' own where it has them
     (`ipopt_defaults`, dynamics.pulsed), by `ipopt` (a study's own, e.g. the arm's monotone barrier),
-    by an explicit `tol` (a fallback step's) and, from a warm start, by WARM_START_OPTIONS."""
+    by an explicit `tol` (a fallback step's) and by `start`, the options of the solve's start
+    (WARM_START_OPTIONS, COARSE_START_OPTIONS; None from a cold start: `_start_options`)."""
     options = {"max_iter": max_iter, "tol": dyn.tolerance, "print_level": 5 if verbose else 0, "sb": "yes",
                "mu_strategy": "adaptive",
                "hessian_approximation": "limited-memory" if hessian == "lbfgs" else "exact"}
@@ -169,19 +179,18 @@ def ipopt_options(dyn, hessian, max_iter, tol, warm, verbose, ipopt) -> dict:
     options.update(ipopt or {})
     if tol is not None:  # an explicit tolerance (a fallback step's) wins over a study's Ipopt "tol"
         options["tol"] = tol
-    if warm:
-        options.update(WARM_START_OPTIONS)
+    options.update(start or {})
     return options
 
 
-def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, warm, verbose, ipopt, on_iterate=None, monitor=None):
+def _run_ipopt(tr, w0, dyn, hessian, max_iter, tol, start, verbose, ipopt, on_iterate=None, monitor=None):
     """Solve the transcription from w0 with `ipopt_options`; returns (w, cost, Ipopt status, iterations, success, seconds,
     stats). A failed solve is not an exception: its last iterate and status come back. Only
     Solve_Succeeded counts as converged (not Solved_To_Acceptable_Level). Raises
     usooc_mj.interrupt.Interrupted when Ctrl-C or SIGTERM stopped it (inside interrupt.catching_stops)."""
     nlp = tr.nlp
     nlp.var_scale = _variable_scale(tr, w0)
-    options = ipopt_options(dyn, hessian, max_iter, tol, warm, verbose, ipopt)
+    options = ipopt_options(dyn, hessian, max_iter, tol, start, verbose, ipopt)
     interrupt.check()
     monitor = monitor or Monitor()
     weights, best, count = HessianWeights(hessian), BestIterate(), itertools.count()
@@ -237,6 +246,15 @@ def _coarse_start(solver, problem, coarse_nodes, warm_start, guess, **options):
     coarse_guess = None if guess is None else tuple(resample(problem.t, a, coarse_problem.t) for a in guess)
     coarse = solver(coarse_problem, guess=coarse_guess, **options)
     return coarse, coarse.resampled(problem.t) if coarse.converged else None
+
+
+def _start_options(warm_start, coarse):
+    """The Ipopt options of a solve's start: None from a cold start (no `warm_start`),
+    COARSE_START_OPTIONS from the coarse grid's optimum (`coarse`, `_coarse_start`'s), else
+    WARM_START_OPTIONS."""
+    if warm_start is None:
+        return None
+    return COARSE_START_OPTIONS if coarse is not None else WARM_START_OPTIONS
 
 
 GAIN_STARTS = ("regulated", "zero")  # solve's gain_start: where a feedback problem's gains start
@@ -329,8 +347,8 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     K = _start_gains(problem, warm_start)
     tr = transcribe(problem, hessian, probe=(m, u), covariance=covariance)
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(m, P, D, u, K, lift=warm_start is None), dyn, hessian, max_iter, tol, warm_start is not None,
-        verbose, ipopt, on_iterate, monitor)
+        tr, tr.pack(m, P, D, u, K, lift=warm_start is None), dyn, hessian, max_iter, tol,
+        _start_options(warm_start, coarse), verbose, ipopt, on_iterate, monitor)
     iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
     iterations, elapsed = _count_start("open_loop", open_loop, timing, iterations, elapsed)
     m, P, D, u = tr.unpack(w)
@@ -434,7 +452,7 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
     tr = transcribe_mixture(problem, hessian, probe=(M, u), covariance=covariance, points=points)
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
         tr, tr.pack(M, P, u, _start_gains(problem, warm_start), lift=warm_start is None), dyn, hessian, max_iter, tol,
-        warm_start is not None, verbose, ipopt, monitor=monitor)
+        _start_options(warm_start, coarse), verbose, ipopt, monitor=monitor)
     iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
     iterations, elapsed = _count_start(first_name, first, timing, iterations, elapsed)
     M, P_j, u = tr.unpack(w)
@@ -543,7 +561,7 @@ def solve_stationary(problem: StationaryProblem, *, guess, K0=None, P0=None, max
     K = None if K is None else np.tile(K, (2, 1, 1))
     tr = transcribe_stationary(problem, hessian, probe=(m, U))
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
-        tr, tr.pack(m, P, np.zeros((2, dyn.nx, 0)), U, K), dyn, hessian, max_iter, tol, False, verbose, ipopt)
+        tr, tr.pack(m, P, np.zeros((2, dyn.nx, 0)), U, K), dyn, hessian, max_iter, tol, None, verbose, ipopt)
     m, P, D, U = tr.unpack(w)
     K = tr.gains(w)
     return Solution(
