@@ -89,8 +89,9 @@ def _variable_scale(tr, w0):
 
 # Ipopt's options for a start that is already near the optimum (a neighbouring α's solution, or the
 # same problem on a coarser grid): a small initial barrier and bound push, so that the first
-# iterates stay where the start is. Measured on the arm at N = 75 from its N = 25 optimum: 29
-# iterations with these, 118 with μ0 = 1e-4 and push 1e-6, 331 with the adaptive barrier from 1e-3.
+# iterates stay where the start is. Measured on the arm at N = 75 from its N = 25 optimum, before its
+# complementarity bound of 1e-10 (then COARSE_START_OPTIONS): 29 iterations with these, 118 with
+# μ0 = 1e-4 and push 1e-6, 331 with the adaptive barrier from 1e-3.
 WARM_START_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
 # The same for a start from the problem's optimum on the coarse grid (`_coarse_start`), with the barrier
 # from 1e-9, near where that solve ended (the arm's compl_inf_tol of 1e-10 takes μ to about 4e-11):
