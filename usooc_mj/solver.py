@@ -99,7 +99,7 @@ WARM_START_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
 # rose for the first 50 iterations) and then returns them. Measured on the arm at N = 75 from
 # N = 25, cold at 10 α from 0.0027 to 0.9755 (`benchmarks/bench_mixture.py`): from 1e-9 Problem 1
 # took 93-137 iterations (6.3-9.6 s) and the mixture 81-110 (12.5-18.6 s); from 1e-6 at 5 of them
-# 143-182 (16-21 s) and 167-218 (48-69 s), the same optima to 1e-7 in cost. From 1e-8 and 1e-10
+# 143-182 (16-21 s) and 167-218 (48-69 s), the optima 4e-9 higher in cost (5e-8 to 1.9e-7). From 1e-8 and 1e-10
 # 2 and 3 of 5 Problem 1 solves took 310-561 iterations.
 COARSE_START_OPTIONS = {**WARM_START_OPTIONS, "mu_init": 1e-9}
 
