@@ -46,10 +46,22 @@ def _point(text):
 
 
 def _print_table(records, key, measures):
-    """One line per α record; `measures` are the record keys of the study's figure panels."""
+    """One line per α record; `measures` are the record keys of the study's figure panels.
+
+    The self-check (usooc_mj.agreement) follows the replay's columns: `sd ratio` (sampled/predicted
+    sd of the outcome at T) and `offset/sd` ((sampled − predicted mean)/predicted sd), each ± the
+    half-width of its 95 % sampling interval, and a `!` on an α whose replay disagrees with its
+    prediction beyond sampling; footnotes after the table say which α and what that means (a
+    warning: the exit status does not change). The `success` column is shown, and explained, only
+    when a record has a success rate."""
+    from .agreement import RULE, disagrees, short
+
+    done = [r for r in records if r["converged"]]
+    success = any("success_rate" in r["montecarlo"] for r in done)
     head = (f"{'α':>6} {'conv':>5} {'iter':>5} {'solve s':>8} {'cost':>10}"
             + "".join(f" {k.replace('mean_', '')[:9]:>9}" for k in measures)
-            + f" {'pred mean':>9} {'pred sd':>8} {'MC mean':>8} {'MC sd':>7} {'success':>7}")
+            + f" {'pred mean':>9} {'pred sd':>8} {'MC mean':>8} {'MC sd':>7}" + (f" {'success':>7}" if success else "")
+            + f" {'sd ratio':>10} {'offset/sd':>11}")
     print(head)
     print("-" * len(head))
     for r in records:
@@ -60,11 +72,26 @@ def _print_table(records, key, measures):
             line += "".join(f" {r[k]:9.4g}" for k in measures)
             line += (f" {p[key + '_T_mean']:9.4f} {p[key + '_T_sd']:8.4f} {mc[key + '_T_mean']:8.4f} "
                      f"{mc[key + '_T_sd']:7.4f}")
-            if "success_rate" in mc:
-                line += f" {100 * mc['success_rate']:6.1f}%"
+            if success:
+                line += f" {100 * mc['success_rate']:6.1f}%" if "success_rate" in mc else f" {'—':>7}"
+            ratio, offset = short(r.get("agreement"))
+            line += f" {ratio:>10} {offset:>11}" + (" !" if disagrees(r.get("agreement")) else "")
         else:
             line += f"  {r['solver_status']}"
         print(line)
+    if not done:
+        return
+    print(f"\nsd ratio: sampled/predicted sd of {key} at T; offset/sd: (sampled − predicted mean)/predicted sd; "
+          "each ± the half-width of its 95 % sampling interval.")
+    print(f"{RULE[0].upper() + RULE[1:]}; ! marks one that does not.")
+    if success:
+        print("success: the share of trials whose outcome at T lies within the study's target window.")
+    marked = [r for r in done if disagrees(r.get("agreement"))]
+    if marked:
+        which = ", ".join(f"{r['alpha']:.3f}" for r in marked)
+        print(f"! warning: at α = {which} the replay disagrees with the prediction beyond sampling: an interval "
+              "lies wholly outside its band, so the predicted moments do not describe the outcome there "
+              "(the solves themselves succeeded).")
 
 
 SWEEP_ONLY = ("alpha", "model", "backend", "transcription", "noise_free", "nodes", "max_iter", "warm_start",

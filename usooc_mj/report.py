@@ -2,7 +2,8 @@
 
 The page (report.html.j2, through Jinja2) shows the inputs (model and its SHA-256, backend,
 transcription, grid, noise, disturbance, cost weights, solver options, versions), a table of every
-α (an α that failed with its status, never left out), every figure in the folder (the study's,
+α (an α that failed with its status, never left out; an α whose replay disagrees with its
+prediction beyond sampling marked, usooc_mj.agreement), every figure in the folder (the study's,
 `usooc validate`'s), a still of the replay per converged α and the videos `usooc render` wrote
 (renders.json in the folder). Figures and stills are embedded as base64 PNG, so the page opens
 offline and can be moved alone; a video is linked relatively to where the page is written.
@@ -27,6 +28,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import __version__  # noqa: E402
+from . import agreement as A  # noqa: E402
 from . import render as R  # noqa: E402
 from .render.cli import RENDERS  # noqa: E402
 from .resolve import resolve  # noqa: E402
@@ -36,7 +38,7 @@ STILL_SIZE = (480, 360)           # px of a still per α in the page
 STILL_TRIALS = 20
 _NOT_MEASURES = {"alpha", "cost", "converged", "solver_status", "iterations", "solve_time_s", "backend", "seed",
                  "files", "predicted", "montecarlo", "wall_time_s", "inputs", "fallback", "fallback_steps",
-                 "warm_start_from", "transcription"}
+                 "warm_start_from", "transcription", "agreement"}
 
 
 def _png_data(path: Path) -> str:
@@ -71,21 +73,56 @@ def measures_of(records) -> List[str]:
     return list(keys)
 
 
-def alpha_rows(records, outcome_key: Optional[str]) -> List[dict]:
+def _interval_text(value, interval, spec) -> str:
+    """'1.02 [0.98, 1.06]': a figure of the self-check with its 95 % interval; '—' where there is none."""
+    if value is None or interval is None:
+        return "—"
+    return f"{format(value, spec)} [{format(interval[0], spec)}, {format(interval[1], spec)}]"
+
+
+def record_agreement(r: dict, results: Optional[StudyResults] = None, state: Optional[str] = None) -> Optional[dict]:
+    """A converged record's self-check (usooc_mj.agreement): its own `agreement`, or, for a record
+    written before the sweep kept one, computed now from its Monte Carlo file in `results` (the
+    trials' `state` at T against the recorded prediction); None where neither can be had."""
+    if not r.get("converged"):
+        return None
+    if r.get("agreement") is not None:
+        return r["agreement"]
+    p = r.get("predicted") or {}
+    key = next((k[:-7] for k in p if k.endswith("_T_mean")), None)
+    if results is None or state is None or key is None or f"{key}_T_sd" not in p:
+        return None
+    try:
+        index = results.solution(r["alpha"]).state_names.index(state)
+        final = results.montecarlo(r["alpha"]).final[:, index]
+        return A.check(final, p[f"{key}_T_mean"], p[f"{key}_T_sd"])
+    except Exception:  # an older or partial folder: the page shows "—"
+        return None
+
+
+def alpha_rows(records, outcome_key: Optional[str], results: Optional[StudyResults] = None,
+               outcome_state: Optional[str] = None) -> List[dict]:
     """One row per record, in α order: α, converged, status, iterations, solve time (s), cost,
-    `measures` (key → value), and the outcome at T predicted against sampled (mean, sd) where the
-    record holds them."""
+    `measures` (key → value), the outcome at T predicted against sampled (mean, sd) where the
+    record holds them, and the self-check (`record_agreement`; from `results`' replay of
+    `outcome_state` for an older record): `sd_ratio` and `mean_offset_sd` as text with their 95 %
+    intervals ('—' where there are none) and `disagrees` (usooc_mj.agreement.disagrees)."""
     rows = []
     for r in sorted(records, key=lambda r: r.get("alpha", float("inf"))):
         p, mc = r.get("predicted") or {}, r.get("montecarlo") or {}
         key = outcome_key or next((k[:-7] for k in p if k.endswith("_T_mean")), None)
+        check = record_agreement(r, results, outcome_state) or {}
         rows.append({"alpha": r.get("alpha"), "converged": bool(r.get("converged")),
                      "status": r.get("solver_status", "—"), "iterations": r.get("iterations"),
                      "solve_time_s": r.get("solve_time_s"), "cost": r.get("cost"),
                      "measures": {k: r.get(k) for k in measures_of(records)},
                      "predicted_mean": p.get(f"{key}_T_mean"), "predicted_sd": p.get(f"{key}_T_sd"),
                      "sampled_mean": mc.get(f"{key}_T_mean"), "sampled_sd": mc.get(f"{key}_T_sd"),
-                     "trials": mc.get("n"), "warm_start_from": r.get("warm_start_from")})
+                     "trials": mc.get("n"), "warm_start_from": r.get("warm_start_from"),
+                     "sd_ratio": _interval_text(check.get("sd_ratio"), check.get("sd_ratio_interval"), ".3f"),
+                     "mean_offset_sd": _interval_text(check.get("mean_offset_sd"),
+                                                      check.get("mean_offset_sd_interval"), "+.3f"),
+                     "disagrees": A.disagrees(check)})
     return rows
 
 
@@ -251,7 +288,7 @@ def write_report(folder, out=None, stills: bool = True, log: Callable[[str], Non
     folder = results.folder
     inputs = summary.get("inputs", {})
     outcome = inputs.get("outcome") or {}
-    rows = alpha_rows(results.records, outcome.get("key"))
+    rows = alpha_rows(results.records, outcome.get("key"), results, outcome.get("state"))
     log("rebuilding the problem for its inputs…")
     problem = problem_inputs(results)
     pictures, still_note = _stills(results, rows, log) if stills else ({}, "stills not drawn (--no-stills)")
@@ -260,5 +297,6 @@ def write_report(folder, out=None, stills: bool = True, log: Callable[[str], Non
         versions=summary.get("versions", {}), wall_time_s=summary.get("wall_time_s"), rows=rows,
         measures=measures_of(results.records), outcome=outcome, figures=_figures(folder), stills=pictures,
         still_note=still_note, videos=_videos(folder, page), failed=[r for r in rows if not r["converged"]],
+        disagreeing=[r for r in rows if r["disagrees"]], agreement_rule=A.RULE,
         unfinished=summary.get("unfinished", []), version=__version__)
     return _write(page, text)

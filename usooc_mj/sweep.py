@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from . import __version__
+from .agreement import check as check_agreement
 from .distributed import run_chains
 from .dynamics import check_hessian
 from .fingerprint import described_fields, file_sha256, plant_fingerprint, problem_fingerprint
@@ -70,6 +71,8 @@ def _record(study, alpha, sol: Solution, mc: Optional[MonteCarlo], plant, seed, 
         rec["montecarlo"].update(study.replay_check(plant, sol, mc))
     if study.outcome.halfwidth is not None:
         rec["montecarlo"]["success_rate"] = float(np.mean(np.abs(final - study.outcome.target) <= study.outcome.halfwidth))
+    # the self-check: this replay against the prediction, in sd, with sampling intervals (a warning, not a failure)
+    rec["agreement"] = check_agreement(final, rec["predicted"][f"{key}_T_mean"], rec["predicted"][f"{key}_T_sd"])
     return rec
 
 

@@ -11,7 +11,8 @@ processes.
 For n trials with central moments μ2, μ4 (per state and time) and sample variance s²:
 SE(mean) = s/√n, SE(s²) = √((μ4 − μ2²(n − 3)/(n − 1))/n), SE(s) = SE(s²)/(2s); a terminal
 covariance entry's error is the sd of d_i d_j over √n (d the deviations from the sample mean).
-z = (sampled − predicted)/SE; None where the sample has no spread.
+z = (sampled − predicted)/SE; None where the sample has no spread. (The standard errors are
+usooc_mj.agreement.standard_errors, which the sweep's own self-check uses too.)
 """
 
 import json
@@ -22,6 +23,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from .agreement import standard_errors
 from .modelpath import resolve_model
 from .plant import CHUNK, replay_chunked
 from .resolve import resolve
@@ -93,11 +95,7 @@ def _compare(t, m, P, state_names, moments: Moments) -> dict:
     """`compare` of the predicted mean m (K, nx) and covariance P (K, nx, nx) on the grid t."""
     n = moments.n
     mean, mu2, mu4 = moments.central()
-    s2 = mu2 * n / (n - 1)
-    sd = np.sqrt(s2)
-    se_mean = np.sqrt(s2 / n)
-    se_s2 = np.sqrt(np.maximum(mu4 - mu2 ** 2 * (n - 3) / (n - 1), 0.0) / n)
-    se_sd = np.where(sd > 0, se_s2 / (2 * np.where(sd > 0, sd, 1.0)), 0.0)
+    sd, se_mean, se_sd = standard_errors(n, mu2, mu4)
     pred_sd = np.sqrt(np.maximum(np.einsum("kii->ki", P), 0.0))
     z_mean, z_sd = _z(mean, m, se_mean), _z(sd, pred_sd, se_sd)
     d = moments.final - moments.final.mean(axis=0)
