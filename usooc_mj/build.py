@@ -17,17 +17,20 @@ BACKENDS = ("mujoco", "symbolic")
 
 
 def dynamics(backend: str, noise: MotorNoise, noise_free: bool, system: Optional[Callable] = None,
-             symbolic: Optional[Callable] = None, model_path=None):
+             symbolic: Optional[Callable] = None, model_path=None, warn_switching: bool = True):
     """The dynamics on `backend`: "mujoco", FiniteDifferenceDynamics(system(model_path), noise), or
     "symbolic", symbolic(noise) (a study's CasADi equations, which an edited MJCF cannot change);
     with noise_free, MotorNoise() instead of `noise`. Raises ValueError for a backend the study
-    does not offer (None for `system` or `symbolic`) or an MJCF given to the symbolic backend."""
+    does not offer (None for `system` or `symbolic`) or an MJCF given to the symbolic backend.
+    warn_switching: FiniteDifferenceDynamics' (its warning on <muscle> actuators with tausmooth 0
+    commanded by their own ctrl); False where the problem will command them by pulses
+    (dynamics.pulsed.pulsed_problem, a study file's default)."""
     noise = MotorNoise() if noise_free else noise
     offered = [name for name, maker in zip(BACKENDS, (system, symbolic)) if maker is not None]
     if backend not in offered:
         raise ValueError(f"unknown backend {backend!r} for this study; use one of {offered}")
     if backend == "mujoco":
-        return FiniteDifferenceDynamics(system(model_path), noise)
+        return FiniteDifferenceDynamics(system(model_path), noise, warn_switching=warn_switching)
     if model_path is not None:
         raise ValueError("the symbolic backend is the study's own equations: an edited MJCF needs --backend mujoco")
     return symbolic(noise)

@@ -5,7 +5,8 @@ order with names, the controls with their dynamics and ranges, tendons, sites, k
 timestep, gravity, joint ranges, qpos0 (and whether it lies on a joint limit) and the passive rest
 posture (`passive_rest`); `errors` (what makes the model unusable for the engine) and `warnings`
 (what a user should know before a study: MuJoCo's muscle clamp, fast activations, a grid the
-timestep does not divide, contacts, qpos0 on a limit).
+timestep does not divide, contacts, qpos0 on a limit) and `notes` (how the engine reads what the
+model leaves open: the bounds of a ctrl without a usable ctrlrange, `mjsystem.control_bounds`).
 """
 
 from dataclasses import dataclass, field
@@ -33,10 +34,12 @@ LENGTHRANGE_FIX = ("MuJoCo's lengthrange computation did not converge. The usual
 
 @dataclass
 class ModelReport:
-    """What `usooc check` prints; `lines` the description, `warnings` and `errors` the findings."""
+    """What `usooc check` prints; `lines` the description, `notes`, `warnings` and `errors` the findings
+    (notes and warnings leave a model usable)."""
 
     path: Path
     lines: List[str] = field(default_factory=list)
+    notes: List[str] = field(default_factory=list)
     warnings: List[str] = field(default_factory=list)
     errors: List[str] = field(default_factory=list)
 
@@ -46,6 +49,7 @@ class ModelReport:
 
     def text(self) -> str:
         out = [f"model: {self.path}", *self.lines]
+        out += [f"note: {n}" for n in self.notes]
         out += [f"warning: {w}" for w in self.warnings]
         out += [f"error: {e}" for e in self.errors]
         out.append("usable by usooc_mj: " + ("yes" if self.usable else "no"))
@@ -79,6 +83,12 @@ def inspect(path, duration: Optional[float] = None, nodes: Optional[int] = None)
     except ModelError as err:
         report.errors.append(str(err))
         return report
+    report.notes += system.ctrl_notes
+    for i in range(m.nu):
+        if not (np.isfinite(system.ctrl_lo[i]) or np.isfinite(system.ctrl_hi[i])):
+            report.notes.append(f"actuator {system.control_names[i] or f'#{i}'!r} is not ctrllimited: the solver "
+                                "commands its ctrl without bounds, held only by the effort cost (MuJoCo applies any "
+                                "ctrl to it)")
     report.lines.append(_rest_line(passive_rest(m), m))
     _warn(report, m, system, duration, nodes)
     return report
@@ -209,7 +219,7 @@ def _warn_pulses(report: ModelReport, m, system: MjSystem, muscles):
         groups.setdefault(tuple(m.actuator_dynprm[i, :3]), []).append(i)
     a = REFERENCE_ACTIVATION
     for prm, members in groups.items():
-        hold = relaxed_hold(prm, a, ctrl_min=float(np.clip(m.actuator_ctrlrange[members, 0].min(), 0.0, a)))
+        hold = relaxed_hold(prm, a, ctrl_min=float(np.clip(system.ctrl_lo[members].min(), 0.0, a)))
         if hold.effort_ratio < 0.99:
             switching = prm[2] == 0
             report.warnings.append(

@@ -63,11 +63,70 @@ def unsmoothed_muscles(model: mujoco.MjModel) -> list:
             and model.actuator_dynprm[i, 2] == 0]
 
 
+class SwitchingMuscleWarning(UserWarning):
+    """Dynamics built on a <muscle> whose tausmooth is 0 and commanded by its own ctrl: the effort-optimal
+    command chatters and no collocation solve of it converges (FiniteDifferenceDynamics warns of it)."""
+
+
+def _actuator_label(model: mujoco.MjModel, i: int) -> str:
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i)
+    return repr(name) if name else f"#{i} (unnamed)"
+
+
+def control_bounds(model: mujoco.MjModel):
+    """(lo, hi, notes): the bounds (nu,) the solver commands each ctrl within, and notes (lines of text,
+    `usooc check` prints them) naming the actuators whose bounds are not their written ctrlrange.
+    Raises ModelError, naming the actuator, for a ctrlrange the engine cannot command.
+
+    MuJoCo's own rule: a ctrl is clamped to its ctrlrange where the actuator is ctrllimited (with
+    MuJoCo's default ctrllimited="auto", limited iff a range lo < hi is written), else not at all. An
+    actuator with MuJoCo's muscle activation (dyntype muscle: <muscle>, or <general dyntype="muscle">)
+    then clamps its ctrl to [0, 1] inside its dynamics (mju_muscleDynamics), whatever its ctrlrange,
+    and its force feels the ctrl only through that activation. So such an actuator's bounds are
+    [0, 1] where it has no usable ctrlrange (none written, ctrllimited="false", or an empty range
+    such as "0 0"), what MuJoCo's muscle does with any ctrl, and its ctrlrange intersected with
+    [0, 1] where that range reaches outside it (a ctrl beyond [0, 1] acts as the end of it, a flat
+    stretch the solver would only wander on); a ctrlrange that leaves no room inside [0, 1] (e.g.
+    "1 2": the muscle is always fully on) is refused. Any other actuator keeps MuJoCo's treatment:
+    its ctrlrange where ctrllimited, unbounded where not (a motor, a filter: the effort cost bounds
+    the optimum; the guesses start such a ctrl at 0), except a range written with its low end above
+    its high one, which MuJoCo drops without a word and is refused here."""
+    lo, hi, notes, unlimited = np.full(model.nu, -np.inf), np.full(model.nu, np.inf), [], []
+    for i in range(model.nu):
+        limited = bool(model.actuator_ctrllimited[i])
+        a, b = (float(v) for v in model.actuator_ctrlrange[i])
+        label = _actuator_label(model, i)
+        if model.actuator_dyntype[i] == int(mujoco.mjtDyn.mjDYN_MUSCLE):
+            if not limited:
+                lo[i], hi[i] = 0.0, 1.0
+                unlimited.append(label)
+                continue
+            lo[i], hi[i] = max(a, 0.0), min(b, 1.0)
+            if not hi[i] > lo[i]:
+                raise ModelError(f"actuator {label} is a muscle with ctrlrange [{a:g}, {b:g}], which leaves no room "
+                                 "inside [0, 1], where MuJoCo's muscle clamps its ctrl: its activation cannot be "
+                                 "commanded; give it a ctrlrange inside [0, 1] (e.g. ctrlrange=\"0 1\")")
+            if (lo[i], hi[i]) != (a, b):
+                notes.append(f"actuator {label} is a muscle with ctrlrange [{a:g}, {b:g}], partly outside [0, 1], "
+                             f"where MuJoCo's muscle clamps its ctrl: its ctrl is bounded to [{lo[i]:g}, {hi[i]:g}]")
+        elif limited:
+            lo[i], hi[i] = a, b
+        elif a > b:
+            raise ModelError(f"actuator {label} has ctrlrange [{a:g}, {b:g}], low above high, which MuJoCo drops "
+                             "(it leaves the ctrl unlimited): write it as \"low high\" with low < high, or remove it")
+    if unlimited:
+        notes.insert(0, f"{'muscle' if len(unlimited) == 1 else 'muscles'} {', '.join(unlimited)} without a usable "
+                        "ctrlrange (none, ctrllimited=\"false\" or an empty range): ctrl bounded to [0, 1], the range "
+                        "MuJoCo's muscle clamps any ctrl to inside its activation dynamics")
+    return lo, hi, notes
+
+
 class MjSystem:
     """A loaded, checked MJCF model with its ξ actions and time-varying parameters.
 
-    Attributes: nx, nu, nxi (sizes of x, u, ξ), state_names, control_names, ctrl_lo, ctrl_hi,
-    state_lo, state_hi (`smooth_state_range`).
+    Attributes: nx, nu, nxi (sizes of x, u, ξ), state_names, control_names, ctrl_lo, ctrl_hi
+    (`control_bounds`: a muscle without a usable ctrlrange gets [0, 1]), ctrl_notes (why any bound
+    differs from the written ctrlrange), state_lo, state_hi (`smooth_state_range`).
     """
 
     def __init__(self, model_path, disturbances: Sequence = (), reference: Optional[AffineGainReference] = None,
@@ -106,9 +165,7 @@ class MjSystem:
         act_names = [self.control_names[i] for i in range(m.nu) if m.actuator_actnum[i] > 0]
         self.state_names = ([f"{n}" for n in joint_names] + [f"{n}_dot" for n in joint_names]
                             + [f"act_{n}" for n in act_names])
-        limited = m.actuator_ctrllimited.astype(bool)
-        self.ctrl_lo = np.where(limited, m.actuator_ctrlrange[:, 0], -np.inf)
-        self.ctrl_hi = np.where(limited, m.actuator_ctrlrange[:, 1], np.inf)
+        self.ctrl_lo, self.ctrl_hi, self.ctrl_notes = control_bounds(m)
         # state index of each actuator's activation, −1 for an actuator without one
         self.act_index = np.where(m.actuator_actnum > 0, m.nq + m.nv + m.actuator_actadr, -1)
         self.state_lo, self.state_hi = self.smooth_state_range()
@@ -273,10 +330,15 @@ class MjSystem:
 
         t: (rows,) s; x: (rows, nx); u: (rows, nu); xi: (rows, nxi); qfrc: None, or (rows, nv)
         generalised forces (N·m on a hinge, N on a slide) added to qfrc_applied beside ξ's torques.
-        Raises SimulationError if MuJoCo returns a non-finite value.
+        Raises SimulationError, naming what is wrong, for a non-finite input (before MuJoCo sees it:
+        it would zero a NaN ctrl and answer for another command) or a non-finite value from MuJoCo.
         """
         t, x, u, xi = (np.asarray(a, dtype=float) for a in (t, x, u, xi))
         rows = len(t)
+        finite = (np.isfinite(t) & np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(u), axis=1)
+                  & np.all(np.isfinite(xi.reshape(rows, -1)), axis=1))
+        if not finite.all():  # MuJoCo would zero a NaN ctrl (mjWARN_BADCTRL) and answer for another command
+            raise SimulationError(self._nonfinite_message(t, x, u, xi, np.flatnonzero(~finite)))
         if self._batch is None or self._batch.nsim < rows:
             self._batch = self.batch(max(rows, 64))
         b = self._batch
@@ -295,9 +357,24 @@ class MjSystem:
             if self.ny else np.zeros((rows, 0))
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(y))):
             bad = np.flatnonzero(~(np.all(np.isfinite(f), axis=1) & np.all(np.isfinite(y), axis=1)))
-            raise SimulationError(f"mj_forward returned NaN/Inf for {len(bad)} rows, first at "
-                                  f"t={t[bad[0]]:.4g} s, x={x[bad[0]]}, u={u[bad[0]]}")
+            raise SimulationError(self._nonfinite_message(t, x, u, xi, bad))
         return f, y
+
+    def _nonfinite_message(self, t, x, u, xi, bad) -> str:
+        """Why mj_forward's output was not finite at the rows `bad`: the non-finite inputs it was given,
+        by name (the caller's problem, not MuJoCo's), or else the row at which MuJoCo itself diverged."""
+        k = bad[0]
+        where = f"mj_forward {{}} NaN/Inf for {len(bad)} of {len(t)} rows, first at t = {t[k]:.4g} s"
+        given = [f"state {n}" for n, v in zip(self.state_names, x[k]) if not np.isfinite(v)]
+        given += [f"ctrl {n}" for n, v in zip(self.control_names, u[k]) if not np.isfinite(v)]
+        given += [f"ξ[{i}]" for i, v in enumerate(np.atleast_1d(xi[k])) if not np.isfinite(v)]
+        if not np.isfinite(t[k]):
+            given.insert(0, "time")
+        if given:
+            return (f"{where.format('was given')}: non-finite inputs ({', '.join(given)}), so the fault lies "
+                    f"before MuJoCo (a bound or a command computed from ±inf or 0/0); x = {x[k]}, u = {u[k]}")
+        return (f"{where.format('returned')} from finite inputs: the model diverges there (MuJoCo's simulation "
+                f"is unstable: check its timestep, masses and gains); x = {x[k]}, u = {u[k]}")
 
     def actuator_torque(self, t, x):
         """Generalised actuator force qfrc_actuator (rows, nv) at states x (rows, nx), controls irrelevant."""

@@ -177,7 +177,7 @@ class StudySpec:
         for i, value in self.target.items():
             r[i] = value
         dyn = build.dynamics(backend, self.noise, noise_free, system=partial(self.system, solver=True),
-                             model_path=model_path)
+                             model_path=model_path, warn_switching=self.muscle_commands != "pulsed")
         cost = QuadraticCost(R=np.diag(self.effort), Qf=self.terminal, r=r,
                              Q=np.diag(self.running) if self.running.any() else None,
                              Wy=np.diag(self.output_weights) if any(self.output_weights) else None)

@@ -180,6 +180,35 @@ def check_writable(out: Path):
                          f"({why})") from None
 
 
+def _make_folder(out: Path) -> list:
+    """Make the folder `out` and any missing folders above it; returns those it made, the outermost
+    first (none where `out` existed)."""
+    missing = []
+    folder = out
+    while not folder.exists():
+        missing.append(folder)
+        folder = folder.parent
+    out.mkdir(parents=True, exist_ok=True)
+    return missing[::-1]
+
+
+def _remove_made(made: list, own_files=()) -> None:
+    """Undo `_make_folder` after a sweep that wrote no α: remove `own_files` (what the failed solve
+    left, its Ipopt log) and then each folder of `made` from the innermost out, as long as it is
+    empty. A folder that existed before the sweep is never in `made`, and a folder holding any other
+    file is kept with it (os.rmdir removes only an empty one)."""
+    if not made:
+        return
+    for path in own_files:
+        if path.parent == made[-1] and path.is_file():
+            path.unlink()
+    for folder in reversed(made):
+        try:
+            folder.rmdir()
+        except OSError:
+            return
+
+
 def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model_path=None, backend=None,
              nodes=None, max_iter=None, transcription: Optional[str] = None, noise_free: bool = False, warm_start=None,
              hessian=None):
@@ -268,7 +297,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
     alphas, out, plant, settings, inputs = _prepare(
         study, out, alphas, rollouts, seed, model_path, backend, nodes, max_iter, transcription, noise_free,
         warm_start, hessian)
-    out.mkdir(parents=True, exist_ok=True)
+    made = _make_folder(out)
     fingerprint = {k: v for k, v in inputs.items() if k != "alphas"}
     max_iter, warm_start, transcription, backend = settings.max_iter, settings.warm_start, settings.transcription, \
         settings.backend
@@ -336,6 +365,10 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
     except Interrupted:
         _write_summary(out, study, inputs, start, [done[a] for a in alphas if a in done],
                        unfinished=[a for a in alphas if a not in done])
+        raise
+    except BaseException:
+        if not done:  # failed before any α was written (a simulation error at t = 0): no empty folder left
+            _remove_made(made, [out / f"{alpha_tag(a)}.ipopt.log" for a in alphas])
         raise
     finally:
         reporter.close()

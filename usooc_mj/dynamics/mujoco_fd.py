@@ -162,8 +162,16 @@ class FiniteDifferenceDynamics:
     tolerance = 1e-8
     hessians = ("taylor", "exact", "gauss-newton", "adaptive", "lbfgs")  # "exact": third derivatives by differences of H
 
-    def __init__(self, system: MjSystem, noise: MotorNoise = MotorNoise(), eps=1e-5, eps2=EPS2, eps3=1e-3):
+    def __init__(self, system: MjSystem, noise: MotorNoise = MotorNoise(), eps=1e-5, eps2=EPS2, eps3=1e-3,
+                 warn_switching: bool = True):
+        """warn_switching: warn (mjsystem.SwitchingMuscleWarning) where the model has a <muscle> whose
+        tausmooth is 0, whose own ctrl these dynamics command: the effort-optimal command of that ctrl
+        chatters and no collocation solve of it converges; False where the caller commands those
+        muscles by pulses (dynamics.pulsed.pulsed_problem, as a study file does: usooc_mj.build and
+        usooc_mj.studyfile pass it) or differences the written ctrl on purpose. Kept by
+        `with_noise_scaled`."""
         self.system, self.noise, self.eps, self.eps2, self.eps3 = system, noise, eps, eps2, eps3
+        self.warn_switching = bool(warn_switching)
         self.nx, self.nu, self.nxi, self.ny = system.nx, system.nu, system.nxi, system.ny
         self.ntau = noise.joint_dofs(system.nv)
         self.nw = 2 * system.nu + self.ntau
@@ -175,10 +183,26 @@ class FiniteDifferenceDynamics:
         # (u, a) coordinates of z of every muscle that switches its time constant at u = a
         self.kinks = np.array([(self.nx + i, system.act_index[i]) for i in unsmoothed_muscles(system.model)],
                               int).reshape(-1, 2)
+        if self.warn_switching and len(self.kinks):
+            import warnings
+
+            from ..mjsystem import SwitchingMuscleWarning
+
+            names = ", ".join(system.control_names[u - self.nx] for u in self.kinks[:, 0])
+            warnings.warn(
+                f"FiniteDifferenceDynamics on {system.model_path.name}: the <muscle> actuators {names} have "
+                "tausmooth 0, and these dynamics command their ctrl as written, whose effort-optimal command "
+                "chatters (fast pulses are cheaper than a steady command), so no collocation solve of it "
+                "converges (docs/solver.md, \"Why no solve converges on MuJoCo's muscles as written\"). What a "
+                "study file builds commands them by pulses: usooc_mj.dynamics.pulsed.pulsed_problem(problem) "
+                "(docs/python.md); pass warn_switching=False where you wrap these dynamics so or want the "
+                "written ctrl", SwitchingMuscleWarning, stacklevel=2)
 
     def with_noise_scaled(self, factor: float) -> "FiniteDifferenceDynamics":
-        """The same model and steps under the motor noise scaled by `factor` (G → factor·G)."""
-        return FiniteDifferenceDynamics(self.system, self.noise.scaled(factor), self.eps, self.eps2, self.eps3)
+        """The same model and steps under the motor noise scaled by `factor` (G → factor·G), and the same
+        warn_switching (it warns again only where that is on)."""
+        return FiniteDifferenceDynamics(self.system, self.noise.scaled(factor), self.eps, self.eps2, self.eps3,
+                                        warn_switching=self.warn_switching)
 
     def _bounds(self):
         """(lo, hi) of z = (x, u, ξ, τ), each (nz,): ξ and the torque channels τ are unbounded."""
