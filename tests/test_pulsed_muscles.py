@@ -36,7 +36,8 @@ SIX_MUSCLE_REACH = STUDIES / "six_muscle_reach.toml"
 def arm():
     """The six-muscle arm: six default <muscle> actuators, tausmooth 0, ctrl noise."""
     return PulsedMuscles(FiniteDifferenceDynamics(MjSystem(path("six_muscle_arm")),
-                                                  MotorNoise(act_additive=1e-3, ctrl_multiplicative=SIGMA_M)))
+                                                  MotorNoise(act_additive=1e-3, ctrl_multiplicative=SIGMA_M),
+                                                  warn_switching=False))
 
 
 def _node(dyn, seed=0):
@@ -88,28 +89,51 @@ def test_the_expected_rate_is_mujocos_rate_averaged_over_the_activations_gaussia
     assert bias == pytest.approx(_gaussian_mean_of_mujocos_rate(u, m, sd, prm) - at_mean, rel=1e-2)
 
 
-def test_the_means_drift_is_the_rate_expected_over_the_nodes_spread_at_the_high_command(arm):
-    """`PulsedNodeModel.mean_drift`, which the mean's defects use: for each pulsed activation the duty's
-    mean of MuJoCo's rate averaged over the node's a ~ N(m_a, P_aa) at the high command (by
-    quadrature of mju_muscleDynamics) and of its rate at the mean at the low one, every other row
-    f(m) itself; f(m) where P = 0."""
+def _gaussian_mean(g, m, sd, points=20001):
+    """E[g(a)] over a ~ N(m, sd²) by the rectangle rule on ±8 sd, g vectorised over a."""
+    a = np.linspace(m - 8 * sd, m + 8 * sd, points)
+    w = np.exp(-0.5 * ((a - m) / sd) ** 2)
+    return float(np.sum(w * g(a)) / np.sum(w))
+
+
+def test_the_moments_see_both_sides_of_the_switch_in_both_phases(arm):
+    """`PulsedNodeModel.over_spread`, which the mean's and the covariance's defects use: for each pulsed
+    activation, with its high command 0.6 sd above the mean and its low one 0.6 sd below (trials on both
+    sides of MuJoCo's switch in each phase), f, A and the ctrl noise's G² are the duty's mean over the
+    two phases of quadratures of MuJoCo's own rate (mju_muscleDynamics) over a ~ N(m_a, P_aa): E[ȧ],
+    E[∂ȧ/∂a] and σ(u)² E[(∂ȧ/∂u)²]; every mechanics row is f(m) itself; at P = 0 MuJoCo's rate at the mean."""
     x, u = _node(arm, seed=3)
-    u[arm.pulsed] = 0.015  # each high command 0.6 sd above its mean activation: trials on both sides of it
+    sd = 0.02
+    n, ns = arm.n_plain, len(arm.pulsed)
+    a = x[arm.act_rows]
+    u[arm.pulsed] = 0.6 * sd / (1 - a)                      # high = a + 0.6 sd
+    u[n:n + ns] = (a - 0.6 * sd - arm.smallest) / (a - arm.smallest)   # low = a − 0.6 sd
     model = arm.node_model(np.zeros(1), np.zeros(0), "taylor", (x[None], u[None]))
     p = model.parameters(x[None], u[None], True)[0]
     xs, us, Ps = ca.SX.sym("x", arm.nx), ca.SX.sym("u", arm.nu), ca.SX.sym("P", arm.nx, arm.nx)
     lin = model.expressions(xs, us, ca.DM(p))
-    drift_at = ca.Function("drift", [xs, us, Ps], [lin.f, model.mean_drift(xs, us, Ps, lin)])
-    f, drift = (np.array(v).ravel() for v in drift_at(x, u, np.diag(np.full(arm.nx, 0.02 ** 2))))
-    np.testing.assert_allclose(np.array(drift_at(x, u, np.zeros((arm.nx, arm.nx)))[1]).ravel(), f, rtol=1e-12)
+    spread = model.over_spread(xs, us, Ps, lin)
+    at = ca.Function("at", [xs, us, Ps], [lin.f, spread.f, spread.A, spread.G])
+    f, drift, A, G = (np.array(v) for v in at(x, u, np.diag(np.full(arm.nx, sd ** 2))))
+    f, drift = f.ravel(), drift.ravel()
+    np.testing.assert_allclose(np.array(at(x, u, np.zeros((arm.nx, arm.nx)))[1]).ravel(), f, rtol=1e-12)
     mechanics = np.setdiff1d(np.arange(arm.nx), arm.act_rows)
     np.testing.assert_allclose(drift[mechanics], f[mechanics], rtol=1e-12)
-    high, _, duty = arm.commands(x, u)
+    high, low, duty = arm.commands(x, u)
+    h = 1e-7
     for k, (j, i) in enumerate(zip(arm.pulsed, arm.act_rows)):
         prm = arm.system.model.actuator_dynprm[j, :3]
-        spread = (_gaussian_mean_of_mujocos_rate(high[j], x[i], 0.02, prm, 20001)
-                  - mujoco.mju_muscleDynamics(high[j], x[i], prm))
-        assert drift[i] - f[i] == pytest.approx(duty[k] * spread, rel=1e-2, abs=1e-4)
+        rate = np.vectorize(lambda c, act: mujoco.mju_muscleDynamics(c, act, prm))
+        d = duty[k]
+        mix = lambda g: d * g(high[j]) + (1 - d) * g(low[j])  # noqa: E731
+        expected = mix(lambda c: _gaussian_mean(lambda act: rate(c, act), x[i], sd))
+        slope = mix(lambda c: _gaussian_mean(lambda act: (rate(c, act + h) - rate(c, act - h)) / (2 * h), x[i], sd))
+        gain = mix(lambda c: (SIGMA_M * c) ** 2 * _gaussian_mean(
+            lambda act: ((rate(c + h, act) - rate(c - h, act)) / (2 * h)) ** 2, x[i], sd))
+        assert drift[i] == pytest.approx(expected, rel=1e-2, abs=1e-3)
+        assert A[i, i] == pytest.approx(slope, rel=1e-2)
+        assert np.count_nonzero(A[i]) == 1  # ȧ feels its own activation alone
+        assert G[i, 2 * j + 1] ** 2 == pytest.approx(gain, rel=2e-2)
 
 
 def test_the_node_models_expressions_are_the_linearisation(arm):

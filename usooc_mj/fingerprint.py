@@ -38,7 +38,7 @@ import mujoco
 import numpy as np
 
 from .dynamics.mujoco_fd import FiniteDifferenceDynamics
-from .dynamics.pulsed import DUTY_WEIGHT, MEAN_RATES, SIDE_MARGIN, PulsedMuscles
+from .dynamics.pulsed import MEAN_RATES, PulsedMuscles
 from .dynamics.symbolic import SymbolicDynamics
 from .mjsystem import MjSystem
 from .plant import MujocoPlant, SymbolicPlant
@@ -178,7 +178,7 @@ def describe_dynamics(dynamics, t) -> dict:
     if isinstance(dynamics, SymbolicDynamics):
         return describe_symbolic(dynamics, t)
     if isinstance(dynamics, PulsedMuscles):  # the relaxed command's own constants, then the model it commands
-        return {"type": "PulsedMuscles", "duty_weight": DUTY_WEIGHT, "side_margin": SIDE_MARGIN,
+        return {"type": "PulsedMuscles", "duty_weight": dynamics.duty_weight, "side_margin": dynamics.side_margin,
                 "mean_rates": MEAN_RATES if dynamics.spread else "at the mean",
                 "ipopt_defaults": canonical(dynamics.ipopt_defaults), "pulsed": canonical(dynamics.pulsed),
                 "inner": describe_dynamics(dynamics.inner, t)}

@@ -213,25 +213,18 @@ def copies_closed_loop(models, means, params, weights, z, slices, feedback):
     return out
 
 
-def mean_drift(node_model, m, u, P, lin):
-    """The drift of the mean's ODE at one node: f(m) of Problem 1 (lin.f), or, for a node model with
-    `mean_drift` (`dynamics.pulsed.PulsedNodeModel`), its expectation of f over N(m, P) where f(m)
-    is far from it (MuJoCo's muscle switch)."""
-    return node_model.mean_drift(m, u, P, lin) if hasattr(node_model, "mean_drift") else lin.f
-
-
 def interval_defects(node_model, nx, p, nu, Sigma, h, covariance="direct", feedback=None) -> ca.Function:
     """One interval's defects (mean, vech of the P block, vec of the D block and, for constant
     feedback gains, K₁ − K₀) as an SX function of the two nodes' z and node-model parameters."""
     s = node_slices(nx, p, nu, feedback)
     z0, z1 = ca.SX.sym("z0", _node_size(s)), ca.SX.sym("z1", _node_size(s))
     p0, p1 = ca.SX.sym("p0", node_model.size), ca.SX.sym("p1", node_model.size)
-    lin0, lin1 = (closed_loop_node(node_model.expressions(z[s["m"]], z[s["u"]], q), z, s, feedback)[0]
-                  for z, q in ((z0, p0), (z1, p1)))
     (P0, D0), (P1, D1) = (node_moments(z[s["Pv"]], z[s["Dv"]], nx, p, Sigma, covariance) for z in (z0, z1))
-    f0, f1 = (mean_drift(node_model, z[s["m"]], z[s["u"]], P, lin)
-              for z, P, lin in ((z0, P0, lin0), (z1, P1, lin1)))
-    dm = moments.mean_defect(z0[s["m"]], z1[s["m"]], f0, f1, h)
+    lin0, lin1 = (closed_loop_node(node_model.over_spread(z[s["m"]], z[s["u"]], P,
+                                                          node_model.expressions(z[s["m"]], z[s["u"]], q)),
+                                   z, s, feedback)[0]
+                  for z, q, P in ((z0, p0, P0), (z1, p1, P1)))
+    dm = moments.mean_defect(z0[s["m"]], z1[s["m"]], lin0.f, lin1.f, h)
     dP, dD = moments.covariance_defect(P0, D0, lin0.A, lin0.C[:, :p], lin0.G, P1, D1, lin1.A, lin1.C[:, :p],
                                        lin1.G, ca.DM(Sigma), h)
     defects = [dm, moments.vech(dP), ca.vec(dD)]
@@ -678,8 +671,8 @@ def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="d
             defects.append(moments.mean_defect(z0[ms], z1[ms], lin0.f, lin1.f, h))
         else:
             P0, P1 = (_copy_covariance(z[Ps], nx, covariance) for z in (z0, z1))
-            f0, f1 = (mean_drift(model, z[ms], z[s["u"]], P, lin) for z, P, lin in ((z0, P0, lin0), (z1, P1, lin1)))
-            defects.append(moments.mean_defect(z0[ms], z1[ms], f0, f1, h))
+            lin0, lin1 = (model.over_spread(z[ms], z[s["u"]], P, lin) for z, P, lin in ((z0, P0, lin0), (z1, P1, lin1)))
+            defects.append(moments.mean_defect(z0[ms], z1[ms], lin0.f, lin1.f, h))
             dP, _ = moments.covariance_defect(P0, none, lin0.A, lin0.C[:, :0], lin0.G, P1, none, lin1.A,
                                               lin1.C[:, :0], lin1.G, empty, h)
             defects.append(moments.vech(dP))

@@ -61,6 +61,10 @@ class NodeModel(Protocol):
     model's J = ∂g/∂z is linear in δ, so its third derivatives are missing),
     `third_order_curvature(x, u, W)` gives it for weights W (K, size) on the parameters (the
     Lagrangian's derivative in them): Σ_j W_j ∂²p_j/∂(x, u)², (K, nx + nu, nx + nu).
+    `over_spread(x, u, P, lin)` gives the Linearization that the moments of a node whose state is
+    N(x, P) take (P CasADi (nx, nx)): `lin` itself where Problem 1's linearisation at the mean is the
+    model (Taylor, symbolic), or with rows taken in expectation over P where the mean's value is far
+    from it (MuJoCo's muscle switch: `pulsed.PulsedNodeModel`).
     """
 
     size: int
@@ -71,6 +75,8 @@ class NodeModel(Protocol):
     def expressions(self, x, u, p) -> Linearization: ...
 
     def third_order_curvature(self, x: np.ndarray, u: np.ndarray, W: np.ndarray) -> np.ndarray: ...
+
+    def over_spread(self, x, u, P, lin: Linearization) -> Linearization: ...
 
 
 @runtime_checkable

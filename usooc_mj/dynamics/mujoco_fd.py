@@ -40,6 +40,8 @@ their derivatives ∂M⁻¹/∂q, which the covariance defects' Jacobian holds. 
 see them: C = ∂f/∂ξ and Ey keep their nxi columns.
 """
 
+import copy
+
 import numpy as np
 
 from . import Linearization
@@ -296,6 +298,14 @@ class FiniteDifferenceDynamics:
         np.add.at(block, (slice(None), pattern.b[off], pattern.a[off]), weighted[:, off])
         return block
 
+    def without_switch(self, actuators) -> "FiniteDifferenceDynamics":
+        """The same dynamics whose stencils no longer keep off the switch of the muscles `actuators`
+        (indices): for a caller that writes those muscles' activation rows itself and differences only
+        the rest (dynamics.pulsed), so that no stencil centre of the mechanics is moved for them."""
+        other = copy.copy(self)
+        other.kinks = self.kinks[~np.isin(self.kinks[:, 0], self.nx + np.asarray(actuators, int))]
+        return other
+
     def _point(self, x, u, xi):
         """z = (x, u, ξ, τ = 0) of K nodes (K, nz)."""
         return np.concatenate([x, u, xi, np.zeros((len(x), self.ntau))], axis=1)
@@ -324,14 +334,16 @@ class FiniteDifferenceDynamics:
         floor = noise_factor * np.finfo(float).eps * np.abs(g0).max(axis=0)[full.out] / (h[:, full.a] * h[:, full.b])
         return full.select(np.any(np.abs(H) > np.maximum(floor, 1e-300), axis=0))
 
-    def node_model(self, t_grid, xi, hessian, probe):
+    def node_model(self, t_grid, xi, hessian, probe, closed_form_rows=()):
         """The `NodeModel` of the nodes t_grid at ξ = xi: a Taylor model by finite differences, with the
         curvature pattern detected at the probe path (X (K, nx), U (K, nu)) and at that path
         perturbed by 1 % (seeded), so that a pair that vanishes on the probe path alone is not missed.
         Every Hessian mode needs the second derivatives: the Jacobian of the covariance defects holds
         ∂A/∂z; `hessian` only decides whether Ipopt is given the Lagrangian's Hessian. The layout's ξ
         is the problem's followed by the torque channels τ (`TaylorNodeModel`'s channels), whose
-        columns of ∂f/∂z give G's joint-torque columns with their derivatives in x."""
+        columns of ∂f/∂z give G's joint-torque columns with their derivatives in x. closed_form_rows:
+        rows of f that the caller replaces (dynamics.pulsed), whose second derivatives are not
+        differenced."""
         t_grid, xi = np.asarray(t_grid, float), np.asarray(xi, float).reshape(self.nxi)
         K = len(t_grid)
         xis = np.tile(xi, (K, 1))
@@ -343,6 +355,7 @@ class FiniteDifferenceDynamics:
         zp = np.clip(z + dz, lo[:self.nx + self.nu] + 1e-3, hi[:self.nx + self.nu] - 1e-3)
         zs = np.concatenate([z, zp])
         pattern = self.curvature_pattern(np.tile(t_grid, 2), zs[:, :self.nx], zs[:, self.nx:], np.tile(xis, (2, 1)))
+        pattern = pattern.select(~np.isin(pattern.out, np.asarray(closed_form_rows, int)))
         layout = TaylorLayout(self.nx, self.nu, self.nxi + self.ntau, self.ny, pattern)
 
         def compute(x, u, second_order, first=None):

@@ -5,27 +5,27 @@ one, so that the effort-optimal command of a model written that way chatters and
 of it converges (docs/solver.md, "Why no solve converges on MuJoCo's muscles as written").
 `PulsedMuscles(inner)` wraps the `FiniteDifferenceDynamics` of such a model and commands each such
 muscle j by the switch itself: a high command for a share duty_j of the time and a low one for the
-rest, the limit of a fast train. Its activation follows the mean of MuJoCo's own rates at the two,
+rest, the limit of a fast train. Its effort is duty_j high_j² + (1 − duty_j) low_j² (`effort`).
 
-    ȧ_j = duty_j ȧ(high_j, a_j) + (1 − duty_j) ȧ(low_j, a_j),
+The moments see the switch (statistical linearisation). Trials spread about the mean activation,
+and a share of them lies across MuJoCo's switch u = a from the mean in either phase: a trial below
+a command activates at the fast rate, one above it relaxes at the slow one. So a pulsed activation's
+row of the drift f, of A and of the ctrl noise's gain G are the expectations over the node's
+a ~ N(m_a, P_aa) of MuJoCo's own rate (mju_muscleDynamics), in both phases, mixed by the duty:
 
-its effort is duty_j high_j² + (1 − duty_j) low_j² (`effort`), and its ctrl noise the mean of the two
-phases' variance rates. Each command stays on its own side of u = a by the bounds of its variable
-(`commands`), where MuJoCo's rate is smooth, so this problem has the smooth optimum that the written
-model lacks. The mechanics do not feel a muscle's ctrl (no actearly), so every row of f but the
-pulsed activations' is the inner model's at either command.
+    f_a = Σ_phase w E[ȧ(u_phase, a)],   A_aa = Σ w ∂E[ȧ]/∂m_a  (= E[∂ȧ/∂a], Stein's lemma),
+    G_a² = Σ w σ(u_phase)² E[(∂ȧ/∂u)²],   w = duty, 1 − duty,
 
-The commands sit close to the mean activation (the high one on its bound, within an sd of it, in the
-elbow's plans), so a share of the trials lies across the switch, relaxing slowly where the mean
-activates or activating fast where it relaxes: their mean activation is not the one that f(m)
-carries (the elbow ended 0.52-0.73 predicted sd past its target that way). The mean's defects
-therefore take each pulsed activation's rate in expectation over the node's a ~ N(m_a, P_aa) at the
-fixed high command (`PulsedNodeModel.mean_drift`, `expected_rate`: statistical linearisation of the
-switch, in the mean only; the low phase at the mean, why in MEAN_RATES' comment; A, B, G stay the
-Jacobians at the mean). The plan is played on the model as written (`MujocoPlant.replay`) by
-`PulsedMuscles.step_commands`: at each MuJoCo step the command of the two whose next expected
-activation lies nearer the plan's mean.
+each in closed form (`phase_moments`: the Gaussian's truncated moments at the switch, the time
+constants to second order about m_a), so that these rows need no finite differences: the inner
+model is differenced for the mechanics alone, at one command (the mechanics do not feel a muscle's
+ctrl without actearly). `PulsedNodeModel.expressions` gives them at P_aa = 0 (MuJoCo's rate at the
+mean) and `over_spread` at the node's P_aa, which the transcription's mean and covariance defects
+both take. The commands are kept `side_margin` of their range off the mean on their own side
+(`commands`); no moment depends on that constant (tests/test_pulsed_muscles.py).
 
+The plan is played on the model as written (`MujocoPlant.replay`) by `PulsedMuscles.step_commands`:
+at each MuJoCo step the command of the two whose next expected activation lies nearer the plan's mean.
 A study file's problems are built this way by default where its model has such a muscle
 (`[solver] muscle_commands`, usooc_mj.studyfile; `pulsed_problem` from Python).
 """
@@ -41,52 +41,28 @@ from ..solution import Solution, resample
 from . import Linearization
 
 HESSIANS = ("taylor", "lbfgs")
-# The effort and the rate are linear in a duty, so on the trapezoid a duty that alternates node by node
-# costs and moves what its mean does: a flat direction, along which Ipopt wandered without converging
-# (MyoSuite's elbow, N = 20, without noise: 300 iterations at 1e-6, converged in 164 at 1e-3). This
-# weight on duty² and on r² (per unit of the muscle's effort weight) makes the steady choice the
-# cheaper one; it adds at most 1e-3 per muscle-second to the cost.
+# A weight on duty² and r² (per unit of the muscle's effort weight) that makes the steady choice the
+# cheaper one along the trapezoid's flat direction of an alternating duty (docs/solver.md, "Pulsed
+# muscles"); it adds at most 1e-3 per muscle-second to the cost.
 DUTY_WEIGHT = 1e-3
-# Each command is kept this share of its range off u = a (r ≥ SIDE_MARGIN, s ≤ 1 − SIDE_MARGIN), so that
-# no finite-difference stencil around it meets MuJoCo's switch. Without it the commands of the noisy
-# elbow sat on the switch, where the ctrl noise has MuJoCo's slower, deactivating gain, and the solve
-# did not converge (500 iterations at N = 20).
+# Each command is kept this share of its range off the mean activation on its own side (r ≥ margin,
+# s ≤ 1 − margin); the moments do not depend on it (docs/solver.md, "Pulsed muscles").
 SIDE_MARGIN = 0.01
-# Ipopt's barrier for a problem with pulsed muscles: monotone from μ = 1e-3 (the engine's default is
-# the adaptive one; a study's own Ipopt options still override this). Measured on MyoSuite's elbow
-# (studies/myo_elbow.toml, N = 50, α = 0, 0.25, 0.5, 0.75, 1, each cold, 2 cores): 133/114/132/232/122
-# iterations, 20-39 s, where the adaptive barrier took 244/267/436/232/210 (34-80 s) and the monotone
-# one from μ = 1e-2, 139/566/292/126/126; the optima agree to 7e-6 in cost.
-# Ipopt's acceptable stop waits 40 iterations at its acceptable level (1e-6), not its default 15: the
-# engine counts only Solve_Succeeded, and under the "taylor" Hessian (the curvature of A and G
-# dropped) the last approach to tol is linear, the error falling about 0.7× an iteration. At 15 the
-# elbow at α = 0.5, N = 25 stopped Solved_To_Acceptable_Level at iteration 216, one short of tol
-# (and met tol at 191 on an earlier tree: round-off decides the race). At 40 a tail as slow as 0.89×
-# an iteration still goes from 1e-6 to 1e-8, and a solve stuck above tol still stops.
+# Ipopt's barrier and acceptable stop for a problem with pulsed muscles (docs/solver.md, "Pulsed
+# muscles", for the measurements); a study's own Ipopt options still override these.
 IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mu_init": 1e-3, "acceptable_iter": 40}
-# The form of the mean's activation rates where `PulsedMuscles.spread` is on (`expected_rate`), as the
-# fingerprint records it: a plan solved under another form is another problem. The low phase keeps
-# MuJoCo's rate at the mean: its command sits at the activation's floor (the smallest ctrl) at most
-# nodes, where a trial below it is the Gaussian's tail rather than a trial (nothing but the activation
-# noise takes one there, and the fast activating rate returns it at once, which the covariance at the
-# mean does not see), and there the expectation is a free activation the optimum takes. With both
-# phases in expectation the six-muscle reach at α = 0 (studies/six_muscle_reach.toml without
-# tausmooth, its noise steps and fallback, 800 iterations) lowered its cost to 0.080 and on, 35 %
-# below the plan at the mean, without converging; with the high phase alone it converged in 277
-# iterations at cost 0.1275 (0.1238 at the mean), and MyoSuite's elbow in 168-203 at every α, both
-# means within 0.25 predicted sd of the replay (docs/solver.md).
-MEAN_RATES = "high phase expected over N(m_a, P_aa), time constants to second order; low phase at the mean"
+# The form of the pulsed activations' moments where `PulsedMuscles.spread` is on, as the fingerprint
+# records it: a plan solved under another form is another problem.
+MEAN_RATES = ("f, A and the ctrl noise's G of each pulsed activation expected over N(m_a, P_aa) in both phases, "
+              "time constants to second order")
+# A floor under the ctrl noise's variance rate (1/s² per unit ctrl noise), so that its root keeps a
+# finite derivative where a muscle's duty and low command both reach 0.
+GAIN_FLOOR = 1e-12
 
 
-def expected_rate(u, m, var, tau_act, tau_deact):
-    """E[ȧ] in 1/s of MuJoCo's muscle with tausmooth 0 at the fixed command u, over its activation
-    a ~ N(m, var): ȧ = (u − a) c₊(a) where u > a (activating, c₊ = 1 / (τ_act (0.5 + 1.5 a))) and
-    (u − a) c₋(a) where u < a (relaxing, c₋ = (0.5 + 1.5 a) / τ_deact), as mju_muscleDynamics. With
-    each c to second order about m and δ = a − m, each side is a cubic in δ, and the Gaussian's
-    truncated moments at the switch δ = u − m give its share in closed form: a smooth function of
-    (u, m, var) that is MuJoCo's rate itself at var = 0 and carries, for var > 0, the kink of the
-    switch (a trial across it moves at the other side's rate) and the curvature of the time
-    constants. CasADi expressions or floats (then a CasADi DM); m and u in (0, 1)."""
+def _truncated(u, m, var):
+    """(e, {side: (M0, M1, M2, M3)}) for a ~ N(m, var), δ = a − m and the switch at δ = e = u − m:
+    E[δ^k; δ < e] (side +1, the activating trials) and E[δ^k; δ > e] (side −1, the relaxing ones)."""
     s = ca.sqrt(ca.fmax(var, 0.0) + 1e-12)  # an iterate's var < 0 (P held directly) counts as 0
     s2 = s ** 2
     e = u - m
@@ -94,16 +70,51 @@ def expected_rate(u, m, var, tau_act, tau_deact):
     below = 0.5 * (1 + ca.erf(k / np.sqrt(2)))  # P(δ < u − m): the share of trials activating
     density = ca.exp(-0.5 * k ** 2) / np.sqrt(2 * np.pi)
     third = s ** 3 * (k ** 2 + 2) * density
-    moments = {1: (below, -s * density, s2 * (below - k * density), -third),  # E[δ⁰…δ³; δ < u − m]
-               -1: (1 - below, s * density, s2 * (1 - below + k * density), third)}  # E[…; δ > u − m]
+    return e, {1: (below, -s * density, s2 * (below - k * density), -third),
+               -1: (1 - below, s * density, s2 * (1 - below + k * density), third)}
+
+
+def _time_factors(m, tau_act, tau_deact):
+    """{side: (c, c', c'')} at m of MuJoCo's rate factor c(a), ȧ = (u − a) c(a): activating
+    c₊ = 1 / (τ_act (0.5 + 1.5 a)), relaxing c₋ = (0.5 + 1.5 a) / τ_deact (mju_muscleDynamics)."""
     speed = 0.5 + 1.5 * m
-    slopes = {1: (1 / (tau_act * speed), -1.5 / (tau_act * speed ** 2), 4.5 / (tau_act * speed ** 3)),
-              -1: (speed / tau_deact, 1.5 / tau_deact, 0.0)}  # (c, c', c'') of each side at m
+    return {1: (1 / (tau_act * speed), -1.5 / (tau_act * speed ** 2), 4.5 / (tau_act * speed ** 3)),
+            -1: (speed / tau_deact, 1.5 / tau_deact, 0.0)}
+
+
+def expected_rate(u, m, var, tau_act, tau_deact):
+    """E[ȧ] in 1/s of MuJoCo's muscle with tausmooth 0 at the fixed command u, over its activation
+    a ~ N(m, var): ȧ = (u − a) c₊(a) where u > a and (u − a) c₋(a) where u < a (`_time_factors`). With
+    each c to second order about m each side is a cubic in δ = a − m, and the Gaussian's truncated
+    moments at the switch give its share in closed form: a smooth function of (u, m, var) that is
+    MuJoCo's rate itself at var = 0. CasADi expressions or floats (then a CasADi DM); m, u in (0, 1)."""
+    e, moments = _truncated(u, m, var)
     total = 0
-    for side, (c, dc, ddc) in slopes.items():  # ȧ = (e − δ)(c + c' δ + c'' δ²/2)
+    for side, (c, dc, ddc) in _time_factors(m, tau_act, tau_deact).items():  # (e − δ)(c + c' δ + c'' δ²/2)
         M0, M1, M2, M3 = moments[side]
         total = total + e * c * M0 + (e * dc - c) * M1 + (e * ddc / 2 - dc) * M2 - ddc / 2 * M3
     return total
+
+
+def expected_gain_squared(u, m, var, tau_act, tau_deact):
+    """E[(∂ȧ/∂u)²] in 1/s² at the fixed command u over a ~ N(m, var): ∂ȧ/∂u = c(a) of the trial's side
+    of the switch, c² to second order about m (c² + 2 c c' δ + (c'² + c c'') δ²) on each side."""
+    _, moments = _truncated(u, m, var)
+    total = 0
+    for side, (c, dc, ddc) in _time_factors(m, tau_act, tau_deact).items():
+        M0, M1, M2, _ = moments[side]
+        total = total + c ** 2 * M0 + 2 * c * dc * M1 + (dc ** 2 + c * ddc) * M2
+    return total
+
+
+def phase_moments(tau_act, tau_deact) -> ca.Function:
+    """The CasADi Function (u, m, var) → (E[ȧ], ∂E[ȧ]/∂m, E[(∂ȧ/∂u)²]) of one muscle in one phase at
+    the fixed command u (`expected_rate`, `expected_gain_squared`); ∂E[ȧ]/∂m is E[∂ȧ/∂a] by Stein's
+    lemma, the statistically linearised A. 1/s, 1/s, 1/s²."""
+    u, m, var = ca.SX.sym("u"), ca.SX.sym("m"), ca.SX.sym("var")
+    rate = expected_rate(u, m, var, tau_act, tau_deact)
+    return ca.Function("phase_moments", [u, m, var],
+                       [rate, ca.jacobian(rate, m), expected_gain_squared(u, m, var, tau_act, tau_deact)])
 
 
 def spread_bias(u, m, var, tau_act, tau_deact):
@@ -116,13 +127,21 @@ def spread_bias(u, m, var, tau_act, tau_deact):
 class PulsedMuscles:
     """The dynamics of `inner` (a FiniteDifferenceDynamics) with its tausmooth-0 muscles commanded by
     pulses (module docstring). Its controls u' (nu + 2·ns): the inner model's, where a pulsed muscle's
-    entry is r; then s for each pulsed muscle; then its duty. spread: the mean's activation rates in
-    expectation over the node's spread (the default), or False for f(m) of Problem 1 (what the plans
-    were before; `benchmarks/pulsed_mean_offset.py` sets the two side by side). ValueError for a
-    model without such a muscle, or with one whose force feels its ctrl (actearly)."""
+    entry is r; then s for each pulsed muscle; then its duty. spread: the pulsed activations' moments
+    over the node's spread (the default), or False: at the mean, Problem 1's f(m), A(m), G(m) (what the
+    plans were before; `benchmarks/pulsed_mean_offset.py` sets the two side by side). side_margin,
+    duty_weight: SIDE_MARGIN and DUTY_WEIGHT by default. ValueError for a model without such a
+    muscle, with one whose force feels its ctrl (actearly), or for a margin outside [0, 0.5) or a
+    negative weight."""
 
-    def __init__(self, inner, spread: bool = True):
+    def __init__(self, inner, spread: bool = True, side_margin: float = SIDE_MARGIN,
+                 duty_weight: float = DUTY_WEIGHT):
+        if not 0.0 <= side_margin < 0.5:
+            raise ValueError(f"PulsedMuscles: side_margin must be in [0, 0.5), got {side_margin!r}")
+        if not duty_weight >= 0.0:
+            raise ValueError(f"PulsedMuscles: duty_weight must be ≥ 0, got {duty_weight!r}")
         self.inner, self.spread = inner, spread
+        self.side_margin, self.duty_weight = float(side_margin), float(duty_weight)
         self.pulsed = np.array([j for j in range(inner.nu) if any(inner.kinks[:, 0] == inner.nx + j)], int)
         if not len(self.pulsed):
             raise ValueError("PulsedMuscles: the model has no <muscle> whose tausmooth is 0")
@@ -136,12 +155,18 @@ class PulsedMuscles:
                               + [f"{name}:below" for name in names] + [f"{name}:duty" for name in names])
         self.ctrl_lo = np.concatenate([inner.ctrl_lo, np.zeros(2 * ns)])
         self.ctrl_hi = np.concatenate([inner.ctrl_hi, np.ones(2 * ns)])
-        self.ctrl_lo[self.pulsed], self.ctrl_hi[self.pulsed] = SIDE_MARGIN, 1.0
-        self.ctrl_hi[n:n + ns] = 1.0 - SIDE_MARGIN
+        self.ctrl_lo[self.pulsed], self.ctrl_hi[self.pulsed] = self.side_margin, 1.0
+        self.ctrl_hi[n:n + ns] = 1.0 - self.side_margin
         self.act_rows = inner.system.act_index[self.pulsed]
         self.smallest = inner.ctrl_lo[self.pulsed]
         self.hessians = HESSIANS
         self.ipopt_defaults = IPOPT_DEFAULTS
+        # the mechanics alone are differenced: the pulsed activations' rows are the closed forms'
+        self.mechanics = inner.without_switch(self.pulsed)
+        self._phases = [phase_moments(*prm) for prm in inner.system.model.actuator_dynprm[self.pulsed, :2]]
+        x, u, var = ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("var", ns)
+        rate, slope, gain = self._activation_moments(x, u, var)
+        self._numeric = ca.Function("activation_moments", [x, u, var], [rate, slope, gain, ca.jacobian(rate, u)])
 
     def __getattr__(self, name):  # the rest (sizes, names, system, noise, tolerance): the inner model's
         if name == "inner":
@@ -149,7 +174,7 @@ class PulsedMuscles:
         return getattr(self.inner, name)
 
     def with_noise_scaled(self, factor: float) -> "PulsedMuscles":
-        return PulsedMuscles(self.inner.with_noise_scaled(factor), self.spread)
+        return PulsedMuscles(self.inner.with_noise_scaled(factor), self.spread, self.side_margin, self.duty_weight)
 
     def commands(self, x, u):
         """(high, low, duty): the inner model's controls at the high and at the low commands (…, nu)
@@ -172,71 +197,89 @@ class PulsedMuscles:
         return high, low, u[n + ns:]
 
     def effort(self, x, u, R):
-        """uᵀRu of the switch: Σ_j R_jj (duty_j high_j² + (1 − duty_j) low_j² + DUTY_WEIGHT (duty_j² + r_j²))
+        """uᵀRu of the switch: Σ_j R_jj (duty_j high_j² + (1 − duty_j) low_j² + duty_weight (duty_j² + r_j²))
         over the pulsed muscles and R_ii u_i² over the others, R diagonal (nu', nu') of which the first
         nu entries count."""
         high, low, duty = self.commands(x, u)
         which = {j: k for k, j in enumerate(self.pulsed)}
         return sum(R[i, i] * (duty[which[i]] * high[i] ** 2 + (1 - duty[which[i]]) * low[i] ** 2
-                              + DUTY_WEIGHT * (duty[which[i]] ** 2 + u[i] ** 2))
+                              + self.duty_weight * (duty[which[i]] ** 2 + u[i] ** 2))
                    if i in which else R[i, i] * low[i] ** 2 for i in range(self.n_plain))
 
-    def mix(self, lo: Linearization, hi: Linearization, duty, cat=np) -> Linearization:
-        """The Linearization of the switch from the inner model's at the low and at the high commands
-        (NumPy arrays with a leading node axis, cat=np, or one node's CasADi expressions, cat=ca): a
-        pulsed muscle's activation row of f and A the duty's mean of the two, its ctrl-noise column
-        (non-zero in that row alone) √(duty β_high² + (1 − duty) β_low²), the root of the phases' mean
-        variance rate; every other entry the low command's. B is left to the caller."""
-        rows, columns = self.act_rows, 2 * self.pulsed + 1
-        if cat is np:
-            f, A, G, d = lo.f.copy(), lo.A.copy(), lo.G.copy(), np.asarray(duty, float)
-            f[..., rows] = d * hi.f[..., rows] + (1 - d) * lo.f[..., rows]
-            A[..., rows, :] = d[..., None] * hi.A[..., rows, :] + (1 - d[..., None]) * lo.A[..., rows, :]
-            G[..., rows, columns] = np.sqrt(d * hi.G[..., rows, columns] ** 2 + (1 - d) * lo.G[..., rows, columns] ** 2)
-            return lo._replace(f=f, A=A, G=G)
-        f_rows = [lo.f[i] for i in range(lo.f.shape[0])]
-        A_rows = [lo.A[i, :] for i in range(lo.A.shape[0])]
-        G_rows = [[lo.G[i, c] for c in range(lo.G.shape[1])] for i in range(lo.G.shape[0])]
-        for k, (i, c) in enumerate(zip(rows, columns)):
-            f_rows[i] = duty[k] * hi.f[i] + (1 - duty[k]) * lo.f[i]
-            A_rows[i] = duty[k] * hi.A[i, :] + (1 - duty[k]) * lo.A[i, :]
-            G_rows[i][c] = ca.sqrt(duty[k] * hi.G[i, c] ** 2 + (1 - duty[k]) * lo.G[i, c] ** 2)
-        return lo._replace(f=ca.vertcat(*f_rows), A=ca.vertcat(*A_rows),
-                           G=ca.vertcat(*[ca.horzcat(*row) for row in G_rows]))
+    def _activation_moments(self, x, u, var):
+        """(rate, slope, gain) (ns each, CasADi) of the pulsed activations at one node of mean x, controls
+        u' and activation variances var: f_a = Σ_phase w E[ȧ], A_aa = Σ w ∂E[ȧ]/∂m_a and the ctrl
+        noise's G_a = √(Σ w σ(u_phase)² E[(∂ȧ/∂u)²]), w = duty, 1 − duty (module docstring); G_a is 0
+        without ctrl noise."""
+        high, low, duty = self.commands(x, u)
+        noisy = bool(self.noise.ctrl_multiplicative or self.noise.ctrl_additive)
+        rate, slope, gain = [], [], []
+        for k, (j, i) in enumerate(zip(self.pulsed, self.act_rows)):
+            d = duty[k]
+            (E_hi, S_hi, Q_hi), (E_lo, S_lo, Q_lo) = (self._phases[k](c[j], x[i], var[k]) for c in (high, low))
+            rate.append(d * E_hi + (1 - d) * E_lo)
+            slope.append(d * S_hi + (1 - d) * S_lo)
+            sigma_hi, sigma_lo = self.noise.control_gains(high[j]), self.noise.control_gains(low[j])
+            gain.append(ca.sqrt(d * sigma_hi ** 2 * Q_hi + (1 - d) * sigma_lo ** 2 * Q_lo + GAIN_FLOOR)
+                        if noisy else ca.SX(0))
+        return ca.vertcat(*rate), ca.vertcat(*slope), ca.vertcat(*gain)
+
+    def switch_rows(self, lin: Linearization, x, u, var) -> Linearization:
+        """`lin` (one node's CasADi Linearization of the mechanics, at the low command) with each pulsed
+        activation's row of f and A and its ctrl noise's entry of G the moments over a ~ N(x_a, var)
+        (`_activation_moments`; var a list, one entry per pulsed muscle), B = ∂f/∂u' and Dy = ∂y/∂u'
+        by CasADi."""
+        rate, slope, gain = self._activation_moments(x, u, ca.vertcat(*var))
+        f_rows = [lin.f[i] for i in range(lin.f.shape[0])]
+        A_rows = [lin.A[i, :] for i in range(lin.A.shape[0])]
+        G_rows = [[lin.G[i, c] for c in range(lin.G.shape[1])] for i in range(lin.G.shape[0])]
+        noisy = bool(self.noise.ctrl_multiplicative or self.noise.ctrl_additive)
+        for k, (j, i) in enumerate(zip(self.pulsed, self.act_rows)):
+            f_rows[i] = rate[k]
+            A_rows[i] = ca.SX.zeros(1, lin.A.shape[1])
+            A_rows[i][i] = slope[k]
+            if noisy:
+                G_rows[i][2 * j + 1] = gain[k]
+        f = ca.vertcat(*f_rows)
+        return lin._replace(f=f, A=ca.vertcat(*A_rows), B=ca.jacobian(f, u), Dy=ca.jacobian(lin.y, u),
+                            G=ca.vertcat(*[ca.horzcat(*row) for row in G_rows]))
 
     def derivatives(self, t, x, u, xi) -> Linearization:
-        """The linearisation at K nodes (as FiniteDifferenceDynamics.derivatives), B = ∂f/∂u' from the
-        inner model's B at the two commands: for a pulsed muscle, ∂ȧ/∂r = duty B_high (1 − a),
-        ∂ȧ/∂s = (1 − duty) B_low (a − c), ∂ȧ/∂duty = ȧ(high) − ȧ(low)."""
-        high, low, duty = self.commands(x, np.asarray(u, float))
-        lo, hi = self.inner.derivatives(t, x, low, xi), self.inner.derivatives(t, x, high, xi)
-        lin = self.mix(lo, hi, duty)
-        n, ns, rows = self.n_plain, len(self.pulsed), self.act_rows
-        B = np.zeros(lin.f.shape + (self.nu,))
-        B[..., :n] = lo.B
-        for k, (j, i) in enumerate(zip(self.pulsed, rows)):
-            a, d = np.asarray(x, float)[..., i], duty[..., k]
-            B[..., i, j] = d * hi.B[..., i, j] * (1 - a)
-            B[..., i, n + k] = (1 - d) * lo.B[..., i, j] * (a - self.smallest[k])
-            B[..., i, n + ns + k] = hi.f[..., i] - lo.f[..., i]
-        return lin._replace(B=B)
+        """The linearisation at K nodes at the mean (P_aa = 0), as FiniteDifferenceDynamics.derivatives:
+        the mechanics by differences at the low command, the pulsed activations' rows of f, A, B and G
+        by the closed forms (`_activation_moments`)."""
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        _, low, _ = self.commands(x, u)
+        lin = self.mechanics.derivatives(t, x, low, xi)
+        f, A, G = lin.f.copy(), lin.A.copy(), lin.G.copy()
+        B = np.zeros(f.shape + (self.nu,))
+        B[..., :self.n_plain] = lin.B
+        noisy = bool(self.noise.ctrl_multiplicative or self.noise.ctrl_additive)
+        for node in range(len(x)):
+            rate, slope, gain, B_rows = (np.array(v) for v in self._numeric(x[node], u[node], np.zeros(len(self.pulsed))))
+            for k, (j, i) in enumerate(zip(self.pulsed, self.act_rows)):
+                f[node, i], A[node, i, :], A[node, i, i] = rate[k, 0], 0.0, slope[k, 0]
+                B[node, i, :] = B_rows[k]
+                if noisy:
+                    G[node, i, 2 * j + 1] = gain[k, 0]
+        return lin._replace(f=f, A=A, B=B, G=G)
 
     def node_model(self, t_grid, xi, hessian, probe):
-        """`PulsedNodeModel`: the inner model's node models at the probe's low and high commands."""
+        """`PulsedNodeModel`: the mechanics' node model at the probe's low commands."""
         X, U = (np.asarray(a, float) for a in probe)
-        high, low, _ = self.commands(X, U)
-        return PulsedNodeModel(self, self.inner.node_model(t_grid, xi, hessian, (X, low)),
-                               self.inner.node_model(t_grid, xi, hessian, (X, high)))
+        _, low, _ = self.commands(X, U)
+        return PulsedNodeModel(self, self.mechanics.node_model(t_grid, xi, hessian, (X, low),
+                                                               closed_form_rows=self.act_rows))
 
     def step_commands(self, solution: Solution) -> np.ndarray:
         """The plan `solution` of a problem on this model as the inner model's ctrl at every MuJoCo step,
         (steps, nu) on the step grid t_i = i·dt, i < steps = T/dt: for each pulsed muscle the high or
         the low command of the plan (linear between nodes), whichever brings the expected activation
-        (from m0, Euler steps of MuJoCo's rate, mju_muscleDynamics, plus in the high phase the
-        `spread_bias` of the plan's variance P_aa where the plan's mean defects take it, `spread`)
-        nearer the plan's mean activation at the next step; the other controls the plan's, linear
-        between nodes. What `MujocoPlant.replay` plays on the model as written
-        (montecarlo.replay_mujoco's `commands`)."""
+        (from m0, Euler steps of MuJoCo's rate, mju_muscleDynamics, plus the `spread_bias` of the
+        plan's variance P_aa in either phase where the plan's moments take it, `spread`) nearer the
+        plan's mean activation at the next step; the other controls the plan's, linear between
+        nodes. What `MujocoPlant.replay` plays on the model as written (montecarlo.replay_mujoco's
+        `commands`)."""
         model = self.inner.system.model
         dt = model.opt.timestep
         steps = int(round(solution.t[-1] / dt))
@@ -247,12 +290,15 @@ class PulsedMuscles:
         high, low, m, var = (resample(solution.t, v, t) for v in (high, low, solution.m, var))
         train = low[:-1].copy()
         a = m[0, rows].copy()
+
+        def rate(k, j, c, act, v):
+            bias = float(self._phases[k](c, act, v)[0] - self._phases[k](c, act, 0.0)[0]) if v > 0 else 0.0
+            return mujoco.mju_muscleDynamics(c, act, model.actuator_dynprm[j, :3]) + bias
+
         for i in range(steps):
             for k, j in enumerate(self.pulsed):
-                prm = model.actuator_dynprm[j, :3]
-                up = a[k] + dt * (mujoco.mju_muscleDynamics(high[i, j], a[k], prm)
-                                  + spread_bias(high[i, j], a[k], var[i, k], *prm[:2]))
-                down = a[k] + dt * mujoco.mju_muscleDynamics(low[i, j], a[k], prm)
+                up = a[k] + dt * rate(k, j, high[i, j], a[k], var[i, k])
+                down = a[k] + dt * rate(k, j, low[i, j], a[k], var[i, k])
                 target = m[i + 1, rows[k]]
                 train[i, j] = high[i, j] if abs(up - target) < abs(down - target) else low[i, j]
                 a[k] = up if train[i, j] == high[i, j] else down
@@ -260,55 +306,44 @@ class PulsedMuscles:
 
 
 class PulsedNodeModel:
-    """The `NodeModel` of `PulsedMuscles`: the inner node model's parameters at the low and at the high
-    commands side by side, and their mixed Linearization (B and Dy by CasADi from it)."""
+    """The `NodeModel` of `PulsedMuscles`: the mechanics' node model (differenced at the low command),
+    its pulsed activations' rows the closed forms' (`PulsedMuscles.switch_rows`)."""
 
     third_order = False
 
-    def __init__(self, dyn: PulsedMuscles, lo, hi):
-        self.dyn, self.lo, self.hi = dyn, lo, hi
-        self.size = lo.size + hi.size
+    def __init__(self, dyn: PulsedMuscles, mechanics):
+        self.dyn, self.mechanics = dyn, mechanics
+        self.size = mechanics.size
 
     def parameters(self, x, u, second_order):
-        high, low, _ = self.dyn.commands(np.asarray(x, float), np.asarray(u, float))
-        return np.concatenate([self.lo.parameters(x, low, second_order), self.hi.parameters(x, high, second_order)],
-                              axis=1)
+        _, low, _ = self.dyn.commands(np.asarray(x, float), np.asarray(u, float))
+        return self.mechanics.parameters(np.asarray(x, float), low, second_order)
 
     def third_order_curvature(self, x, u, W):
         raise ValueError("PulsedMuscles gives no exact Hessian: use hessian 'taylor' or 'lbfgs'")
 
     def expressions(self, x, u, p):
-        high, low, duty = self.dyn.commands(x, u)
-        lin = self.dyn.mix(self.lo.expressions(x, low, p[:self.lo.size]),
-                           self.hi.expressions(x, high, p[self.lo.size:]), duty, ca)
-        return lin._replace(B=ca.jacobian(lin.f, u), Dy=ca.jacobian(lin.y, u))
+        """The Linearization at the mean (P_aa = 0: MuJoCo's rates at the two commands)."""
+        _, low, _ = self.dyn.commands(x, u)
+        return self.dyn.switch_rows(self.mechanics.expressions(x, low, p), x, u, [0.0] * len(self.dyn.pulsed))
 
-    def mean_drift(self, x, u, P, lin):
-        """The mean's drift at one node (CasADi): lin.f (this model's `expressions` at x, u) with each
-        pulsed activation's rate in its high phase the expectation over the node's a ~ N(x_a, P_aa)
-        at the fixed high command (`spread_bias`, times the duty): MuJoCo's rate at the mean plus
-        what the trials above the command (relaxing at the slow rate) and the curvature of the time
-        constants add to it. The low phase keeps MuJoCo's rate at the mean (why: MEAN_RATES'
-        comment). lin.f itself where the dynamics' `spread` is off."""
-        dyn = self.dyn
-        if not dyn.spread:
-            return lin.f
-        high, _, duty = dyn.commands(x, u)
-        rates = [lin.f[i] for i in range(lin.f.shape[0])]
-        for k, (j, i) in enumerate(zip(dyn.pulsed, dyn.act_rows)):
-            tau_act, tau_deact = dyn.inner.system.model.actuator_dynprm[j, :2]
-            rates[i] = rates[i] + duty[k] * spread_bias(high[j], x[i], P[i, i], tau_act, tau_deact)
-        return ca.vertcat(*rates)
+    def over_spread(self, x, u, P, lin):
+        """`lin` with the pulsed activations' rows of f, A, B, G the moments over the node's
+        a ~ N(x_a, P_aa) (`PulsedMuscles.switch_rows`), or lin itself where `spread` is off."""
+        if not self.dyn.spread:
+            return lin
+        return self.dyn.switch_rows(lin, x, u, [P[i, i] for i in self.dyn.act_rows])
 
 
-def pulsed_problem(problem: Problem, spread: bool = True) -> Problem:
+def pulsed_problem(problem: Problem, spread: bool = True, side_margin: float = SIDE_MARGIN,
+                   duty_weight: float = DUTY_WEIGHT) -> Problem:
     """`problem` (on the MuJoCo backend) with its tausmooth-0 muscles commanded by pulses: its dynamics
-    wrapped in `PulsedMuscles` and its effort weight R padded with zeros for the added controls
-    (`PulsedMuscles.effort` reads the first nu entries). spread: as PulsedMuscles'; off where the
-    problem has neither motor noise nor an initial spread, whose P ≡ 0 has none to take (and whose
-    iterates' P, off 0, would meet the expectation's √P_aa where its slope is unbounded)."""
+    wrapped in `PulsedMuscles` (spread, side_margin, duty_weight as its) and its effort weight R
+    padded with zeros for the added controls (`PulsedMuscles.effort` reads the first nu entries).
+    spread is off where the problem has neither motor noise nor an initial spread, whose P ≡ 0 has
+    none to take."""
     noisy = np.any(problem.P0) or any(vars(problem.dynamics.noise).values())
-    dyn = PulsedMuscles(problem.dynamics, spread and bool(noisy))
+    dyn = PulsedMuscles(problem.dynamics, spread and bool(noisy), side_margin, duty_weight)
     R = np.zeros((dyn.nu, dyn.nu))
     R[:dyn.n_plain, :dyn.n_plain] = problem.cost.R
     return dataclasses.replace(problem, dynamics=dyn, cost=dataclasses.replace(problem.cost, R=R))

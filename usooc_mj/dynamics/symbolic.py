@@ -141,3 +141,6 @@ class _ExactNodeModel:
 
     def expressions(self, x, u, p):
         return Linearization(*self.dyn._node(x, u, p[0], self.xi))
+
+    def over_spread(self, x, u, P, lin):
+        return lin  # Problem 1: the moments take the linearisation at the mean

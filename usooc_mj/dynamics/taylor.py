@@ -161,6 +161,9 @@ class TaylorNodeModel:
         WJ = np.asarray(W, float)[:, start:start + ng * nz].reshape(len(x), nz, ng).swapaxes(1, 2)
         return self.third(x, u, WJ)
 
+    def over_spread(self, x, u, P, lin):
+        return lin  # Problem 1: the moments take the linearisation at the mean
+
     def expressions(self, x, u, p):
         nx, nxu, nz = self.layout.nx, self.layout.nx + self.layout.nu, self.layout.nz
         g, dg = self.layout.expansion(x, u, p[:self.layout.size])
