@@ -46,6 +46,15 @@ RANGES (each drawn uniformly by numpy.random.default_rng(seed)):
               20-40 % was tried as a first reading: DISTURBANCE_FRACTION sets it).
   joints      ±60° about the start; the reach 0.3-0.6 rad per hinge.
 The timestep is 2 ms (MuJoCo's gallery; 5 steps per 10 ms interval at the study's N = 50).
+
+Measured on this tree (2 cores, partly beside the test suite), not yet the bar: seed 11 (1 hinge, 2
+muscles, fixed tendons, no gravity) at α = 0 does not converge (3000 iterations, 123 s; inf_pr
+stays near 2e-2 under the monotone barrier at μ = 3e-5, steps of norm 5-50), nor seed 0 by
+iteration 356, nor seed 21 by 1370. Its task needs 2-5 % activation (F0 672 and 515 N on a 1.15 kg,
+0.2 m link). The same file with every F0 × 0.2 (activations 5× larger, the torque 25 % of the
+weakest muscle's) converges cold in 273 iterations, 10.4 s, sd ratio 0.95 ± 0.03 and mean offset
++0.02 ± 0.04 sd at 2000 trials: the failure sits at tasks held within a few activation sd of the
+floor (smallest ctrl 0), docs/solver.md, "Pulsed muscles: both phases over the spread".
 """
 
 import argparse
