@@ -19,7 +19,8 @@ from usooc_mj.mjmodels import path
 
 @pytest.fixture(scope="module")
 def arm():
-    return FiniteDifferenceDynamics(MjSystem(path("six_muscle_arm")))
+    """The six-muscle arm's written ctrl, differenced on purpose: its switch is what these tests check."""
+    return FiniteDifferenceDynamics(MjSystem(path("six_muscle_arm")), warn_switching=False)
 
 
 def _slopes(prm, u, a, side, h=1e-7):

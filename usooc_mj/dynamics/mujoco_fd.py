@@ -41,12 +41,13 @@ see them: C = ∂f/∂ξ and Ey keep their nxi columns.
 """
 
 import copy
+import warnings
 
 import numpy as np
 
 from . import Linearization
 from .taylor import CurvaturePattern, TaylorLayout, TaylorNodeModel, full_pattern
-from ..mjsystem import MjSystem, unsmoothed_muscles
+from ..mjsystem import MjSystem, SwitchingMuscleWarning, unsmoothed_muscles
 from ..noise import MotorNoise
 
 
@@ -186,10 +187,6 @@ class FiniteDifferenceDynamics:
         self.kinks = np.array([(self.nx + i, system.act_index[i]) for i in unsmoothed_muscles(system.model)],
                               int).reshape(-1, 2)
         if self.warn_switching and len(self.kinks):
-            import warnings
-
-            from ..mjsystem import SwitchingMuscleWarning
-
             names = ", ".join(system.control_names[u - self.nx] for u in self.kinks[:, 0])
             warnings.warn(
                 f"FiniteDifferenceDynamics on {system.model_path.name}: the <muscle> actuators {names} have "
