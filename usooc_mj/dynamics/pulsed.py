@@ -117,13 +117,6 @@ def phase_moments(tau_act, tau_deact) -> ca.Function:
                        [rate, ca.jacobian(rate, m), expected_gain_squared(u, m, var, tau_act, tau_deact)])
 
 
-def spread_bias(u, m, var, tau_act, tau_deact):
-    """E[ȧ] − ȧ(u, m) in 1/s: what the spread var of the activation adds to MuJoCo's mean rate at the
-    command u (`expected_rate` at var less its value at var = 0, which is MuJoCo's rate)."""
-    bias = expected_rate(u, m, var, tau_act, tau_deact) - expected_rate(u, m, 0.0, tau_act, tau_deact)
-    return float(bias) if isinstance(bias, ca.DM) else bias
-
-
 class PulsedMuscles:
     """The dynamics of `inner` (a FiniteDifferenceDynamics) with its tausmooth-0 muscles commanded by
     pulses (module docstring). Its controls u' (nu + 2·ns): the inner model's, where a pulsed muscle's
@@ -275,9 +268,9 @@ class PulsedMuscles:
         """The plan `solution` of a problem on this model as the inner model's ctrl at every MuJoCo step,
         (steps, nu) on the step grid t_i = i·dt, i < steps = T/dt: for each pulsed muscle the high or
         the low command of the plan (linear between nodes), whichever brings the expected activation
-        (from m0, Euler steps of MuJoCo's rate, mju_muscleDynamics, plus the `spread_bias` of the
-        plan's variance P_aa in either phase where the plan's moments take it, `spread`) nearer the
-        plan's mean activation at the next step; the other controls the plan's, linear between
+        (from m0, Euler steps of MuJoCo's rate, mju_muscleDynamics, plus what the plan's variance
+        P_aa adds to it in either phase, `expected_rate`, where its moments take it, `spread`) nearer
+        the plan's mean activation at the next step; the other controls the plan's, linear between
         nodes. What `MujocoPlant.replay` plays on the model as written (montecarlo.replay_mujoco's
         `commands`)."""
         model = self.inner.system.model
