@@ -30,7 +30,7 @@ from .modelpath import resolve_model
 from .noise import MotorNoise
 from .plant import MujocoPlant
 from .problem import DISTRIBUTIONS, Problem, QuadraticCost
-from .solver import MAX_COPIES, TRANSCRIPTIONS
+from .solver import TRANSCRIPTIONS
 from .solver_settings import SolverSettings
 from .study import Outcome, Panel, Study, check_values
 from .transcription import COVARIANCES
@@ -42,6 +42,11 @@ ACTIONS = ("joint_force", "site_force", "velocity_field", "position_field", "par
 # the key of the swept values for each distribution of ξ, and the Study.variable it is
 SWEEPS = {"bernoulli": ("alphas", "alpha"), "gaussian": ("sds", "sd"), "discrete": ("scales", "scale")}
 GUESSES = ("constant", "minimum_jerk")  # [solver] guess: where a solve that is not warm-started starts
+# [solver] keys that are fields of the study's SolverSettings, by the field they set; warm_start and guess
+# set the Study's, tol and ipopt its solver_options (StudySpec.study). A key left out keeps the field's default
+SETTINGS = {"coarse_nodes": "coarse_nodes", "noise_steps": "noise_steps", "covariance": "cold_covariance",
+            "fallback": "fallback", "max_iter": "max_iter", "transcription": "transcription",
+            "mixture_points": "mixture_points", "max_copies": "max_copies"}
 # [solver] muscle_commands: how the solver commands a <muscle> whose tausmooth is 0. "pulsed": by a fast
 # switch between a high and a low command (usooc_mj.dynamics.pulsed), the default for such muscles,
 # whose steady command as written chatters at the optimum and converges at no α (docs/solver.md);
@@ -199,24 +204,22 @@ class StudySpec:
 
     def study(self) -> Study:
         """The usooc_mj.study.Study of this file: of its [solver] table, warm_start and guess in the
-        Study and the rest in its SolverSettings (tausmooth is the solver's model, `system`)."""
+        Study and the rest in its SolverSettings (tausmooth is the solver's model, `system`); a key
+        the file leaves out leaves its field at the Study's or SolverSettings' default."""
         table = self.solver
         panels = ((Panel("mean_stiffness", "mean activation sum a_f + a_e (stiffness index)"),
                    Panel("mean_cocontraction", "mean co-contraction min(a_f, a_e)")) if self.antagonists
                   else (Panel("mean_joint_stiffness", "mean joint stiffness −∂τ/∂q (N·m/rad)"),
                         Panel("cost", "expected cost")))
-        solver = SolverSettings(
-            solver_options=table.get("ipopt", {}) | ({"tol": table["tol"]} if "tol" in table else {}),
-            coarse_nodes=table.get("coarse_nodes"), noise_steps=tuple(float(v) for v in table.get("noise_steps", ())),
-            cold_covariance=table.get("covariance", "direct"), fallback=tuple(table.get("fallback", ())),
-            max_iter=table.get("max_iter"), transcription=table.get("transcription", "usooc"),
-            mixture_points=table.get("mixture_points", 3), max_copies=table.get("max_copies", MAX_COPIES))
+        options = table.get("ipopt", {}) | ({"tol": table["tol"]} if "tol" in table else {})
+        settings = {SETTINGS[k]: tuple(v) if isinstance(v, list) else v for k, v in table.items() if k in SETTINGS}
+        solver = SolverSettings(solver_options=options, **settings)
         return Study(name=self.name, alphas=self.alphas, rollouts=self.rollouts, problem=self.problem,
                      plant=self.plant, outcome=self.outcome, nodes=self.nodes,
                      disturbance_onset=self.onset, backends=("mujoco",), variable=SWEEPS[self.distribution][1],
-                     warm_start=table.get("warm_start", False), panels=panels,
-                     guess=minimum_jerk_guess if table.get("guess", "constant") == "minimum_jerk" else None,
-                     solver=solver, seed=self.seed)
+                     panels=panels, guess=minimum_jerk_guess if table.get("guess") == "minimum_jerk" else None,
+                     solver=solver, seed=self.seed,
+                     **({"warm_start": table["warm_start"]} if "warm_start" in table else {}))
 
 
 def minimum_jerk_guess(problem: Problem):
@@ -631,91 +634,147 @@ def load(path) -> Study:
 
 
 def read(path) -> StudySpec:
-    """The checked contents of the study file at `path` (`load`)."""
+    """The checked contents of the study file at `path` (`load`), each table read by its parser
+    below: first what defines the model (its file, ξ's actions, the site signals of [cost],
+    [feedback] and [[constraint]], the rest point), its names checked and the model compiled, then
+    the tables read against it."""
     file = Path(path).resolve()
-    try:
-        data = tomllib.loads(file.read_text())
-    except FileNotFoundError:
-        raise StudyFileError(f"study file not found: {file}") from None
-    except tomllib.TOMLDecodeError as err:
-        raise StudyFileError(f"{file}: not valid TOML: {err}") from err
-    top = _Table(data, file)
-    try:
-        model = resolve_model(top.take("model", str), base=file.parent)
-    except ModelError as err:
-        raise top.error("model", str(err)) from err
+    top = _Table(_toml(file), file)
+    model = _model(top)
     duration = top.number("duration", low=0.0, strict_low=True)
     nodes = top.take("nodes", int, check=lambda v: v >= 1, what="an integer ≥ 1")
     disturbances, distribution, distribution_params, onset = _disturbance(top.table("disturbance"), duration)
-    sweep_key, variable = SWEEPS[distribution]
-    for other, _ in SWEEPS.values():
-        if other != sweep_key and other in top:
-            raise top.error(other, f"a {distribution} ξ sweeps {sweep_key}, not {other}")
-    alphas = top.take(sweep_key, list)
-    try:
-        check_values(variable, alphas)
-    except ValueError as err:
-        raise top.error(sweep_key, str(err)) from err
+    alphas = _swept(top, distribution)
     rollouts = top.take("rollouts", int, 1000, lambda v: v >= 2, "an integer ≥ 2")
     seed = top.take("seed", int, 0, lambda v: v >= 0, "an integer ≥ 0")
     name = top.take("name", str, file.stem, lambda v: v.strip() != "", "a non-empty name")
-    noise_table = top.table("noise")
-    noise = MotorNoise(**{k: noise_table.number(k, 0.0, low=0.0) for k in
-                          ("act_additive", "ctrl_multiplicative", "ctrl_additive", "joint_additive")})
-    noise_table.done()
+    noise = _noise(top.table("noise"))
     cost_table = top.table("cost")
     outputs, output_weights = _outputs(cost_table)
     feedback_table = top.table("feedback")
     sensed = _site_signals(feedback_table, "sites")
-    n_sensed = sum(len(o.axes) for o in sensed)
     constraint_tables = [top.sub(c, f"constraint[{n}]") for n, c in enumerate(
         top.take("constraint", list, [], lambda v: all(isinstance(c, dict) for c in v), "a list of tables"))]
     constrained = [_site_signals(c, "site", single=True) for c in constraint_tables]
-    first_sensed = len(output_weights)
-    all_outputs = outputs + sensed + sum(constrained, ())
-    output_weights = output_weights + (0.0,) * (sum(len(o.axes) for o in all_outputs) - len(output_weights))
+    first_sensed, n_sensed = len(output_weights), sum(len(o.axes) for o in sensed)
+    outputs = outputs + sensed + sum(constrained, ())
+    output_weights = output_weights + (0.0,) * (sum(len(o.axes) for o in outputs) - len(output_weights))
     reference = _rest_point(top.table("rest_point"), duration)
     check_names(top, model)
     try:
-        system = MjSystem(model, disturbances=disturbances, reference=reference, outputs=all_outputs)
+        system = MjSystem(model, disturbances=disturbances, reference=reference, outputs=outputs)
     except ModelError as err:
         raise StudyFileError(f"{file}: {err}") from err
-    outputs = all_outputs
 
-    initial = top.table("initial")
+    m0, sd = _initial(top.table("initial"), system)
+    target = _target(top.table("target"), system, m0)
+    effort, terminal, running = _cost(cost_table, system, target)
+    outcome = _outcome(top.table("outcome"), system, target, m0)
+    pairs = _antagonists(top, system)
+    feedback = _feedback(feedback_table, system, first_sensed, n_sensed)
+    constraints, next_output = [], first_sensed + n_sensed
+    for table, site in zip(constraint_tables, constrained):
+        constraints.append(_constraint(table, system, next_output if site else None, duration))
+        next_output += sum(len(o.axes) for o in site)
+    solver, tausmooth, muscle_commands = _solver(top.table("solver"), system, model, nodes, feedback)
+    top.done()
+
+    return StudySpec(file=file, name=name, model=model, duration=duration, nodes=nodes,
+                     alphas=tuple(float(a) for a in alphas), rollouts=rollouts, seed=seed, disturbances=disturbances,
+                     distribution=distribution, distribution_params=distribution_params, onset=onset, noise=noise,
+                     m0=m0, initial_sd=sd, target=target, effort=effort, terminal=terminal, running=running,
+                     outputs=outputs, output_weights=output_weights,
+                     antagonists=tuple(tuple(p) for p in pairs), outcome=outcome, solver=solver,
+                     reference=reference, feedback=feedback, constraints=tuple(constraints), tausmooth=tausmooth,
+                     muscle_commands=muscle_commands)
+
+
+def _toml(file: Path) -> dict:
+    """The TOML data of `file`; StudyFileError when it is missing or not TOML."""
+    try:
+        return tomllib.loads(file.read_text())
+    except FileNotFoundError:
+        raise StudyFileError(f"study file not found: {file}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise StudyFileError(f"{file}: not valid TOML: {err}") from err
+
+
+def _model(top: _Table) -> Path:
+    """`model`: the MJCF file, relative to the study file or PACKAGE:PATH (usooc_mj.modelpath)."""
+    try:
+        return resolve_model(top.take("model", str), base=top.file.parent)
+    except ModelError as err:
+        raise top.error("model", str(err)) from err
+
+
+def _swept(top: _Table, distribution: str) -> list:
+    """The swept values: `alphas`, `sds` or `scales`, whichever ξ's distribution sweeps (SWEEPS)."""
+    sweep_key, variable = SWEEPS[distribution]
+    for other, _ in SWEEPS.values():
+        if other != sweep_key and other in top:
+            raise top.error(other, f"a {distribution} ξ sweeps {sweep_key}, not {other}")
+    values = top.take(sweep_key, list)
+    try:
+        check_values(variable, values)
+    except ValueError as err:
+        raise top.error(sweep_key, str(err)) from err
+    return values
+
+
+def _noise(table: _Table) -> MotorNoise:
+    """[noise]: the motor noise's intensities, each 0 by default."""
+    noise = MotorNoise(**{k: table.number(k, 0.0, low=0.0) for k in
+                          ("act_additive", "ctrl_multiplicative", "ctrl_additive", "joint_additive")})
+    table.done()
+    return noise
+
+
+def _initial(table: _Table, system: MjSystem) -> Tuple[np.ndarray, float]:
+    """[initial]: (m0, sd): the named states (qpos inside their joints' ranges), the other joints at 0
+    and activations at their minimum; sd, x0's standard deviation in every state."""
     act_lo = np.where(np.isfinite(system.state_lo), system.state_lo, 0.0)
     m0 = np.zeros(system.nx)
     m0[system.nq + system.nv:] = act_lo[system.nq + system.nv:]  # unnamed activations: their minimum
-    sd = initial.number("sd", 0.0, low=0.0)
-    named = _state_values(initial, system, in_range=True)
+    sd = table.number("sd", 0.0, low=0.0)
+    named = _state_values(table, system, in_range=True)
     for i, value in named.items():
         m0[i] = value
     for i in set(range(system.nq)) - set(named):
         outside = _outside_range(system, i, 0.0)
         if outside:
-            raise initial.table("qpos").error(system.state_names[i], "missing, and its default {} is outside the "
-                                                                     "joint's range {}".format(*outside))
-    initial.done()
-    target_table = top.table("target")
-    target = _state_values(target_table, system, in_range=True)
-    target.update(_site_target(target_table.table("site"), system, m0, target))
-    target_table.done()
+            raise table.table("qpos").error(system.state_names[i], "missing, and its default {} is outside the "
+                                                                   "joint's range {}".format(*outside))
+    table.done()
+    return m0, sd
 
-    effort_value = cost_table.take("effort", (float, dict), 1.0)
+
+def _target(table: _Table, system: MjSystem, m0: np.ndarray) -> Dict[int, float]:
+    """[target]: E[x_T] by state index, the named states and the joints a site's target fixes."""
+    target = _state_values(table, system, in_range=True)
+    target.update(_site_target(table.table("site"), system, m0, target))
+    table.done()
+    return target
+
+
+def _cost(table: _Table, system: MjSystem, target: Mapping[int, float]):
+    """[cost] (its `output` list read before the model was built, `_outputs`): (the diagonal of R per
+    actuator, `effort`, 1 by default; Qf (nx, nx), `terminal` state weights and sites' endpoint
+    variances; the diagonal of Q per state, `running`)."""
+    effort_value = table.take("effort", (float, dict), 1.0)
     if isinstance(effort_value, dict):
-        sub = cost_table.table("effort")
+        sub = table.table("effort")
         for name in sub.data:
             if name not in system.control_names:
                 raise sub.error(name, f"the model has no actuator named {name!r}; actuators are {system.control_names}")
         effort = np.array([sub.number(n, 0.0, low=0.0) for n in system.control_names])
         sub.done()
     else:
-        effort = np.full(system.nu, cost_table.number("effort", 1.0, low=0.0))  # README: R = I by default
+        effort = np.full(system.nu, table.number("effort", 1.0, low=0.0))  # README: R = I by default
     if not effort.any():
-        raise cost_table.error("effort", "some actuator needs an effort weight > 0 (R ≠ 0)")
+        raise table.error("effort", "some actuator needs an effort weight > 0 (R ≠ 0)")
     terminal, running = np.zeros((system.nx, system.nx)), np.zeros(system.nx)
     for key, weights in (("terminal", terminal), ("running", running)):
-        sub = cost_table.table(key)
+        sub = table.table(key)
         for i, w in _state_values(sub, system, low=0.0).items():
             if key == "terminal":
                 weights[i, i] = w
@@ -724,19 +783,27 @@ def read(path) -> StudySpec:
         if key == "terminal":
             terminal += _site_variance_weights(sub.table("site"), system, target)
         sub.done()
-    cost_table.done()
+    table.done()
+    return effort, terminal, running
 
-    outcome_table = top.table("outcome")
+
+def _outcome(table: _Table, system: MjSystem, target: Mapping[int, float], m0: np.ndarray) -> Outcome:
+    """[outcome]: the state the study reports (the first joint with a target, else the first state),
+    its target (E[x_T], else m0), halfwidth and label."""
     joint_targets = [i for i in target if i < system.nq]
     default_state = system.state_names[joint_targets[0] if joint_targets else 0]
-    state = outcome_table.take("state", str, default_state, lambda v: v in system.state_names,
-                               f"a state name, one of {system.state_names}")
+    state = table.take("state", str, default_state, lambda v: v in system.state_names,
+                       f"a state name, one of {system.state_names}")
     index = system.state_names.index(state)
     outcome = Outcome(state=state, target=float(target.get(index, m0[index])),
-                      halfwidth=outcome_table.number("halfwidth", None, low=0.0, strict_low=True),
-                      key=state, label=outcome_table.take("label", str, state))
-    outcome_table.done()
+                      halfwidth=table.number("halfwidth", None, low=0.0, strict_low=True),
+                      key=state, label=table.take("label", str, state))
+    table.done()
+    return outcome
 
+
+def _antagonists(top: _Table, system: MjSystem) -> list:
+    """`antagonists`: [actuator, actuator] pairs of the model's actuators."""
     pairs = top.take("antagonists", list, [], lambda v: all(
         isinstance(p, list) and len(p) == 2 and all(isinstance(n, str) for n in p) for p in v),
         "a list of [actuator, actuator] pairs")
@@ -744,14 +811,12 @@ def read(path) -> StudySpec:
         for n in pair:
             if n not in system.control_names:
                 raise top.error("antagonists", f"the model has no actuator named {n!r}; actuators are {system.control_names}")
+    return pairs
 
-    feedback = _feedback(feedback_table, system, first_sensed, n_sensed)
-    constraints, next_output = [], first_sensed + n_sensed
-    for table, site in zip(constraint_tables, constrained):
-        constraints.append(_constraint(table, system, next_output if site else None, duration))
-        next_output += sum(len(o.axes) for o in site)
 
-    solver_table = top.table("solver")
+def _solver(table: _Table, system: MjSystem, model: Path, nodes: int, feedback):
+    """[solver]: (its keys as read, without tausmooth and muscle_commands, which StudySpec.study turns
+    into the Study's settings; tausmooth, None when absent; muscle_commands after its default)."""
     solver = {}
     for key, kinds, check, what in (
             ("tol", float, lambda v: 0 < v < 1, "a number in (0, 1)"),
@@ -768,23 +833,14 @@ def read(path) -> StudySpec:
             ("fallback", list, lambda v: all(_fallback_step(step) for step in v),
              f"a list of tables of tol, max_iter, hessian (one of {list(HESSIANS)}) and ipopt"),
             ("ipopt", dict, None, "")):
-        if key in solver_table:
-            solver[key] = solver_table.take(key, kinds, check=check, what=what)
-    tausmooth = solver_table.number("tausmooth", None, low=0.0, high=1.0, strict_low=True)
+        if key in table:
+            solver[key] = table.take(key, kinds, check=check, what=what)
+    tausmooth = table.number("tausmooth", None, low=0.0, high=1.0, strict_low=True)
     if tausmooth is not None and not unsmoothed_muscles(system.model):
-        raise solver_table.error("tausmooth", f"{model.name} has no <muscle> actuator whose tausmooth is 0")
-    muscle_commands = _muscle_commands(solver_table, system, model, tausmooth, feedback)
-    solver_table.done()
-    top.done()
-
-    return StudySpec(file=file, name=name, model=model, duration=duration, nodes=nodes,
-                     alphas=tuple(float(a) for a in alphas), rollouts=rollouts, seed=seed, disturbances=disturbances,
-                     distribution=distribution, distribution_params=distribution_params, onset=onset, noise=noise,
-                     m0=m0, initial_sd=sd, target=target, effort=effort, terminal=terminal, running=running,
-                     outputs=outputs, output_weights=output_weights,
-                     antagonists=tuple(tuple(p) for p in pairs), outcome=outcome, solver=solver,
-                     reference=reference, feedback=feedback, constraints=tuple(constraints), tausmooth=tausmooth,
-                     muscle_commands=muscle_commands)
+        raise table.error("tausmooth", f"{model.name} has no <muscle> actuator whose tausmooth is 0")
+    muscle_commands = _muscle_commands(table, system, model, tausmooth, feedback)
+    table.done()
+    return solver, tausmooth, muscle_commands
 
 
 def _muscle_commands(table: _Table, system: MjSystem, model: Path, tausmooth, feedback) -> str:
