@@ -204,7 +204,7 @@ def test_a_start_from_the_coarse_grid_restarts_the_barrier_lower_than_one_from_a
     assert _start_options(None, coarse) is None  # the coarse solve failed: the fine one starts cold
     assert _start_options(start, coarse) is COARSE_START_OPTIONS
     assert _start_options(start, None) is WARM_START_OPTIONS
-    dyn = SimpleNamespace(tolerance=1e-8)  # a backend without Ipopt defaults of its own
+    dyn = SimpleNamespace(tolerance=1e-8, ipopt_defaults={})  # a backend without Ipopt defaults of its own
     study_barrier = dict(arm.STUDY.solver.solver_options)
     cold = ipopt_options(dyn, "taylor", 10, None, _start_options(None, None), False, study_barrier)
     fine = ipopt_options(dyn, "taylor", 10, None, _start_options(start, coarse), False, study_barrier)

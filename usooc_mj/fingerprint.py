@@ -1,7 +1,8 @@
 """Canonical, stable digests of what defines a result: the problem, the plant it is replayed on, a file.
 
 A sweep reuses a finished α only when these digests match (usooc_mj.sweep), so they cover every
-number that changes the answer and nothing that differs between two identical runs:
+number that changes the answer and nothing that differs between two identical runs (the
+dynamics' part is each backend's own record, `Dynamics.describe`):
 
 - the Problem: every field (m0, P0, T, N, the cost's matrices and targets, terminal_mean, the
   feedback and constraints, and any field added later) except the field of ξ a sweep varies (α of
@@ -37,9 +38,6 @@ from typing import Any, Mapping
 import mujoco
 import numpy as np
 
-from .dynamics.mujoco_fd import FiniteDifferenceDynamics
-from .dynamics.pulsed import MEAN_RATES, PulsedMuscles
-from .dynamics.symbolic import SymbolicDynamics
 from .mjsystem import MjSystem
 from .plant import MujocoPlant, SymbolicPlant
 from .problem import Problem
@@ -150,9 +148,9 @@ def _box_samples(rng, lo, hi, n):
                     np.where(np.isfinite(lo), lo + np.abs(z), np.where(np.isfinite(hi), hi - np.abs(z), z)))
 
 
-def describe_symbolic(dynamics: SymbolicDynamics, t) -> dict:
-    """A SymbolicDynamics as JSON data: its sizes, bounds, names and noise, and f, G, y at one seeded
-    (x, u, ξ) per time of the grid t (s) refined SYMBOLIC_STEPS times."""
+def sampled(dynamics, t) -> dict:
+    """f, G and y of `dynamics` as JSON data at one seeded (x, u, ξ) per time of the grid t (s)
+    refined SYMBOLIC_STEPS times: a model known only by its values (SymbolicDynamics.describe)."""
     t = np.asarray(t, float)
     times = np.concatenate([np.linspace(a, b, SYMBOLIC_STEPS, endpoint=False) for a, b in zip(t[:-1], t[1:])]
                            + [t[-1:]])
@@ -162,36 +160,17 @@ def describe_symbolic(dynamics: SymbolicDynamics, t) -> dict:
     u = _box_samples(rng, dynamics.ctrl_lo, dynamics.ctrl_hi, n)
     xi = rng.standard_normal((n, dynamics.nxi))
     lin = dynamics.derivatives(times, x, u, xi)
-    return {"type": "SymbolicDynamics", **canonical({k: getattr(dynamics, k) for k in (
-                "nx", "nu", "nxi", "nw", "ny", "ctrl_lo", "ctrl_hi", "state_lo", "state_hi",
-                "state_names", "control_names", "noise")}),
-            "samples": canonical({"f": lin.f, "G": lin.G, "y": lin.y})}
-
-
-def describe_dynamics(dynamics, t) -> dict:
-    """A dynamics backend as JSON data (module docstring) on the grid t (s). TypeError for a backend
-    this module does not know."""
-    if isinstance(dynamics, FiniteDifferenceDynamics):
-        return {"type": "FiniteDifferenceDynamics", "eps": canonical(dynamics.eps), "eps2": canonical(dynamics.eps2),
-                "eps3": canonical(dynamics.eps3), "noise": canonical(dynamics.noise),
-                "system": describe_system(dynamics.system, t)}
-    if isinstance(dynamics, SymbolicDynamics):
-        return describe_symbolic(dynamics, t)
-    if isinstance(dynamics, PulsedMuscles):  # the relaxed command's own constants, then the model it commands
-        return {"type": "PulsedMuscles", "duty_weight": dynamics.duty_weight, "side_margin": dynamics.side_margin,
-                "mean_rates": MEAN_RATES if dynamics.spread else "at the mean",
-                "ipopt_defaults": canonical(dynamics.ipopt_defaults), "pulsed": canonical(dynamics.pulsed),
-                "inner": describe_dynamics(dynamics.inner, t)}
-    raise TypeError(f"cannot fingerprint the dynamics {type(dynamics).__name__}")
+    return canonical({"f": lin.f, "G": lin.G, "y": lin.y})
 
 
 def describe_problem(problem: Problem) -> dict:
     """Everything that defines `problem` except the field of ξ a sweep varies (α of a Bernoulli ξ,
-    `swept`), as JSON data (module docstring)."""
+    `swept`), as JSON data (module docstring); its dynamics as they describe themselves
+    (Dynamics.describe)."""
     xi = {"type": type(problem.xi).__name__,
           **{f.name: canonical(getattr(problem.xi, f.name)) for f in fields(problem.xi) if f.name != problem.xi.swept}}
     rest = {name: canonical(value) for name, value in _described_fields(problem) if name not in ("dynamics", "xi")}
-    return {"xi": xi, "dynamics": describe_dynamics(problem.dynamics, problem.t), **rest}
+    return {"xi": xi, "dynamics": problem.dynamics.describe(problem.t), **rest}
 
 
 def describe_plant(plant, t) -> dict:
@@ -200,7 +179,7 @@ def describe_plant(plant, t) -> dict:
     if isinstance(plant, MujocoPlant):
         return {"type": "MujocoPlant", "system": describe_system(plant.system, t)}
     if isinstance(plant, SymbolicPlant):
-        return {"type": "SymbolicPlant", "dynamics": describe_symbolic(plant.dynamics, t)}
+        return {"type": "SymbolicPlant", "dynamics": plant.dynamics.describe(t)}
     raise TypeError(f"cannot fingerprint the plant {type(plant).__name__}")
 
 

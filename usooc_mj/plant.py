@@ -50,14 +50,13 @@ class MujocoPlant:
         intensity σ scaled by noise_scale (a replay under other noise than the plan assumed);
         progress(step, steps) after each MuJoCo step. A plan whose controls are not the model's
         (dynamics.pulsed.PulsedMuscles: a high and a low command and a duty) is played as the
-        commands its dynamics give at every MuJoCo step (`step_commands`)."""
+        commands its dynamics give at every MuJoCo step (`Dynamics.step_commands`)."""
         noise = problem.dynamics.noise
         if noise_scale != 1.0:
             noise = dataclasses.replace(noise, **{k: noise_scale * v for k, v in vars(noise).items()})
-        step_commands = getattr(problem.dynamics, "step_commands", None)
         return replay_mujoco(self.system, noise, solution, problem.xi, problem.m0, problem.P0,
                              n, seed, feedback=problem.feedback, progress=progress,
-                             commands=None if step_commands is None else step_commands(solution))
+                             commands=problem.dynamics.step_commands(solution))
 
     def metrics(self, solution: Solution) -> Dict[str, float]:
         """Time means over [0, T] at the mean state: mean_joint_stiffness (−∂τ/∂q, N·m/rad) and its

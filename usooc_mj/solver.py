@@ -167,8 +167,8 @@ class Monitor:
 
 def ipopt_options(dyn, hessian, max_iter, tol, start, verbose, ipopt) -> dict:
     """Ipopt's options for a solve: the engine's (the backend's tolerance, the adaptive barrier, the
-    Hessian mode's approximation), updated in turn by the dynamics' own where it has them
-    (`ipopt_defaults`, dynamics.pulsed), by `ipopt` (a study's own, e.g. the arm's monotone barrier),
+    Hessian mode's approximation), updated in turn by the dynamics' own (`Dynamics.ipopt_defaults`:
+    none but dynamics.pulsed's), by `ipopt` (a study's own, e.g. the arm's monotone barrier),
     by an explicit `tol` (a fallback step's) and by `start`, the options of the solve's start
     (WARM_START_OPTIONS, COARSE_START_OPTIONS; None from a cold start: `_start_options`)."""
     options = {"max_iter": max_iter, "tol": dyn.tolerance, "print_level": 5 if verbose else 0, "sb": "yes",
@@ -176,7 +176,7 @@ def ipopt_options(dyn, hessian, max_iter, tol, start, verbose, ipopt) -> dict:
                "hessian_approximation": "limited-memory" if hessian == "lbfgs" else "exact"}
     if hessian == "lbfgs":
         options["limited_memory_max_history"] = LBFGS_HISTORY
-    options.update(getattr(dyn, "ipopt_defaults", {}))
+    options.update(dyn.ipopt_defaults)
     options.update(ipopt or {})
     if tol is not None:  # an explicit tolerance (a fallback step's) wins over a study's Ipopt "tol"
         options["tol"] = tol

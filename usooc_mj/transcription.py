@@ -235,9 +235,9 @@ def interval_defects(node_model, nx, p, nu, Sigma, h, covariance="direct", feedb
 
 def cost_terms(problem: Problem, p: int):
     """SX functions of one node: running cost ℓ(m, vech P, vec D, u, y, vec Cy, vec Ey) and terminal
-    cost φ(m, vech P) (Eq. 7, with the outputs' first-order term of QuadraticCost). A backend with an
-    `effort(m, u, R)` gives the effort term itself (dynamics.pulsed.PulsedMuscles: a switch between two
-    commands, whose effort is not uᵀRu of its controls). The outputs'
+    cost φ(m, vech P) (Eq. 7, with the outputs' first-order term of QuadraticCost). The effort term is
+    the backend's `effort(m, u, R)` (Dynamics.effort: uᵀRu, except dynamics.pulsed.PulsedMuscles' switch
+    between two commands). The outputs'
     variance is that of y ≈ y(m, μ) + Cy (x − m) + Ey (ξ − μ) over the joint covariance of (x, ξ):
     [Cy Ey] [[P, D], [Dᵀ, Σ]] [Cy Ey]ᵀ, with the first p components of ξ (those with Σ ≠ 0)."""
     dyn = problem.dynamics
@@ -255,7 +255,7 @@ def cost_terms(problem: Problem, p: int):
     P, D, Sigma = moments.unvech(Pv, nx), ca.reshape(Dv, nx, p), ca.DM(np.asarray(problem.xi.cov, float)[:p, :p])
     Cy, Ey = ca.reshape(Cyv, ny, nx), ca.reshape(Eyv, ny, dyn.nxi)[:, :p]
     V = Cy @ P @ Cy.T + Cy @ D @ Ey.T + Ey @ D.T @ Cy.T + Ey @ Sigma @ Ey.T
-    effort = dyn.effort(m, u, R) if hasattr(dyn, "effort") else u.T @ R @ u  # PulsedMuscles' relaxed command
+    effort = dyn.effort(m, u, R)  # uᵀRu but for PulsedMuscles' relaxed command (Dynamics.effort)
     ell = (effort + moments.expected_quadratic(m, P, Q, ca.DM.zeros(nx))
            + moments.expected_quadratic(y, V, Wy, ry))
     running = ca.Function("running_cost", [m, Pv, Dv, u, y, Cyv, Eyv], [ell])

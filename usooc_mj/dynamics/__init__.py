@@ -2,11 +2,13 @@
 
 Two backends satisfy `Dynamics`: `mujoco_fd.FiniteDifferenceDynamics` (an MJCF model, derivatives
 by finite differences around mj_forward) and `symbolic.SymbolicDynamics` (CasADi expressions, exact
-derivatives). The NLP sees a backend through a `NodeModel`: per node, numbers computed outside
+derivatives); `pulsed.PulsedMuscles` wraps the first, its tausmooth-0 muscles commanded by
+pulses. The NLP sees a backend through a `NodeModel`: per node, numbers computed outside
 CasADi (the parameters) and the CasADi expressions they define (the linearisation, by name).
 """
 
-from typing import Any, NamedTuple, Protocol, Sequence, runtime_checkable
+from types import MappingProxyType
+from typing import Any, Mapping, NamedTuple, Optional, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
@@ -81,11 +83,9 @@ class NodeModel(Protocol):
 
 @runtime_checkable
 class Dynamics(Protocol):
-    """What a backend provides: sizes, names, bounds, f and its derivatives, and node models. A backend
-    whose effort is not uᵀRu of its controls also has effort(m, u, R), the node's effort as CasADi
-    (`pulsed.PulsedMuscles`; the transcription's running cost uses it where present); one whose
-    problems solve better under other Ipopt options than the engine's has them as `ipopt_defaults`
-    (a dict; the solver applies it before a study's own options)."""
+    """What a backend provides: sizes, names, bounds, f and its derivatives, and node models; and,
+    with defaults that a backend class inherits by subclassing this protocol, its effort, Ipopt
+    options, replayed commands and fingerprint record (the last four members)."""
 
     name: str
     tolerance: float          # Ipopt's default tolerance for this backend's derivatives
@@ -102,12 +102,33 @@ class Dynamics(Protocol):
     state_names: Sequence[str]
     control_names: Sequence[str]
     noise: Any
+    # Ipopt options under which this backend's problems solve better than under the engine's; the
+    # solver applies them before a study's own (solver.ipopt_options); none by default
+    ipopt_defaults: Mapping[str, Any] = MappingProxyType({})
 
     def derivatives(self, t, x, u, xi) -> Linearization: ...
 
     def node_model(self, t_grid, xi, hessian: str, probe) -> NodeModel: ...
 
     def with_noise_scaled(self, factor: float) -> "Dynamics": ...  # the same model, G → factor·G
+
+    def effort(self, x, u, R):
+        """The effort of a node of mean x and controls u, as CasADi: the running cost's control term.
+        uᵀRu by default; a backend whose controls are not the commands they cost has its own
+        (`pulsed.PulsedMuscles`: the switch between two commands)."""
+        return u.T @ R @ u
+
+    def step_commands(self, solution) -> Optional[np.ndarray]:
+        """The model's ctrl at every MuJoCo step (steps, nu) that replays the plan `solution`
+        (montecarlo.replay_mujoco's `commands`), or None, the default: the plan's own controls,
+        linear between nodes (Solution.control), and its feedback if it has any."""
+        return None
+
+    def describe(self, t) -> dict:
+        """This backend as JSON data on the grid t (s), every number that defines its results (what
+        usooc_mj.fingerprint digests). TypeError by default, as for anything the fingerprint
+        cannot describe."""
+        raise TypeError(f"cannot fingerprint the dynamics {type(self).__name__}")
 
 
 def check_hessian(dynamics, hessian):

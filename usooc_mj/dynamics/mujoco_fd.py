@@ -45,8 +45,9 @@ import warnings
 
 import numpy as np
 
-from . import Linearization
+from . import Dynamics, Linearization
 from .taylor import CurvaturePattern, TaylorLayout, TaylorNodeModel, full_pattern
+from ..fingerprint import canonical, describe_system
 from ..mjsystem import MjSystem, SwitchingMuscleWarning, unsmoothed_muscles
 from ..noise import MotorNoise
 
@@ -151,7 +152,7 @@ def _minmod(a, b):
     return np.where(a * b > 0, np.where(np.abs(a) < np.abs(b), a, b), 0.0)
 
 
-class FiniteDifferenceDynamics:
+class FiniteDifferenceDynamics(Dynamics):
     """f, A, B, C, G of an `MjSystem` with `MotorNoise`, evaluated by batched finite differences.
 
     Shapes for K nodes: f (K, nx), A (K, nx, nx), B (K, nx, nu), C (K, nx, nxi), G (K, nx, nw),
@@ -202,6 +203,11 @@ class FiniteDifferenceDynamics:
         warn_switching (it warns again only where that is on)."""
         return FiniteDifferenceDynamics(self.system, self.noise.scaled(factor), self.eps, self.eps2, self.eps3,
                                         warn_switching=self.warn_switching)
+
+    def describe(self, t) -> dict:
+        """Its steps, noise and MjSystem (usooc_mj.fingerprint.describe_system), on the grid t (s)."""
+        return {"type": "FiniteDifferenceDynamics", "eps": canonical(self.eps), "eps2": canonical(self.eps2),
+                "eps3": canonical(self.eps3), "noise": canonical(self.noise), "system": describe_system(self.system, t)}
 
     def _bounds(self):
         """(lo, hi) of z = (x, u, ξ, τ), each (nz,): ξ and the torque channels τ are unbounded."""

@@ -36,9 +36,10 @@ import casadi as ca
 import mujoco
 import numpy as np
 
+from ..fingerprint import canonical
 from ..problem import Problem
 from ..solution import Solution, resample
-from . import Linearization
+from . import Dynamics, Linearization
 
 HESSIANS = ("taylor", "lbfgs")
 # A weight on duty² and r² (per unit of the muscle's effort weight) that makes the steady choice the
@@ -117,7 +118,7 @@ def phase_moments(tau_act, tau_deact) -> ca.Function:
                        [rate, ca.jacobian(rate, m), expected_gain_squared(u, m, var, tau_act, tau_deact)])
 
 
-class PulsedMuscles:
+class PulsedMuscles(Dynamics):
     """The dynamics of `inner` (a FiniteDifferenceDynamics) with its tausmooth-0 muscles commanded by
     pulses (module docstring). Its controls u' (nu + 2·ns): the inner model's, where a pulsed muscle's
     entry is r; then s for each pulsed muscle; then its duty. spread: the pulsed activations' moments
@@ -168,6 +169,13 @@ class PulsedMuscles:
 
     def with_noise_scaled(self, factor: float) -> "PulsedMuscles":
         return PulsedMuscles(self.inner.with_noise_scaled(factor), self.spread, self.side_margin, self.duty_weight)
+
+    def describe(self, t) -> dict:
+        """The relaxed command's own constants, then the model it commands (usooc_mj.fingerprint)."""
+        return {"type": "PulsedMuscles", "duty_weight": self.duty_weight, "side_margin": self.side_margin,
+                "mean_rates": MEAN_RATES if self.spread else "at the mean",
+                "ipopt_defaults": canonical(self.ipopt_defaults), "pulsed": canonical(self.pulsed),
+                "inner": self.inner.describe(t)}
 
     def commands(self, x, u):
         """(high, low, duty): the inner model's controls at the high and at the low commands (…, nu)

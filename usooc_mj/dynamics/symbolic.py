@@ -13,12 +13,13 @@ from typing import Callable, Optional, Sequence
 import casadi as ca
 import numpy as np
 
-from . import Linearization
+from . import Dynamics, Linearization
+from ..fingerprint import canonical, sampled
 from ..noise import ScaledNoise
 from .taylor import CurvaturePattern, TaylorLayout, TaylorNodeModel
 
 
-class SymbolicDynamics:
+class SymbolicDynamics(Dynamics):
     """f, A, B, C, G from CasADi expressions; the same interface as FiniteDifferenceDynamics."""
 
     name = "symbolic"
@@ -107,6 +108,14 @@ class SymbolicDynamics:
 
         layout = TaylorLayout(self.nx, self.nu, self.nxi, self.ny, pattern)
         return TaylorNodeModel(layout, t_grid, xi, compute, lambda x, u, B, Btau, t: self._G(x, u, t))
+
+    def describe(self, t) -> dict:
+        """Its sizes, bounds, names and noise, and f, G, y at seeded points of the grid t (s)
+        (usooc_mj.fingerprint: a black-box function is known only by its values)."""
+        return {"type": "SymbolicDynamics", **canonical({k: getattr(self, k) for k in (
+                    "nx", "nu", "nxi", "nw", "ny", "ctrl_lo", "ctrl_hi", "state_lo", "state_hi",
+                    "state_names", "control_names", "noise")}),
+                "samples": sampled(self, t)}
 
     def output_map(self, n: int) -> ca.Function:
         """(X, U, T) ↦ Y for n columns (trials) at once: the outputs a feedback senses."""
