@@ -202,11 +202,9 @@ def regulated_start(problem, plan, weights=2.0 ** -np.arange(12)):
     whose closed loop still keeps every bound (`bounds_hold`), and the moments it gives
     (`closed_loop_moments`); the largest weight's where none does. Bryson's rule weighs each bound
     as if the whole spread were to be removed; the task only asks that it stay inside, and a start
-    that regulates more than that begins at a higher effort, far from the optimum (measured on the
-    arm's circle reach, with each interval's gain on the node that starts it: from Bryson's weights
-    the start's effort was 1.34 against the optimum's 0.0012, and no convergence in 170 iterations;
-    studies/reaching/README.md). A problem without such bounds gets the regulator of its cost's
-    own weights (weight 1: the weight scales the bounds only)."""
+    that regulates more than that begins at a higher effort, far from the optimum
+    (studies/reaching/README.md, "Start of the solver"). A problem without such bounds gets the
+    regulator of its cost's own weights (weight 1: the weight scales the bounds only)."""
     lin = linearisation(problem, plan)
     if not bounds_spread(problem.constraints):
         weights = (1.0,)

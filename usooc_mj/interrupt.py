@@ -2,14 +2,12 @@
 cleanly.
 
 CasADi runs Ipopt's callbacks in Python, so a KeyboardInterrupt raised inside one becomes a failed
-evaluation that Ipopt steps around: the solve goes on, or ends as a convergence failure that a
-sweep would record (measured: SIGINT 12 s into an arm solve at N = 25, and the solve returned
-Solve_Succeeded 40 s later). Inside `catching_stops()` a SIGINT or SIGTERM only records which signal
-came; the solver's iteration callback asks Ipopt to stop when one has, and the engine's loops
-(`check`) raise `Interrupted`, which the command line turns into exit status 128 + the signal's number
-(130 for Ctrl-C, 143 for SIGTERM) without recording the α in flight; the sweep first writes the
-summary of the α it finished. Without it a SIGTERM killed the process where it stood, and no
-summary.json said what was done.
+evaluation that Ipopt steps around: the solve goes on, or ends as a convergence failure that a sweep
+would record (docs/running.md, "Options, progress, exit status and resuming"). Inside
+`catching_stops()` a SIGINT or SIGTERM only records which signal came; the solver's iteration
+callback asks Ipopt to stop when one has, and the engine's loops (`check`) raise `Interrupted`,
+which the command line turns into exit status 128 + the signal's number (130 for Ctrl-C, 143 for
+SIGTERM) without recording the α in flight; the sweep first writes the summary of the α it finished.
 """
 
 import signal

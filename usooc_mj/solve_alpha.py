@@ -33,8 +33,9 @@ def alpha_seed(seed: int, alpha: float) -> int:
 
 def warm_options(options):
     """The options of a solve that starts warm, from those of a cold one: no guess, and P held directly
-    (the Cholesky factor was measured to converge worse from a warm start) unless the study holds the
-    joint covariance's factors, which keep it positive semidefinite at every iterate of every solve."""
+    (the Cholesky factor converged worse from a warm start: docs/solver.md, "Covariance variable")
+    unless the study holds the joint covariance's factors, which keep it positive semidefinite at
+    every iterate of every solve."""
     return {k: v for k, v in options.items() if k != "guess" and not (k == "covariance" and v != "joint")}
 
 

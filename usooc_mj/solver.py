@@ -18,10 +18,7 @@ from .solution import Copies, Solution, resample
 from .transcription import MIXTURE_REFUSES, noise_free, transcribe, transcribe_mixture, transcribe_stationary
 
 CONVERGED = ("Solve_Succeeded",)
-# L-BFGS memory (Ipopt's default is 6). Measured on the arm (N = 30, α = 0, from the engine's
-# constant-command guess): with 6 the cost was still 20× the optimum after 440 iterations; with 30
-# or 60 it was 7-8× after 100 and kept falling (studies/arm/README.md, "Start of the solver").
-LBFGS_HISTORY = 30
+LBFGS_HISTORY = 30  # L-BFGS memory (Ipopt's default is 6): docs/solver.md, "Solver settings"
 
 
 def initial_guess(problem: Problem, substeps: int = 10, xi=None, path=None, control=None):
@@ -30,13 +27,13 @@ def initial_guess(problem: Problem, substeps: int = 10, xi=None, path=None, cont
 
     Without `path`, m is integrated too, under a constant control 5 % into each bounded ctrlrange (0
     where unbounded): dynamically consistent, only the terminal constraints are violated, which
-    Ipopt handles far better than a straight-line guess (measured on the wrist: 35 instead of 129
-    exact-Hessian iterations; L-BFGS did not converge without it). With `path` = (m (K, nx),
-    u (K, nu)) on the grid, the mean and the control are that path (linear between nodes) and P, D
-    are integrated along it: for a movement whose constant-command guess stays put (the arm), a
-    path that moves gives Ipopt the scale of the velocities and of the covariance it will meet.
-    With `control` (K, nu) instead, m is integrated under that control (linear between nodes): the
-    system's response to a known plan, such as a mixture's copy for a value of ξ its plan had none for.
+    Ipopt handles far better than a straight-line guess (docs/solver.md, "Steps, scaling, tolerance
+    and starts"). With `path` = (m (K, nx), u (K, nu)) on the grid, the mean and the control are
+    that path (linear between nodes) and P, D are integrated along it: for a movement whose
+    constant-command guess stays put (the arm), a path that moves gives Ipopt the scale of the
+    velocities and of the covariance it will meet. With `control` (K, nu) instead, m is integrated
+    under that control (linear between nodes): the system's response to a known plan, such as a
+    mixture's copy for a value of ξ its plan had none for.
     """
     dyn, t = problem.dynamics, problem.t
     if control is not None:
@@ -75,8 +72,7 @@ def _variable_scale(tr, w0):
     """Ipopt's variable scales (per row of z, the same at every node) from the magnitude of the start
     w0 — the variables span 1e-5 (covariances) to 1 (angles) — floored at 1e-3 of their group's
     largest, and 1 where a row is all zero. Constraints are not scaled: scaling each defect by its
-    variable's scale was measured worse (arm, N = 15, α = 0.2: diverged, against 229 iterations
-    unscaled; wrist: 45-69 iterations against 35-50)."""
+    variable's scale converged worse (docs/solver.md, "Steps, scaling, tolerance and starts")."""
     n = tr.nlp.n
     Z = w0.reshape(-1, n)
     s = np.ones(n)
@@ -89,18 +85,10 @@ def _variable_scale(tr, w0):
 
 # Ipopt's options for a start that is already near the optimum (a neighbouring α's solution, or the
 # same problem on a coarser grid): a small initial barrier and bound push, so that the first
-# iterates stay where the start is. Measured on the arm at N = 75 from its N = 25 optimum, before its
-# complementarity bound of 1e-10 (then COARSE_START_OPTIONS): 29 iterations with these, 118 with
-# μ0 = 1e-4 and push 1e-6, 331 with the adaptive barrier from 1e-3.
+# iterates stay where the start is (docs/solver.md, "Steps, scaling, tolerance and starts")
 WARM_START_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
 # The same for a start from the problem's optimum on the coarse grid (`_coarse_start`), with the barrier
-# from 1e-9, near where that solve ended (the arm's compl_inf_tol of 1e-10 takes μ to about 4e-11):
-# from 1e-6 the barrier first pushes the 130-190 commands at their bounds back off them (the cost
-# rose for the first 50 iterations) and then returns them. Measured on the arm at N = 75 from
-# N = 25, cold at 10 α from 0.0027 to 0.9755 (`benchmarks/bench_mixture.py`): from 1e-9 Problem 1
-# took 93-137 iterations (6.3-9.6 s) and the mixture 81-110 (12.5-18.6 s); from 1e-6 at 5 of them
-# 143-182 (16-21 s) and 167-218 (48-69 s), the optima 4e-9 higher in cost (5e-8 to 1.9e-7). From 1e-8 and 1e-10
-# 2 and 3 of 5 Problem 1 solves took 310-561 iterations.
+# from 1e-9, near where that solve ended (docs/solver.md, "Steps, scaling, tolerance and starts")
 COARSE_START_OPTIONS = {**WARM_START_OPTIONS, "mu_init": 1e-9}
 
 
@@ -113,8 +101,8 @@ class HessianWeights:
     spent under Gauss–Newton. Gauss–Newton, positive semidefinite, steps towards feasibility from
     far away where the Newton Hessian is indefinite; it lacks the constraints' curvature, which
     carries the cost's dependence on the covariance through the moment equations, so it does not
-    converge by itself (README, "Solver settings"), and Newton finishes. `switched`: the iteration
-    of the switch, or None."""
+    converge by itself (docs/solver.md, "Solver settings"), and Newton finishes. `switched`: the
+    iteration of the switch, or None."""
 
     def __init__(self, hessian, violation=1e-4, settle=3, patience=100):
         self.adaptive = hessian == "adaptive"
@@ -266,19 +254,16 @@ def _open_loop_start(solver, problem, warm_start, gain_start=None, **options):
     open-loop problem (no feedback, no chance constraints) solved first by `solver` (`solve`, or
     `solve_mixture`, whose copies then start the feedback problem's) and, if it converged, its
     plan as the start. From the open-loop optimum the closed loop's moments and the gains' gradient
-    are those of a plan that works; from a constant-command guess they are not (measured on the
-    wrist at α = 0: 2819 iterations without convergence, against 142 from the open-loop optimum).
+    are those of a plan that works; from a constant-command guess they are not (docs/feedback.md).
     Gains start at K = 0 (the open loop), except for a problem with bounds on standard deviations
     of a state or an output (`gains.bounds_spread`) and gains per node: there K = 0 breaks the bounds,
     and the start has the gains of the least regulation along the plan that keeps them and the
-    closed-loop P, D those gains give (`gains.regulated_start`). Measured (benchmarks/bench_reaching.py):
-    the six-muscle arm's circle reach converges from that start in 51 iterations and not from K = 0
-    (300); the wrist sensing its fingertip, without bounds, converges from K = 0 and not from
-    regulator gains (3000 iterations, its first step leaving the defects at 88; measured with the
-    cost's own weights and each interval's gain on the node that starts it, `gains`, "Which node").
-    Gains held at 0 (gain_limit 0) make the problem the open-loop one: solved as such. gain_start
-    "regulated" or "zero" overrides the rule (the six-muscle arm's study with feedback, which bounds
-    no spread, converges from the regulator of its own cost's weights: studies/arm_feedback)."""
+    closed-loop P, D those gains give (`gains.regulated_start`): the six-muscle arm's circle reach
+    converges from that start and not from K = 0, the wrist sensing its fingertip, without bounds,
+    from K = 0 and not from regulator gains (docs/feedback.md). Gains held at 0 (gain_limit 0) make
+    the problem the open-loop one: solved as such. gain_start "regulated" or "zero" overrides the
+    rule (the six-muscle arm's study with feedback, which bounds no spread, converges from the
+    regulator of its own cost's weights: studies/arm_feedback)."""
     if gain_start not in (None, *GAIN_STARTS):
         raise ValueError(f"gain_start must be one of {list(GAIN_STARTS)} or None, got {gain_start!r}")
     if problem.feedback is None or warm_start is not None or problem.feedback.gain_limit == 0:
@@ -419,9 +404,8 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
     it (`_open_loop_start`: at K = 0 its copies are the closed loop's); with gain_start "regulated"
     Problem 1 with feedback is solved first instead (`solve`, which starts its gains from the
     regulator with moments that hold its defects), and the copies start from its conditional
-    moments and its gains. Measured on the arm with feedback at α = 0.5: the regulator's gains on
-    the open-loop mixture's copies, whose moments are not the closed loop's, started at a violation
-    of 6.5e-3, and the cost climbed from 0.033 to 0.19 in 80 iterations of steps of 1e-2. A warm
+    moments and its gains: the regulator's gains on the open-loop mixture's copies, whose moments
+    are not the closed loop's, start far from the defects (docs/mixture.md, "Feedback"). A warm
     start's gains are kept where they have the problem's shape. Raises ValueError for what
     `mixture_copies` refuses, before anything is solved.
     """

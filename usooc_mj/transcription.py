@@ -18,8 +18,7 @@ and the inverted pendulum). From a positive definite P0, P stays positive defini
 so the bound on its diagonal is inactive at every solution. From a singular P0 (a deterministic
 start, as the comparison with the exact ensemble needs) P can be singular at the solution — P ≡ 0
 without motor noise at α ∈ {0, 1} — and the bound, active and degenerate there, stops Ipopt away
-from the optimum (measured on the arm without noise at α = 0: cost 0.0088 with it, 0.0024 without,
-the exact ensemble's 0.0024); it is left out.
+from the optimum (docs/solver.md, "Covariance variable"); it is left out.
 
 The dynamics enter through the backend's `NodeModel` at ξ = μ: numbers per node computed outside
 CasADi, and the linearisation (f, A, C, G, y, Cy) as CasADi expressions of them
@@ -109,11 +108,7 @@ class Transcription(_Collocated):
 # A cold start's joint factor L has its diagonal at least this fraction of the largest sd of its state over
 # the grid, √max_k P_k,ii (after node 0, which the bounds fix): at L = 0, where a start without noise
 # leaves it, the defects' derivatives in L vanish (L Lᵀ is quadratic there) and Newton's steps cannot
-# leave it.
-# Measured from the engine's guess (benchmarks/bench_covariance.py): toy_noisy at α = 0.001, 0.05,
-# 0.5, 0.95 takes 15-70 iterations (3000 without convergence without it), the wrist 17-29 at every
-# α; the pendulum at α = 0.5 converges at no fraction tried (0.03: 735 iterations, 0.1 and 0.3: not
-# in 1000), which is one reason the direct variable stays the default
+# leave it (docs/solver.md, "Covariance variable")
 FACTOR_FLOOR = 0.3
 
 
