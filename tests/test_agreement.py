@@ -4,12 +4,13 @@ outside the tolerance is marked (a warning, not a failure), and z alone is not t
 
 import json
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from usooc_mj import agreement as A
-from usooc_mj import mjmodels
+from usooc_mj import mjmodels, studies
 from usooc_mj.cli import _print_table, main
 from usooc_mj.report import alpha_rows
 from usooc_mj.results import StudyResults
@@ -122,40 +123,17 @@ def test_the_table_marks_a_disagreeing_alpha_and_explains_its_columns(capsys):
     assert "warning" not in out
 
 
-SLIDER = '''
-model = "slider.xml"
-duration = 0.5
-nodes = 50
-alphas = [0.5]
-rollouts = 400
-
-[initial]
-act = { push = 0.1, pull = 0.1 }
-sd = 1e-3
-
-[target]
-qpos = { slide = 0.05 }
-qvel = { slide = 0.0 }
-
-[disturbance]
-joint_force = { joint = "slide", amplitude = 1.0, onset = 0.2 }
-
-[noise]
-act_additive = 0.2
-
-[cost]
-effort = 1.0
-terminal = { qpos = { slide = 100.0 } }
-'''
-
-
 @pytest.fixture
 def slider(tmp_path):
-    """The linear slider (exact prediction; its step 2 ms, as tests/test_validate.py), as a study file."""
-    (tmp_path / "slider.xml").write_text(mjmodels.path("slider").read_text().replace('timestep="0.001"',
-                                                                                     'timestep="0.002"'))
-    (tmp_path / "study.toml").write_text(SLIDER)
-    return tmp_path / "study.toml"
+    """studies/slider.toml, the linear slider (exact prediction), copied beside a copy of its model
+    whose step is 2 ms (as tests/test_validate.py); swept here at α = 0.5 with 400 trials."""
+    (tmp_path / "mjmodels").mkdir()
+    (tmp_path / "mjmodels" / "slider.xml").write_text(
+        mjmodels.path("slider").read_text().replace('timestep="0.001"', 'timestep="0.002"'))
+    (tmp_path / "studies").mkdir()
+    path = tmp_path / "studies" / "slider.toml"  # its model = "../mjmodels/slider.xml" finds the copy
+    path.write_text((Path(studies.__path__[0]) / "slider.toml").read_text())
+    return path
 
 
 def test_a_sweep_checks_itself_and_a_wrong_prediction_is_marked(slider, tmp_path, capsys, monkeypatch):
@@ -166,7 +144,8 @@ def test_a_sweep_checks_itself_and_a_wrong_prediction_is_marked(slider, tmp_path
     from usooc_mj.resolve import resolve
     from usooc_mj.sweep import run
 
-    right = run(resolve(str(slider)), tmp_path / "right", progress=lambda msg: None)[0]
+    right = run(resolve(str(slider)), tmp_path / "right", alphas=[0.5], rollouts=400,
+                progress=lambda msg: None)[0]
     c = right["agreement"]
     assert c["n"] == 400 and c["agrees"] is True
     assert c["sd_ratio_interval"][0] <= 1 <= c["sd_ratio_interval"][1]
@@ -175,7 +154,8 @@ def test_a_sweep_checks_itself_and_a_wrong_prediction_is_marked(slider, tmp_path
     sd = Solution.sd
     monkeypatch.setattr(Solution, "sd", lambda self, i: 0.7 * sd(self, i))
     wrong_out = tmp_path / "wrong"
-    assert main(["study", str(slider), "--out", str(wrong_out), "--quiet"]) == 0
+    assert main(["study", str(slider), "--alpha", "0.5", "--rollouts", "400", "--out", str(wrong_out),
+                 "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "! warning: at α = 0.500 the replay disagrees with the prediction beyond sampling" in out
     record = json.loads((wrong_out / "alpha_0.5000.json").read_text())
