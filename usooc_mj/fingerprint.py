@@ -38,6 +38,7 @@ from typing import Any, Mapping
 import mujoco
 import numpy as np
 
+from . import montecarlo
 from .mjsystem import MjSystem
 from .plant import MujocoPlant, SymbolicPlant
 from .problem import Problem
@@ -177,7 +178,8 @@ def describe_plant(plant, t) -> dict:
     """The model a plant replays commands on, as JSON data, for the grid t (s); its measures are
     not in (module docstring). TypeError for a plant this module does not know."""
     if isinstance(plant, MujocoPlant):
-        return {"type": "MujocoPlant", "system": describe_system(plant.system, t)}
+        muscles = {"muscle_noise": montecarlo.MUSCLE_NOISE} if len(montecarlo.muscles_of(plant.system)) else {}
+        return {"type": "MujocoPlant", "system": describe_system(plant.system, t), **muscles}
     if isinstance(plant, SymbolicPlant):
         return {"type": "SymbolicPlant", "dynamics": plant.dynamics.describe(t)}
     raise TypeError(f"cannot fingerprint the plant {type(plant).__name__}")

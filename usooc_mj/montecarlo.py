@@ -21,6 +21,11 @@ In MuJoCo the diffusion of `MotorNoise` is integrated by Euler–Maruyama with t
   its state at the start of the step (centred, with the step and the inward shift at a ctrlrange
   bound of the finite-difference backend) while the ctrl itself stays at the mean command u(t);
 - activation noise: σa·ΔW is added to each activation after the step;
+- on a muscle both are scaled by `euler_held_share`, √(1 − λ dt/2) with λ = ∂ȧ/∂u, the trial's
+  own rate on its side of the switch: MuJoCo steps the activation by explicit Euler, whose
+  contraction 1 − λ dt is stronger than the flow's e^(−λ dt), so that the full σ² dt of a step would
+  hold σ²/(λ(2 − λ dt)), not the continuous process's σ²/(2λ) that the plan predicts (+25 % at a
+  5 ms time constant and MuJoCo's 2 ms step). The other actuators' noise is stepped in full;
 - joint-torque noise: over each step στ·ΔW_d/dt (N·m on a hinge) is added to qfrc_applied at every
   dof d, beside ξ's torques, so that the step adds M(q)⁻¹ στ ΔW to qvel, the G columns of
   `MotorNoise.joint_additive`. Its ΔW are drawn after every other draw of the step, and only when
@@ -152,9 +157,22 @@ def _steps_per_interval(t, dt):
     return spi
 
 
-def _muscles(system: MjSystem) -> np.ndarray:
+def muscles_of(system: MjSystem) -> np.ndarray:
     """Indices of the actuators with MuJoCo's muscle activation dynamics (dyntype muscle)."""
     return np.flatnonzero(system.model.actuator_dyntype == int(mujoco.mjtDyn.mjDYN_MUSCLE))
+
+
+# How a muscle's activation noise is stepped, as the fingerprint records it for a model with muscles
+MUSCLE_NOISE = "Euler-Maruyama, each step's variance scaled by 1 - lambda dt / 2 (euler_held_share)"
+
+
+def euler_held_share(rate, dt):
+    """√(1 − λ dt / 2) (same shape as rate λ, 1/s; λ dt capped at 1): the share of a step's noise that
+    MuJoCo's explicit Euler step of an activation relaxing at rate λ must be given so that it holds the
+    continuous process's stationary variance σ²/(2λ). Euler contracts by 1 − λ dt where the exact flow
+    contracts by e^(−λ dt), so the full σ²dt a step holds σ²/(λ(2 − λ dt)): +25 % at λ dt = 0.4,
+    a 5 ms time constant at MuJoCo's 2 ms step."""
+    return np.sqrt(1.0 - 0.5 * np.clip(np.asarray(rate, float) * dt, 0.0, 1.0))
 
 
 def check_replayable(system: MjSystem, noise: MotorNoise, t):
@@ -165,7 +183,7 @@ def check_replayable(system: MjSystem, noise: MotorNoise, t):
     m = system.model
     _steps_per_interval(np.asarray(t, float), m.opt.timestep)
     if noise.ctrl_multiplicative or noise.ctrl_additive:
-        early = [system.control_names[i] for i in _muscles(system) if m.actuator_actearly[i]]
+        early = [system.control_names[i] for i in muscles_of(system) if m.actuator_actearly[i]]
         if early:
             raise ModelError(f"control noise cannot be replayed on muscles with actearly {early}: their ctrl "
                              "enters the acceleration as well as the activation, and MuJoCo clamps it to [0, 1]")
@@ -287,7 +305,7 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
     with_act = np.flatnonzero(system.act_index >= 0)
     # control noise reaches a muscle through its activation, the other actuators through their ctrl
     noisy_ctrl = noise.ctrl_multiplicative or noise.ctrl_additive or Ls is not None
-    muscles = _muscles(system) if noisy_ctrl else np.zeros(0, int)
+    muscles = muscles_of(system) if noisy_ctrl or noise.act_additive else np.zeros(0, int)
     through_ctrl = np.ones(system.nu)
     through_ctrl[muscles] = 0.0
     probe = system.batch(2 * n, model=model) if len(muscles) else None
@@ -323,9 +341,10 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
             command += sensed
             increment += sensory
         ctrl = command + through_ctrl * increment / dt
-        if len(muscles):  # G at the state the step starts from (Euler–Maruyama)
-            muscle_noise = (_activation_slopes(system, probe, b, n, command, muscles, act_of[muscles])
-                            * increment[:, muscles])
+        if len(muscles):  # G at the state the step starts from, its variance as MuJoCo's Euler step holds it
+            slopes = _activation_slopes(system, probe, b, n, command, muscles, act_of[muscles])
+            held = euler_held_share(slopes, dt)
+            muscle_noise = (slopes * increment[:, muscles] + noise.act_additive * dW[:, 2 * muscles]) * held
         system.set_controls(b, n, np.full(n, ti), ctrl, xi)
         if noise.joint_additive:
             b.bind("qfrc_applied")[:] += noise.joint_additive * rng.standard_normal((n, nv)) * np.sqrt(dt) / dt
@@ -336,8 +355,9 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
         if len(reset):
             raise SimulationError(f"the simulation went unstable (NaN, Inf or huge qacc) in {len(reset)} of {n} "
                                   f"trials at t = {ti:.4g} s (first: trial {reset[0]}); MuJoCo reset them")
-        if len(with_act) and noise.act_additive:
-            b.bind("act")[:, act_of[with_act]] += noise.act_additive * dW[:, 2 * with_act]
+        plain = np.setdiff1d(with_act, muscles)
+        if len(plain) and noise.act_additive:
+            b.bind("act")[:, act_of[plain]] += noise.act_additive * dW[:, 2 * plain]
         if len(muscles):
             b.bind("act")[:, act_of[muscles]] += muscle_noise
     return _summarise(t, states, nq, xi, seed, dt, solution.m)

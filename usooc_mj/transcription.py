@@ -361,20 +361,23 @@ def _quantity_moments(kind, index, z, slices, lin, K, S, Es, P, D, Sigma, Sigma_
 
 def path_constraints(problem, node_model, slices, covariance, p):
     """(SX function (z, p) ↦ r, lbr (K, nr), ubr (K, nr)): the problem's chance constraints and sd
-    bounds at every node, ±inf outside each one's window (`feedback.ChanceConstraint`, `SdBound`);
-    None when it has none."""
-    if not problem.constraints:
-        return None
+    bounds at every node, ±inf outside each one's window (`feedback.ChanceConstraint`, `SdBound`),
+    and the rows ≥ 0 where the dynamics' moments hold (`Dynamics.spread_rows`); None when there are
+    none."""
     dyn, fb = problem.dynamics, problem.feedback
     z, params = ca.SX.sym("z", _node_size(slices)), ca.SX.sym("p", node_model.size)
-    lin, K, S, Es = closed_loop_node(node_model.expressions(z[slices["m"]], z[slices["u"]], params), z, slices, fb)
     Sigma = np.asarray(problem.xi.cov, float)[:p, :p]
     P, D = node_moments(z[slices["Pv"]], z[slices["Dv"]], dyn.nx, p, Sigma, covariance)
+    spread = dyn.spread_rows(z[slices["m"]], z[slices["u"]], P)
+    if not problem.constraints and not spread.numel():
+        return None
+    lin, K, S, Es = closed_loop_node(node_model.expressions(z[slices["m"]], z[slices["u"]], params), z, slices, fb)
     Sigma = ca.DM(Sigma)
     Sigma_s = ca.DM(fb.Sigma_s) if fb is not None else None
-    rows, bounds = [], []  # bounds: (lower, upper) per row, each (K,)
     t = problem.t
     free = np.full(len(t), np.inf)
+    rows = [spread[i] for i in range(spread.numel())]
+    bounds = [(np.zeros(len(t)), free)] * len(rows)  # (lower, upper) per row, each (K,)
     for c in problem.constraints:
         mean, v = _quantity_moments(c.quantity, c.index, z, slices, lin, K, S, Es, P, D, Sigma, Sigma_s)
         off = np.where(window_mask(t, c.t_from, c.t_to), 0.0, np.inf)  # +inf where the row does not apply

@@ -10,6 +10,7 @@ CasADi (the parameters) and the CasADi expressions they define (the linearisatio
 from types import MappingProxyType
 from typing import Any, Mapping, NamedTuple, Optional, Protocol, Sequence, runtime_checkable
 
+import casadi as ca
 import numpy as np
 
 # Hessians of the Lagrangian a backend can give Ipopt (solver.solve's `hessian`):
@@ -117,6 +118,12 @@ class Dynamics(Protocol):
         uᵀRu by default; a backend whose controls are not the commands they cost has its own
         (`pulsed.PulsedMuscles`: the switch between two commands)."""
         return u.T @ R @ u
+
+    def spread_rows(self, x, u, P):
+        """Rows (CasADi column) that must be ≥ 0 at a node of mean x, controls u and state covariance P
+        for this backend's moments to hold there; none by default (`pulsed.PulsedMuscles`: each
+        command kept off the trials' spread of its muscle's activation)."""
+        return ca.SX(0, 1)
 
     def step_commands(self, solution) -> Optional[np.ndarray]:
         """The model's ctrl at every MuJoCo step (steps, nu) that replays the plan `solution`

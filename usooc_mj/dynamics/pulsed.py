@@ -21,11 +21,15 @@ constants to second order about m_a), so that these rows need no finite differen
 model is differenced for the mechanics alone, at one command (the mechanics do not feel a muscle's
 ctrl without actearly). `PulsedNodeModel.expressions` gives them at P_aa = 0 (MuJoCo's rate at the
 mean) and `over_spread` at the node's P_aa, which the transcription's mean and covariance defects
-both take. The commands are kept `side_margin` of their range off the mean on their own side
-(`commands`); no moment depends on that constant (tests/test_pulsed_muscles.py).
+both take. The Gaussian holds only while few trials straddle a command: a command inside the spread
+pulls every trial onto it from both sides, at rates 10× apart, which no Gaussian follows, and the NLP
+finds cheap optima there whose replay misses (docs/solver.md, "Pulsed muscles: commands off the
+spread"). So each command is kept `side_margin` sd of the activation off the mean on its own side, or
+at the ctrl's edge where the range leaves no such room (`spread_rows`, path constraints).
 
 The plan is played on the model as written (`MujocoPlant.replay`) by `PulsedMuscles.step_commands`:
-at each MuJoCo step the command of the two whose next expected activation lies nearer the plan's mean.
+at each MuJoCo step the command of the two that keeps the activation nearest the plan's mean, now and
+summed over the steps before.
 A study file's problems are built this way by default where its model has such a muscle
 (`[solver] muscle_commands`, usooc_mj.studyfile; `pulsed_problem` from Python).
 """
@@ -46,16 +50,24 @@ HESSIANS = ("taylor", "lbfgs")
 # cheaper one along the trapezoid's flat direction of an alternating duty (docs/solver.md, "Pulsed
 # muscles"); it adds at most 1e-3 per muscle-second to the cost.
 DUTY_WEIGHT = 1e-3
-# Each command is kept this share of its range off the mean activation on its own side (r ≥ margin,
-# s ≤ 1 − margin); the moments do not depend on it (docs/solver.md, "Pulsed muscles").
-SIDE_MARGIN = 0.01
+# Each command is kept this many sd of its muscle's activation off the mean on its own side, where the
+# ctrlrange leaves room (`PulsedMuscles.spread_rows`), so that few trials straddle MuJoCo's switch and
+# the Gaussian over the switch holds (docs/solver.md, "Pulsed muscles: commands off the spread").
+SIDE_MARGIN = 3.0
 # Ipopt's barrier and acceptable stop for a problem with pulsed muscles (docs/solver.md, "Pulsed
 # muscles", for the measurements); a study's own Ipopt options still override these.
-IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mu_init": 1e-3, "acceptable_iter": 40}
+IPOPT_DEFAULTS = {"mu_strategy": "monotone", "mu_init": 1e-5, "acceptable_iter": 40}
 # The form of the pulsed activations' moments where `PulsedMuscles.spread` is on, as the fingerprint
 # records it: a plan solved under another form is another problem.
 MEAN_RATES = ("f, A and the ctrl noise's G of each pulsed activation expected over N(m_a, P_aa) in both phases, "
-              "time constants to second order")
+              "time constants to second order; commands side_margin activation sd off the mean")
+# How `step_commands` picks the train, as the fingerprint records it: a replay under another rule is
+# another replay.
+TRAIN = ("the command whose step makes the least (summed offset from the plan's mean activation)² "
+         "+ TRAIN_NOW_WEIGHT (its offset now)²")
+# The weight of the activation's offset now against its offset summed over the steps so far (which the
+# angle integrates) when `step_commands` picks the train (docs/solver.md, "Pulsed muscles: the train").
+TRAIN_NOW_WEIGHT = 3.0
 # A floor under the ctrl noise's variance rate (1/s² per unit ctrl noise), so that its root keeps a
 # finite derivative where a muscle's duty and low command both reach 0.
 GAIN_FLOOR = 1e-12
@@ -125,13 +137,12 @@ class PulsedMuscles(Dynamics):
     over the node's spread (the default), or False: at the mean, Problem 1's f(m), A(m), G(m) (what the
     plans were before; `benchmarks/pulsed_mean_offset.py` sets the two side by side). side_margin,
     duty_weight: SIDE_MARGIN and DUTY_WEIGHT by default. ValueError for a model without such a
-    muscle, with one whose force feels its ctrl (actearly), or for a margin outside [0, 0.5) or a
-    negative weight."""
+    muscle, with one whose force feels its ctrl (actearly), or for a negative margin or weight."""
 
     def __init__(self, inner, spread: bool = True, side_margin: float = SIDE_MARGIN,
                  duty_weight: float = DUTY_WEIGHT):
-        if not 0.0 <= side_margin < 0.5:
-            raise ValueError(f"PulsedMuscles: side_margin must be in [0, 0.5), got {side_margin!r}")
+        if not side_margin >= 0.0:
+            raise ValueError(f"PulsedMuscles: side_margin must be ≥ 0 (activation sd), got {side_margin!r}")
         if not duty_weight >= 0.0:
             raise ValueError(f"PulsedMuscles: duty_weight must be ≥ 0, got {duty_weight!r}")
         self.inner, self.spread = inner, spread
@@ -149,8 +160,7 @@ class PulsedMuscles(Dynamics):
                               + [f"{name}:below" for name in names] + [f"{name}:duty" for name in names])
         self.ctrl_lo = np.concatenate([inner.ctrl_lo, np.zeros(2 * ns)])
         self.ctrl_hi = np.concatenate([inner.ctrl_hi, np.ones(2 * ns)])
-        self.ctrl_lo[self.pulsed], self.ctrl_hi[self.pulsed] = self.side_margin, 1.0
-        self.ctrl_hi[n:n + ns] = 1.0 - self.side_margin
+        self.ctrl_lo[self.pulsed], self.ctrl_hi[self.pulsed] = 0.0, 1.0
         self.act_rows = inner.system.act_index[self.pulsed]
         self.smallest = inner.ctrl_lo[self.pulsed]
         self.hessians = HESSIANS
@@ -173,16 +183,16 @@ class PulsedMuscles(Dynamics):
     def describe(self, t) -> dict:
         """The relaxed command's own constants, then the model it commands (usooc_mj.fingerprint)."""
         return {"type": "PulsedMuscles", "duty_weight": self.duty_weight, "side_margin": self.side_margin,
-                "mean_rates": MEAN_RATES if self.spread else "at the mean",
+                "mean_rates": MEAN_RATES if self.spread else "at the mean", "train": TRAIN,
                 "ipopt_defaults": canonical(self.ipopt_defaults), "pulsed": canonical(self.pulsed),
                 "inner": self.inner.describe(t)}
 
     def commands(self, x, u):
         """(high, low, duty): the inner model's controls at the high and at the low commands (…, nu)
         and the duties (…, ns) of u' at the mean state x. A pulsed muscle's high command is
-        a + (1 − a) r and its low one c + (a − c) s, c its smallest ctrl, a its mean activation: the
-        bounds on r and s keep each on its side of u = a. NumPy arrays (…, nx), (…, nu') or CasADi
-        vectors."""
+        a + (1 − a) r and its low one c + (a − c) s, c its smallest ctrl, a its mean activation: r, s
+        in [0, 1] keep each on its side of u = a (`spread_rows` keeps them off the spread). NumPy
+        arrays (…, nx), (…, nu') or CasADi vectors."""
         n, ns, rows, c = self.n_plain, len(self.pulsed), self.act_rows, self.smallest
         if isinstance(u, np.ndarray):
             a = np.asarray(x, float)[..., rows]
@@ -206,6 +216,23 @@ class PulsedMuscles(Dynamics):
         return sum(R[i, i] * (duty[which[i]] * high[i] ** 2 + (1 - duty[which[i]]) * low[i] ** 2
                               + self.duty_weight * (duty[which[i]] ** 2 + u[i] ** 2))
                    if i in which else R[i, i] * low[i] ** 2 for i in range(self.n_plain))
+
+    def spread_rows(self, x, u, P):
+        """Two rows ≥ 0 per pulsed muscle at a node of mean x, controls u' and covariance P: its high
+        command h = a + (1 − a) r at least k = side_margin sd √P_aa above the mean activation a unless
+        at the ctrl's top, (1 − a) r ≥ k √P_aa (1 − r), and its low one l = c + (a − c) s as far below
+        unless at its bottom c, (a − c)(1 − s) ≥ k √P_aa s; each squared (both sides are ≥ 0), so
+        that the rows are polynomial and smooth at P_aa = 0. Where the activation lies within k sd of
+        the ctrl's top or bottom the command goes there, the train's edge. None where `spread` is off
+        (P ≡ 0)."""
+        if not self.spread:
+            return ca.SX(0, 1)
+        n, k2, rows = self.n_plain, self.side_margin ** 2, []
+        for q, (j, i) in enumerate(zip(self.pulsed, self.act_rows)):
+            a, r, s, c = x[i], u[j], u[n + q], self.smallest[q]
+            rows += [((1 - a) * r) ** 2 - k2 * P[i, i] * (1 - r) ** 2,
+                     ((a - c) * (1 - s)) ** 2 - k2 * P[i, i] * s ** 2]
+        return ca.vertcat(*rows)
 
     def _activation_moments(self, x, u, var):
         """(rate, slope, gain) (ns each, CasADi) of the pulsed activations at one node of mean x, controls
@@ -275,12 +302,15 @@ class PulsedMuscles(Dynamics):
     def step_commands(self, solution: Solution) -> np.ndarray:
         """The plan `solution` of a problem on this model as the inner model's ctrl at every MuJoCo step,
         (steps, nu) on the step grid t_i = i·dt, i < steps = T/dt: for each pulsed muscle the high or
-        the low command of the plan (linear between nodes), whichever brings the expected activation
-        (from m0, Euler steps of MuJoCo's rate, mju_muscleDynamics, plus what the plan's variance
-        P_aa adds to it in either phase, `expected_rate`, where its moments take it, `spread`) nearer
-        the plan's mean activation at the next step; the other controls the plan's, linear between
-        nodes. What `MujocoPlant.replay` plays on the model as written (montecarlo.replay_mujoco's
-        `commands`)."""
+        the low command of the plan (linear between nodes), whichever step leaves the expected
+        activation (from m0, Euler steps of MuJoCo's rate, mju_muscleDynamics, plus what the plan's
+        variance P_aa adds to it in either phase, `expected_rate`, where its moments take it,
+        `spread`) with the least (e + E)² + TRAIN_NOW_WEIGHT e², e its offset from the plan's mean at
+        the next step and E the offsets of the steps before summed: a step of the high command moves
+        a muscle near its floor by up to 40 % of the gap at MuJoCo's 2 ms, and the nearest step alone
+        leaves a ripple whose mean is off the plan's (docs/solver.md, "Pulsed muscles: the train").
+        The other controls are the plan's, linear between nodes. What `MujocoPlant.replay` plays on
+        the model as written (montecarlo.replay_mujoco's `commands`)."""
         model = self.inner.system.model
         dt = model.opt.timestep
         steps = int(round(solution.t[-1] / dt))
@@ -291,6 +321,7 @@ class PulsedMuscles(Dynamics):
         high, low, m, var = (resample(solution.t, v, t) for v in (high, low, solution.m, var))
         train = low[:-1].copy()
         a = m[0, rows].copy()
+        owed = np.zeros(len(rows))  # Σ (a − target) over the steps so far: the activation's impulse off the plan's
 
         def rate(k, j, c, act, v):
             bias = float(self._phases[k](c, act, v)[0] - self._phases[k](c, act, 0.0)[0]) if v > 0 else 0.0
@@ -301,8 +332,12 @@ class PulsedMuscles(Dynamics):
                 up = a[k] + dt * rate(k, j, high[i, j], a[k], var[i, k])
                 down = a[k] + dt * rate(k, j, low[i, j], a[k], var[i, k])
                 target = m[i + 1, rows[k]]
-                train[i, j] = high[i, j] if abs(up - target) < abs(down - target) else low[i, j]
-                a[k] = up if train[i, j] == high[i, j] else down
+                miss = [(owed[k] + a_next - target) ** 2 + TRAIN_NOW_WEIGHT * (a_next - target) ** 2
+                        for a_next in (up, down)]
+                rise = miss[0] < miss[1]
+                train[i, j] = high[i, j] if rise else low[i, j]
+                a[k] = up if rise else down
+                owed[k] += a[k] - target
         return train
 
 
