@@ -1,9 +1,12 @@
 """Monte Carlo replay in MuJoCo against the predicted moments and against closed forms."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from usooc_mj.errors import SimulationError
+from usooc_mj.mjsystem import MjSystem
 from usooc_mj.montecarlo import replay_mujoco
 from usooc_mj.noise import MotorNoise
 from usooc_mj.problem import Bernoulli
@@ -144,3 +147,33 @@ def test_symbolic_replay_gives_each_trial_its_own_diffusion():
     assert 50 < calm.sum() < 150
     assert np.all(mc.final[calm] == 0)
     assert np.all(mc.final[~calm] != 0)
+
+
+MUSCLE = """<mujoco><option timestep="{dt}"/>
+  <worldbody><body><joint name="hinge" type="hinge" axis="0 1 0" damping="5" range="-60 60"/>
+    <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="1"/></body></worldbody>
+  <tendon><fixed name="t"><joint joint="hinge" coef="0.02"/></fixed></tendon>
+  <actuator><muscle name="m" tendon="t" ctrlrange="0 1" timeconst="{tau} {tau}"/></actuator></mujoco>"""
+
+
+@pytest.mark.parametrize("dt", [0.002, 0.0005])
+def test_a_muscles_activation_noise_holds_the_continuous_variance_at_mujocos_euler_step(tmp_path, dt):
+    """A <muscle> with equal time constants τ at a = 1/3, where MuJoCo's rate is (u − a)/τ on both
+    sides of its switch (τ_act (0.5 + 1.5 a) = τ_deact / (0.5 + 1.5 a) = τ), held at u = 1/3 under
+    activation noise σa: the SDE's variance σa² τ/2 (1 − e^(−2t/τ)), not the σa² τ/(2 − dt/τ) that the
+    explicit Euler step holds with each step's full σa² dt (+25 % at τ = 5 ms, dt = 2 ms; +6 % at
+    0.5 ms). The mechanics are irrelevant: a muscle's activation ODE does not feel them."""
+    tau, u, sigma = 0.005, 1 / 3, 0.02
+    path = tmp_path / "muscle.xml"
+    path.write_text(MUSCLE.format(dt=dt, tau=tau))
+    system = MjSystem(path)
+    T, N = 0.05, 5  # 10 time constants: the variance at 1 − e^-20 of its stationary value
+    sol = constant_command([u], T=T, N=N)
+    sol = dataclasses.replace(sol, m=np.tile([0.0, 0.0, u], (N + 1, 1)), P=np.zeros((N + 1, 3, 3)),
+                              D=np.zeros((N + 1, 3, 1)))
+    m0 = np.array([0.0, 0.0, u])
+    mc = replay_mujoco(system, MotorNoise(act_additive=sigma), sol, Bernoulli(0.0), m0, np.zeros((3, 3)), 4000, seed=5)
+    var = sigma ** 2 * tau / 2 * (1 - np.exp(-2 * T / tau))
+    sample = mc.final[:, 2].var(ddof=1)
+    se = var * np.sqrt(2 / (mc.n - 1))
+    assert abs(sample - var) < 4 * se, (sample, var, sigma ** 2 * tau / (2 - dt / tau))
