@@ -633,6 +633,7 @@ def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="d
     detected. covariance: as `transcribe`'s ("joint" holds P_j's factor, there being no D).
     With the problem's feedback the copies share its gains K (a slice K of every node, as in
     `transcribe`), each copy closed about its own mean and mean command (`copies_closed_loop`).
+    Each copy's `Dynamics.spread_rows` at its own mean and covariance are path rows.
     Raises ValueError for chance constraints or sd bounds, which the mixture does not take."""
     dyn, fb = problem.dynamics, problem.feedback
     if problem.constraints:
@@ -690,8 +691,11 @@ def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="d
                                for model, ms in zip(models, means)], axis=1)
 
     curvature = _third_order(models, means, s["u"]) if held else None
+    spread = ca.vertcat(*[dyn.spread_rows(zT[ms], zT[s["u"]], _copy_covariance(zT[Ps], nx, covariance))
+                          for ms, Ps in zip(means, covariances) if Ps is not None])  # each copy's own spread
+    path = ca.Function("spread_rows", [zT, ca.SX.sym("p", sizes[-1])], [spread]) if spread.numel() else None
     nlp = CollocationNLP(interval, cost, terminal if targets else None, parameters, quadrature_weights(problem),
-                         curvature=curvature, residual=_if_gauss_newton(hessian, residual))
+                         path=path, curvature=curvature, residual=_if_gauss_newton(hessian, residual))
     lo, hi = _bounds(problem, s, K, means)
     if fb is not None and fb.gain_limit is not None:
         lo[:, s["K"]], hi[:, s["K"]] = -fb.gain_limit, fb.gain_limit
@@ -704,8 +708,12 @@ def transcribe_mixture(problem: Problem, hessian=None, probe=None, covariance="d
                 diagonal = Ps.start + np.array(_vech_diagonal(nx))
                 lo[1:, diagonal] = np.maximum(lo[1:, diagonal], 0.0)
     g = np.concatenate([np.zeros(nlp.nd * N), [problem.terminal_mean[i] for i in targets]])
-    return MixtureTranscription(nlp, lo.ravel(), hi.ravel(), g, g, s, problem, means=means, covariances=covariances,
-                                xi=xi, w=w, covariance=covariance)
+    lbg, ubg = g, g
+    if path is not None:  # the path rows sit between the defects and the terminal means
+        rows = K * spread.numel()
+        lbg, ubg = (np.concatenate([g[:nlp.nd * N], bound, g[nlp.nd * N:]]) for bound in (np.zeros(rows), np.full(rows, np.inf)))
+    return MixtureTranscription(nlp, lo.ravel(), hi.ravel(), lbg, ubg, s, problem, means=means,
+                                covariances=covariances, xi=xi, w=w, covariance=covariance)
 
 
 def _third_order(models, means, u):
