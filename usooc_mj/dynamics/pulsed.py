@@ -68,6 +68,9 @@ TRAIN = ("the command whose step makes the least (summed offset from the plan's 
 # The weight of the activation's offset now against its offset summed over the steps so far (which the
 # angle integrates) when `step_commands` picks the train (docs/solver.md, "Pulsed muscles: the train").
 TRAIN_NOW_WEIGHT = 3.0
+# A floor under the activation sd of `spread_rows` (activation), so that each row keeps a gradient in its
+# command where the activation sits at its floor with no spread (a squared form has none there).
+SD_FLOOR = 1e-6
 # A floor under the ctrl noise's variance rate (1/s² per unit ctrl noise), so that its root keeps a
 # finite derivative where a muscle's duty and low command both reach 0.
 GAIN_FLOOR = 1e-12
@@ -221,17 +224,16 @@ class PulsedMuscles(Dynamics):
         """Two rows ≥ 0 per pulsed muscle at a node of mean x, controls u' and covariance P: its high
         command h = a + (1 − a) r at least k = side_margin sd √P_aa above the mean activation a unless
         at the ctrl's top, (1 − a) r ≥ k √P_aa (1 − r), and its low one l = c + (a − c) s as far below
-        unless at its bottom c, (a − c)(1 − s) ≥ k √P_aa s; each squared (both sides are ≥ 0), so
-        that the rows are polynomial and smooth at P_aa = 0. Where the activation lies within k sd of
-        the ctrl's top or bottom the command goes there, the train's edge. None where `spread` is off
-        (P ≡ 0)."""
+        unless at its bottom c, (a − c)(1 − s) ≥ k √P_aa s (√ of P_aa + SD_FLOOR²). Where the
+        activation lies within k sd of the ctrl's top or bottom the command goes there, the train's
+        edge. None where `spread` is off (P ≡ 0)."""
         if not self.spread:
             return ca.SX(0, 1)
-        n, k2, rows = self.n_plain, self.side_margin ** 2, []
+        n, k, rows = self.n_plain, self.side_margin, []
         for q, (j, i) in enumerate(zip(self.pulsed, self.act_rows)):
             a, r, s, c = x[i], u[j], u[n + q], self.smallest[q]
-            rows += [((1 - a) * r) ** 2 - k2 * P[i, i] * (1 - r) ** 2,
-                     ((a - c) * (1 - s)) ** 2 - k2 * P[i, i] * s ** 2]
+            sd = ca.sqrt(ca.fmax(P[i, i], 0.0) + SD_FLOOR ** 2)
+            rows += [(1 - a) * r - k * sd * (1 - r), (a - c) * (1 - s) - k * sd * s]
         return ca.vertcat(*rows)
 
     def _activation_moments(self, x, u, var):
