@@ -12,12 +12,8 @@ diagonal entry and, for a mixed one, the seven-point
 points and costs two evaluations per pair. Only the pairs that are non-zero for the model are
 differenced: they are detected once per problem by differencing every pair at probe points.
 
-A model may need another eps2, and which one is measured, not derived: the arm's solve at
-α = 0.97552826 cycles between two iterates at its optimum at 1e-4 and converges at 5e-5 to 1e-5,
-while the pendulum's solves stop at Solved_To_Acceptable_Level at 5e-5 and 3e-5 (round-off, ε·|g|/h², keeps
-the dual infeasibility above 1e-8) and converge at 7e-5 and 1e-4; the arm study uses 3e-5
-(studies/arm/README.md). Against the wrist's exact Hessian the round-off is 5.7e-8 of its largest
-entry at 1e-4, 1.5e-7 at 5e-5, 6.0e-7 at 3e-5, 1.0e-6 at 2e-5, 6.1e-6 at 1e-5.
+A model may need another eps2, and which one is measured, not derived (docs/solver.md, "Steps,
+scaling, tolerance and starts").
 
 The "exact" Hessian adds what the "taylor" one drops, the third derivatives of g weighted by the
 Lagrangian's derivative in J (`jacobian_curvature`): differences of the second differences along each
@@ -161,8 +157,7 @@ class FiniteDifferenceDynamics(Dynamics):
 
     name = "mujoco"
     # Ipopt's default tolerance, as for exact derivatives: the NLP's values are MuJoCo's own and its
-    # gradient is accurate to ~1e-10 relative (centred first differences); on the wrist this
-    # reaches the symbolic path's optimum to 1e-10 in cost (benchmarks/bench_wrist.py)
+    # gradient is accurate to ~1e-10 relative (centred first differences; benchmarks/bench_wrist.py)
     tolerance = 1e-8
     hessians = ("taylor", "exact", "gauss-newton", "adaptive", "lbfgs")  # "exact": third derivatives by differences of H
 
