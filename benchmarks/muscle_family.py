@@ -47,14 +47,11 @@ RANGES (each drawn uniformly by numpy.random.default_rng(seed)):
   joints      ±60° about the start; the reach 0.3-0.6 rad per hinge.
 The timestep is 2 ms (MuJoCo's gallery; 5 steps per 10 ms interval at the study's N = 50).
 
-Measured on this tree (2 cores, partly beside the test suite), not yet the bar: seed 11 (1 hinge, 2
-muscles, fixed tendons, no gravity) at α = 0 does not converge (3000 iterations, 123 s; inf_pr
-stays near 2e-2 under the monotone barrier at μ = 3e-5, steps of norm 5-50), nor seed 0 by
-iteration 356, nor seed 21 by 1370. Its task needs 2-5 % activation (F0 672 and 515 N on a 1.15 kg,
-0.2 m link). The same file with every F0 × 0.2 (activations 5× larger, the torque 25 % of the
-weakest muscle's) converges cold in 273 iterations, 10.4 s, sd ratio 0.95 ± 0.03 and mean offset
-+0.02 ± 0.04 sd at 2000 trials: the failure sits at tasks held within a few activation sd of the
-floor (smallest ctrl 0), docs/solver.md, "Pulsed muscles: both phases over the spread".
+Measured on this tree, not yet the bar (docs/solver.md, "Pulsed muscles on generated models", has
+the table): over the one-hinge seeds 11, 14, 21, 23 and 27 at N = 50, α = 0 and 1 converge on the
+fixed-tendon models and replay within the bar (sd within 7 %, mean within 0.35 sd); the spatial seed
+21 converges but its sd is 25-29 % above the prediction; α = 0.5 converges on none. The 2-3-hinge
+models take 0.4-2 s an iteration over 1000-1500 iterations, so the 30 seeds were not run.
 """
 
 import argparse
@@ -362,14 +359,15 @@ def is_kind(model: MuscleModel, kind: str) -> bool:
 
 
 def seed_of_kind(kind: str, seeds=range(30)) -> int:
-    """The first seed whose model is of `kind`: "fixed" or "spatial" (its tendons), "gravity" or
-    "no_gravity"."""
+    """The seed of the smallest model (fewest hinges, then muscles, then the lowest seed) of `kind`:
+    "fixed" or "spatial" (its tendons), "gravity" or "no_gravity"."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
-    for seed in seeds:
-        if is_kind(generate(seed), kind):
-            return seed
-    raise LookupError(f"no seed in {seeds} gives a {kind} model")
+    sizes = [(d["hinges"], d["n_muscles"], seed) for seed in seeds
+             for model in [generate(seed)] if is_kind(model, kind) for d in [model.description]]
+    if not sizes:
+        raise LookupError(f"no seed in {seeds} gives a {kind} model")
+    return min(sizes)[2]
 
 
 # -- the runner --------------------------------------------------------------------------------------

@@ -10,8 +10,10 @@ predicted sd, the sampled one, their ratio, and the sampled mean's offset from t
 predicted sd (each with its 95 % interval, usooc_mj.agreement where present). The bar (issue 36):
 every converged row within 10 % in sd and ½ predicted sd in the mean.
 
-Measured (MyoSuite's elbow, α = 0.5, N = 25, 1000 trials, 2 cores shared with other jobs, moments in
-both phases over the spread): every setting converges; within the bar at the defaults (cost
+SIDE_MARGIN is in the activation's sd since issue 36 (3: commands 1.5, 3 and 15 sd off the mean at
+0.5×, 1× and 5×). Measured with the margin as a share of the range (0.01) before that (MyoSuite's
+elbow, α = 0.5, N = 25, 1000 trials, 2 cores shared with other jobs, moments in both phases over
+the spread): every setting converges; within the bar at the defaults (cost
 0.153245, 357 iterations, sd ratio 0.952, offset −0.056 ± 0.059), margin × 0.5 (0.144239, 0.964,
 −0.138), × 5 (0.117579, 0.925, −0.116) and duty weight × 0 (0.152924, 0.963, −0.042), × 0.5
 (0.153086, 0.962, −0.030); outside it in sd with the margin removed (0.139175, 720 iterations,

@@ -4,6 +4,7 @@ MuJoCo's muscles as written, a study file that validates, a start at rest and a 
 its muscles' strength. No solve here: `python benchmarks/muscle_family.py --seeds 0-29` runs them."""
 
 import contextlib
+import dataclasses
 import importlib.util
 import io
 import sys
@@ -15,7 +16,7 @@ import pytest
 
 from usooc_mj.cli import main
 from usooc_mj.mjsystem import MjSystem
-from usooc_mj.studyfile import load
+from usooc_mj.studyfile import load, read
 
 _PATH = Path(__file__).parents[1] / "benchmarks" / "muscle_family.py"
 _spec = importlib.util.spec_from_file_location("muscle_family", _PATH)
@@ -38,9 +39,56 @@ def written(models, tmp_path_factory):
 
 
 def seed_of_kind(kind: str) -> int:
-    """A seed in 0-29 whose model is of `kind` ("fixed", "spatial", "gravity", "no_gravity"), for
-    solve-and-replay tests of one model of each kind."""
+    """The seed in 0-29 of the smallest model of `kind` ("fixed", "spatial", "gravity", "no_gravity"),
+    for solve-and-replay tests of one model of each kind."""
     return muscle_family.seed_of_kind(kind, SEEDS)
+
+
+def within_the_bar(row) -> bool:
+    """Issue 36's bar on one α of a model: converged, the sd at T within 10 % of the replay's and the
+    replay's mean within half a predicted sd of the plan's."""
+    return row["converged"] and abs(row["ratio"] - 1) <= 0.1 and abs(row["offset"]) <= 0.5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["fixed"])
+def test_a_generated_model_of_each_kind_solves_cold_and_replays_as_predicted(kind, tmp_path):
+    """The smallest generated model of a kind, its study file as written (no [solver] table) at α = 0,
+    cold, N = 50, replayed 2000 times on the model as written (the runner's path, `usooc study
+    --no-warm-start`): converged and within the bar, against the Monte Carlo. The spatial and the
+    gravity kinds' smallest (seeds 21 and 23) are not within it yet, nor is α = 0.5 on any of them
+    (docs/solver.md, "Pulsed muscles on generated models"): add each kind here as it holds."""
+    result = muscle_family.run_model(seed_of_kind(kind), str(tmp_path), [0.0], 2000, 50, None)
+    assert result["error"] is None, result["error"]
+    (row,) = result["rows"]
+    assert within_the_bar(row), row
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("margin, weight", [(0.5, 1.0), (1.0, 5.0)])
+def test_the_reduced_elbows_prediction_does_not_rest_on_the_pulses_constants(margin, weight, tmp_path):
+    """The smallest fixed-tendon model (one hinge, a flexor and an extensor: a reduced elbow) at α = 0,
+    cold, N = 50, with `PulsedMuscles`' side margin and duty weight scaled from their defaults: the
+    stationary point the solver returns replays within the bar (2000 trials), whatever its cost.
+    Not yet at 5× the margin (15 sd: it converges and its sd is 45 % above the prediction) nor with
+    no duty weight (Solved_To_Acceptable_Level): docs/solver.md, "Pulsed muscles on generated
+    models"; add each as it holds."""
+    from usooc_mj import solver
+    from usooc_mj.dynamics.pulsed import DUTY_WEIGHT, SIDE_MARGIN, PulsedMuscles
+
+    path = muscle_family.write(muscle_family.generate(seed_of_kind("fixed")), tmp_path / "reduced_elbow")
+    spec = read(path)
+    problem = spec.problem(0.0, nodes=50)
+    dyn = problem.dynamics
+    problem = dataclasses.replace(problem, dynamics=PulsedMuscles(dyn.inner, dyn.spread, margin * SIDE_MARGIN,
+                                                                  weight * DUTY_WEIGHT))
+    plan = solver.solve(problem)
+    assert plan.converged, plan.solver_status
+    i = plan.state_names.index(spec.outcome.state)
+    final = spec.plant().replay(plan, problem, 2000, 0).final[:, i]
+    sd = plan.sd(i)[-1]
+    row = {"converged": True, "ratio": final.std(ddof=1) / sd, "offset": (final.mean() - plan.m[-1, i]) / sd}
+    assert within_the_bar(row), row
 
 
 def test_the_same_seed_gives_the_same_model(models):
