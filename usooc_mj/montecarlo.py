@@ -308,6 +308,7 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
     muscles = muscles_of(system) if noisy_ctrl or noise.act_additive else np.zeros(0, int)
     through_ctrl = np.ones(system.nu)
     through_ctrl[muscles] = 0.0
+    plain = np.setdiff1d(with_act, muscles)  # activations whose noise is added in full (not a muscle's)
     probe = system.batch(2 * n, model=model) if len(muscles) else None
     # the mean path's outputs, which sensed outputs are measured against
     y_mean = system.evaluate(t, solution.m, solution.u, np.tile(xi_dist.mean, (len(t), 1)))[1] \
@@ -355,7 +356,6 @@ def replay_mujoco(system: MjSystem, noise: MotorNoise, solution: Solution, xi_di
         if len(reset):
             raise SimulationError(f"the simulation went unstable (NaN, Inf or huge qacc) in {len(reset)} of {n} "
                                   f"trials at t = {ti:.4g} s (first: trial {reset[0]}); MuJoCo reset them")
-        plain = np.setdiff1d(with_act, muscles)
         if len(plain) and noise.act_additive:
             b.bind("act")[:, act_of[plain]] += noise.act_additive * dW[:, 2 * plain]
         if len(muscles):
