@@ -143,8 +143,16 @@ def test_changed_values_resolve_and_an_unchanged_rerun_reuses(slider):
 
 
 BAD = {  # a change of the example → a word the message must contain (the key it names)
-    "unknown key": (("seed = 0", "seed = 0\nsead = 1"), "sead"),
-    "unknown key in a table": (("effort = 1.0", "effort = 1.0\nefort = 2.0"), "cost.efort"),
+    "unknown key": (("seed = 0", "seed = 0\nsead = 1"), "sead: unknown key; did you mean 'seed'?"),
+    "unknown key in a table": (("effort = 1.0", "effort = 1.0\nefort = 2.0"), "cost.efort: unknown key; did you mean 'effort'?"),
+    "misspelt required key": (("duration = 0.5", "duraton = 0.5"),
+                              "duration: missing (required); 'duraton' is not a key of a study file: did you mean 'duration'?"),
+    "misspelt action": (("joint_force = {", "joint_forc = {"), "'disturbance.joint_forc' is not a key of a study file: "
+                                                              "did you mean 'joint_force'?"),
+    "misspelt solver key": (("terminal = { qpos = { slide = 100.0 } }", "terminal = { qpos = { slide = 100.0 } }"
+                             "\n[solver]\nmax_iters = 5"), "solver.max_iters: unknown key; did you mean 'max_iter'?"),
+    "not a number": (("duration = 0.5", "duration = nan"), "duration: must be a finite number > 0, got nan"),
+    "infinite noise": (("act_additive = 0.2", "act_additive = inf"), "noise.act_additive: must be a finite number ≥ 0, got inf"),
     "joint missing from the model": (("qpos = { slide = 0.05 }", "qpos = { slider = 0.05 }"), "target.qpos.slider"),
     "actuator missing from the model": (("act = { push = 0.1, pull = 0.1 }", "act = { push = 0.1, pul = 0.1 }"),
                                         "initial.act.pul"),
@@ -178,6 +186,7 @@ def test_bad_study_files_exit_2_naming_the_key_before_solving(slider, capsys, ca
     assert main(["study", str(slider), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert word in err and str(slider) in err, err
+    assert "inf]" not in err and "[-inf" not in err  # bounds in words ("≥ 0"), not as an interval to infinity
     assert not out.exists()  # nothing solved, nothing written
 
 
@@ -191,6 +200,7 @@ def test_nodes_the_timestep_does_not_divide_exit_2_naming_the_nearest_that_do(sl
     divisors = [n for n in range(1, 501) if 500 % n == 0]
     nearest = (max(n for n in divisors if n < 37), min(n for n in divisors if n > 37))
     assert "nodes = 37" in err and f"the nearest nodes that fit are {nearest[0]} and {nearest[1]}" in err
+    assert f"{slider}: nodes = 37" in err  # the file it is in
     assert not out.exists()
 
 

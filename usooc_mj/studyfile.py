@@ -10,7 +10,9 @@ Problem from it on the MuJoCo backend. States are named by group: `qpos` and `qv
 `act` by actuator (the state names are then joint, joint_dot and act_actuator).
 """
 
+import difflib
 import tomllib
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -27,6 +29,7 @@ from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, Si
 from .feedback import ChanceConstraint, Feedback, SdBound
 from .mjsystem import AffineGainReference, MjSystem, SiteOutput, unsmoothed_muscles
 from .modelpath import resolve_model
+from .montecarlo import check_replayable
 from .noise import MotorNoise
 from .plant import MujocoPlant
 from .problem import DISTRIBUTIONS, Problem, QuadraticCost
@@ -93,7 +96,7 @@ class _Table:
         self.taken.add(key)
         if key not in self.data:
             if default is _REQUIRED:
-                raise self.error(key, "missing (required)")
+                raise self.error(key, "missing (required)" + self.misspelling((key,)))
             return default
         value = self.data[key]
         kinds = kinds if isinstance(kinds, tuple) else (kinds,)
@@ -111,18 +114,45 @@ class _Table:
                strict_low: bool = False):
         """A finite number in [low, high] ((low, high] when strict_low)."""
         ok = (lambda v: np.isfinite(v) and (v > low if strict_low else v >= low) and v <= high)
-        bounds = f"{'(' if strict_low else '['}{low:g}, {high:g}]"
-        return self.take(key, float, default, ok, f"a finite number in {bounds}")
+        return self.take(key, float, default, ok, _finite(low, high, strict_low))
 
     def table(self, key: str) -> "_Table":
         """The sub-table `key` (empty when absent)."""
         value = self.take(key, dict, {})
         return self.sub(value, self.key(key))
 
+    def known(self, *keys: str):
+        """Mark `keys` as keys of this table that a parser reads only when present, so that `done`
+        and `misspelling` count them as valid."""
+        self.taken.update(keys)
+
+    def misspelling(self, keys) -> str:
+        """The text `; 'KEY' is not a key of a study file: did you mean 'NEAR'?` for the first key of
+        this table that nothing has read and that is close (difflib) to one of `keys`, else ""."""
+        for unknown in sorted(set(self.data) - self.taken - set(keys)):
+            near = difflib.get_close_matches(unknown, list(keys), n=1)
+            if near:
+                return f"; {self.key(unknown)!r} is not a key of a study file: did you mean {near[0]!r}?"
+        return ""
+
     def done(self):
+        """Raise StudyFileError for the first key of this table that nothing read, with the nearest
+        valid key (difflib) and the keys the table has."""
         unknown = sorted(set(self.data) - self.taken)
         if unknown:
-            raise self.error(unknown[0], f"unknown key (the keys here are {sorted(self.taken)})")
+            near = difflib.get_close_matches(unknown[0], sorted(self.taken), n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            raise self.error(unknown[0], f"unknown key{hint} (the keys here are {sorted(self.taken)})")
+
+
+def _finite(low: float, high: float, strict_low: bool) -> str:
+    """What `_Table.number` asks, in words: "a finite number", with its bounds where they are finite
+    ("≥ 0", "> 0", "≤ 1", "in (0, 1]")."""
+    if np.isfinite(low) and np.isfinite(high):
+        return f"a finite number in {'(' if strict_low else '['}{low:g}, {high:g}]"
+    if np.isfinite(low):
+        return f"a finite number {'>' if strict_low else '≥'} {low:g}"
+    return f"a finite number ≤ {high:g}" if np.isfinite(high) else "a finite number"
 
 
 @dataclass(frozen=True)
@@ -402,7 +432,8 @@ def _one_action(table: _Table, duration: float):
     """The usooc_mj.disturbances kind a table with one action key declares, and its onset (s)."""
     kinds = [k for k in ACTIONS if k in table]
     if len(kinds) != 1:
-        raise table.error(kinds[1] if kinds else ACTIONS[0], f"give exactly one action of ξ here, one of {list(ACTIONS)}")
+        raise table.error(kinds[1] if kinds else ACTIONS[0], f"give exactly one action of ξ here, one of {list(ACTIONS)}"
+                          + ("" if kinds else table.misspelling(ACTIONS)))
     sub = table.table(kinds[0])
     onset = 0.0
     if kinds[0] == "joint_force":
@@ -433,6 +464,7 @@ def _disturbance(table: _Table, duration: float):
     """(the disturbances, one per component of ξ; the distribution's name and fixed fields; the
     earliest onset)."""
     name = table.take("distribution", str, "bernoulli", lambda v: v in DISTRIBUTIONS, f"one of {list(DISTRIBUTIONS)}")
+    table.known("component", *ACTIONS)
     if "component" in table:
         items = table.take("component", list, check=lambda v: len(v) > 0 and all(isinstance(e, dict) for e in v),
                            what="a non-empty list of tables, one per component of ξ")
@@ -498,6 +530,7 @@ def _outputs(cost: _Table) -> Tuple[Tuple[SiteOutput, ...], Tuple[float, ...]]:
 def _site_signals(table: _Table, key: str, single: bool = False) -> Tuple[SiteOutput, ...]:
     """Site outputs named under `key`: a list of { site, quantity, axes } (or, single, one table
     { site, quantity, axis }), as outputs of the model."""
+    table.known(key)
     if key not in table:
         return ()
     if single:
@@ -562,7 +595,8 @@ def _constraint(table: _Table, system: MjSystem, output: Optional[int], duration
     `control` or a `site` signal (the model's output `output`), over [from, to] s."""
     kinds = [k for k in ("state", "control", "site") if k in table]
     if len(kinds) != 1:
-        raise table.error(kinds[1] if kinds else "state", "constrain exactly one of state, control or site")
+        raise table.error(kinds[1] if kinds else "state", "constrain exactly one of state, control or site"
+                          + ("" if kinds else table.misspelling(("state", "control", "site"))))
     if kinds[0] == "state":
         quantity, index = "state", _named(table, "state", system.state_names)
     elif kinds[0] == "control":
@@ -628,17 +662,39 @@ def check_names(top: _Table, model: Path) -> None:
 
 
 def load(path) -> Study:
-    """The Study declared in the TOML file at `path`; StudyFileError (naming file and key) or
-    ModelError for a file or model that cannot be run. The model is compiled and every name checked."""
-    return read(path).study()
+    """The Study declared in the TOML file at `path`; StudyFileError, naming the file (and the key
+    where one is at fault), for a file or model that cannot be run. The model is compiled and every
+    name checked."""
+    spec = read(path)
+    with _naming(spec.file):
+        return spec.study()
+
+
+@contextmanager
+def _naming(file: Path):
+    """Any other ValueError (a ModelError of the model the file names, a value a class refuses) raised
+    as a StudyFileError that names `file`."""
+    try:
+        yield
+    except StudyFileError:
+        raise
+    except ValueError as err:
+        raise StudyFileError(f"{file}: {err}") from err
 
 
 def read(path) -> StudySpec:
     """The checked contents of the study file at `path` (`load`), each table read by its parser
     below: first what defines the model (its file, ξ's actions, the site signals of [cost],
-    [feedback] and [[constraint]], the rest point), its names checked and the model compiled, then
-    the tables read against it."""
+    [feedback] and [[constraint]], the rest point), its names checked, the model compiled and the
+    grid checked against its timestep, then the tables read against it. StudyFileError naming the
+    file for any fault."""
     file = Path(path).resolve()
+    with _naming(file):
+        return _read(file)
+
+
+def _read(file: Path) -> StudySpec:
+    """`read` of the study file at the absolute path `file`."""
     top = _Table(_toml(file), file)
     model = _model(top)
     duration = top.number("duration", low=0.0, strict_low=True)
@@ -661,10 +717,9 @@ def read(path) -> StudySpec:
     output_weights = output_weights + (0.0,) * (sum(len(o.axes) for o in outputs) - len(output_weights))
     reference = _rest_point(top.table("rest_point"), duration)
     check_names(top, model)
-    try:
-        system = MjSystem(model, disturbances=disturbances, reference=reference, outputs=outputs)
-    except ModelError as err:
-        raise StudyFileError(f"{file}: {err}") from err
+    system = MjSystem(model, disturbances=disturbances, reference=reference, outputs=outputs)
+    # the file's grid against the model's timestep (montecarlo.grid_message), before a sweep takes it
+    check_replayable(system, noise, np.linspace(0.0, duration, nodes + 1))
 
     m0, sd = _initial(top.table("initial"), system)
     target = _target(top.table("target"), system, m0)
@@ -833,6 +888,7 @@ def _solver(table: _Table, system: MjSystem, model: Path, nodes: int, feedback):
             ("fallback", list, lambda v: all(_fallback_step(step) for step in v),
              f"a list of tables of tol, max_iter, hessian (one of {list(HESSIANS)}) and ipopt"),
             ("ipopt", dict, None, "")):
+        table.known(key)
         if key in table:
             solver[key] = table.take(key, kinds, check=check, what=what)
     tausmooth = table.number("tausmooth", None, low=0.0, high=1.0, strict_low=True)
@@ -850,6 +906,7 @@ def _muscle_commands(table: _Table, system: MjSystem, model: Path, tausmooth, fe
     the file cannot have."""
     switching = unsmoothed_muscles(system.model)
     early = [system.control_names[i] for i in switching if system.model.actuator_actearly[i]]
+    table.known("muscle_commands")
     if "muscle_commands" not in table.data:
         return "pulsed" if switching and not early and tausmooth is None and feedback is None else "written"
     value = table.take("muscle_commands", str, check=lambda v: v in MUSCLE_COMMANDS,
