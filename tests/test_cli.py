@@ -40,6 +40,11 @@ def test_study_writes_summary_trajectories_and_figure(tmp_path, capsys):
     lines = stdout.splitlines()
     assert lines[0].startswith("[1/2] α = 0.0000: solving")  # progress first, then the table
     assert any(line.split()[:2] == ["0.500", "True"] for line in lines)
+    # the success column is explained with the numbers of the wrist's target window (θ_T ± its halfwidth)
+    from usooc_mj.studies.wrist import TARGET_HALFWIDTH, THETA_T
+
+    assert f"success: the share of trials whose theta at T lies within the study's target window, " \
+           f"{THETA_T:.4g} ± {TARGET_HALFWIDTH:.4g}." in stdout
 
 
 def test_rerun_reuses_finished_alphas(tmp_path, capsys):
@@ -93,6 +98,16 @@ def test_failed_solve_is_recorded_as_failed_and_retried(tmp_path, capsys):
     assert "montecarlo" not in rec["files"] and not (out / "alpha_0.5000.montecarlo.npz").exists()
     code, stdout, _ = run(capsys, "--alpha", "0.5", "--out", str(out), *FAST)  # max-iter back to default
     assert code == 0 and "already done" not in stdout
+
+
+def test_an_unknown_study_lists_every_shipped_study_and_program_and_the_nearest(capsys):
+    from usooc_mj import registry
+
+    assert main(["study", "wirst"]) == 2
+    err = capsys.readouterr().err
+    assert "no study named 'wirst' (did you mean 'wrist'?)" in err
+    for name in ["reaching", "standing_balance", *registry.registered(), *registry.programs()]:
+        assert name in err, name
 
 
 def test_a_grid_the_timestep_does_not_divide_fails_before_the_solve(tmp_path, capsys):

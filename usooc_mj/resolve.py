@@ -2,6 +2,7 @@
 folder's study again): a study file, a Study in a user's Python module, or a registered study."""
 
 import dataclasses
+import difflib
 import importlib.util
 import sys
 from pathlib import Path
@@ -22,9 +23,12 @@ def resolve(spec: str) -> Study:
         path, name = spec.rsplit(":", 1)
         return dataclasses.replace(_from_module(path, name), source=f"{Path(path).resolve()}:{name}")
     if spec not in NAMES:
-        others = f"; {', '.join(PROGRAMS)} are not sweeps: `usooc study NAME` runs them" if spec in PROGRAMS else ""
-        raise ValueError(f"no study named {spec!r}: give a shipped study ({', '.join(NAMES)}), a study file "
-                         f"(path.toml) or path/to/module.py:NAME{others}")
+        if spec in PROGRAMS:
+            raise ValueError(f"{spec} is a shipped program, not a sweep over α: `usooc study {spec}` runs it")
+        near = difflib.get_close_matches(spec, NAMES + PROGRAMS, n=1)
+        raise ValueError(f"no study named {spec!r}{f' (did you mean {near[0]!r}?)' if near else ''}: give a shipped "
+                         f"study ({', '.join(NAMES)}), a shipped program ({', '.join(PROGRAMS)}: not sweeps over α, "
+                         "`usooc study NAME` runs them), a study file (path.toml) or path/to/module.py:NAME")
     return get(spec)
 
 
