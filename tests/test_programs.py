@@ -89,6 +89,63 @@ def test_usooc_study_standing_balance_writes_the_module_commands_rows(monkeypatc
     assert json.loads((out / "summary.json").read_text()) == json.loads((tmp_path / "module.json").read_text())
 
 
+def _cells(line):
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def test_the_reaching_table_has_a_header_and_each_task_says_when_it_starts(fake_reaching, tmp_path, capsys):
+    """The table on standard output starts with a header whose columns are the rows' (task first,
+    then the solve and the hand's sd); on standard error a line as each task starts, [k/n], none with
+    --quiet."""
+    assert main(["study", "reaching", "--task", "circle", "--task", "bar", "--out", str(tmp_path / "r")]) == 0
+    captured = capsys.readouterr()
+    table = [line for line in captured.out.splitlines() if line.startswith("|")]
+    header, rule, rows = table[0], table[1], table[2:]
+    assert [_cells(r)[0] for r in rows] == ["circle", "bar"]
+    assert _cells(header)[:3] == ["task", "converged, iterations", "solve s"]
+    assert all(len(_cells(r)) == len(_cells(header)) == len(_cells(rule)) for r in rows)
+    assert set("".join(_cells(rule))) == {"-"}
+    starts = [line for line in captured.err.splitlines() if line.startswith("[")]
+    assert [line.split(":")[0] for line in starts] == ["[1/2] circle", "[2/2] bar"]
+    assert "about" not in starts[0] and " left)" in starts[1]  # an estimate once a task is done
+    assert main(["study", "reaching", "--task", "circle", "--quiet", "--out", str(tmp_path / "q")]) == 0
+    captured = capsys.readouterr()
+    assert "[1/1]" not in captured.err and _cells(captured.out.splitlines()[0])[0] == "task"
+
+
+def test_standing_balance_prints_each_step_as_it_goes(monkeypatch, capsys):
+    """Two rows of the smallest configuration (one muscle model, two levels, no replay): when the
+    second solve starts, the first row is printed and the second step's line, with an estimate of
+    the time left, is on standard error; --quiet keeps the rows and drops those lines."""
+    seen = []
+    real_solve = sb.solve
+
+    def solve(problem, **options):
+        seen.append(capsys.readouterr())
+        return real_solve(problem, **options)
+
+    monkeypatch.setattr(sb, "solve", solve)
+    rows = sb.main(["--models", "hill", "--levels", "0.001,0.0175", "--rollouts", "0"])
+    last = capsys.readouterr()
+    assert len(rows) == 2 and len(seen) == 2
+    assert seen[0].out.splitlines()[0] == sb.TABLE_HEADER.splitlines()[0]
+    assert seen[0].err.startswith("[1/2] hill, σ_SS,trans = 0.001 m/s²/√Hz: solving (")
+    assert _cells(seen[1].out.strip())[:2] == ["hill", "0.001"]  # the first row, printed before the second solve
+    assert seen[1].err.startswith("[2/2] hill, σ_SS,trans = 0.0175 m/s²/√Hz: solving (") and " left)" in seen[1].err
+    assert _cells(last.out.strip())[:2] == ["hill", "0.0175"] and last.err == ""
+    seen.clear()
+    sb.main(["--models", "hill", "--levels", "0.001", "--rollouts", "0", "--quiet"])
+    assert seen[0].err == "" and _cells(capsys.readouterr().out.strip())[:2] == ["hill", "0.001"]
+
+
+def test_usooc_study_quiet_reaches_standing_balance(monkeypatch, tmp_path, capsys):
+    given = []
+    monkeypatch.setattr(sb, "run", lambda **options: given.append(options["progress"]) or [])
+    for quiet in ([], ["--quiet"]):
+        assert main(["study", "standing_balance", *quiet, "--out", str(tmp_path / "sb")]) == 0
+    assert callable(given[0]) and given[1] is None
+
+
 def test_render_and_validate_say_what_a_programs_folder_is(fake_reaching, tmp_path, capsys):
     out = tmp_path / "reach"
     assert main(["study", "reaching", "--task", "circle", "--out", str(out)]) == 0

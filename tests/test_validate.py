@@ -89,6 +89,36 @@ def test_bad_validate_inputs_exit_2(solved, capsys):
     assert "no converged plan for α = [0.3]" in capsys.readouterr().err
 
 
+def test_validate_prints_the_trials_done_and_the_time_left_as_each_chunk_ends(solved, tmp_path):
+    """25 trials in chunks of 10 are chunks of 10, 10 and 5: a line after each says the trials done of
+    25 (10, 20, then 25, 100 %) and, with the replay not finished, about how long is left."""
+    from usooc_mj.validate import validate
+
+    lines = []
+    validate(solved, rollouts=25, chunk=10, progress=lines.append, out=tmp_path / "v")
+    done = [line for line in lines if " of 25 trials" in line]
+    assert [line.split(": ", 1)[1].split(" of ")[0] for line in done] == ["10", "20", "25"], lines
+    assert all(line.startswith("α = 0.5000: ") for line in done)
+    assert "25 of 25 trials (100 %)" in done[-1]
+    assert all(" so far, about " in line and line.endswith(" left") for line in done[:-1])
+
+
+def test_the_estimate_is_the_rate_so_far_times_what_is_left():
+    """1 unit of 4 done in 10 s leaves 3 units at 10 s each: about 30 s; 3 of 4 after 180 s leave 60 s."""
+    from usooc_mj.progress import Estimate, duration
+
+    now = [100.0]
+    estimate = Estimate(4, clock=lambda: now[0])
+    assert estimate.text(0) == "0 s so far"
+    now[0] = 110.0
+    assert estimate.left(1) == pytest.approx(30.0) and estimate.text(1) == "10 s so far, about 30 s left"
+    now[0] = 280.0
+    assert estimate.text(3) == "3 min 0 s so far, about 1 min 0 s left"
+    assert estimate.text(4, " for the 2 α") == "3 min 0 s so far"  # done: nothing left to estimate
+    assert estimate.text(3, " for the 2 α") == "3 min 0 s so far, about 1 min 0 s left for the 2 α"
+    assert (duration(59.4), duration(185), duration(7500)) == ("59 s", "3 min 5 s", "2 h 5 min")
+
+
 def test_chunk_seeds_are_fixed_by_the_seed_and_the_chunk_size():
     a, b = chunk_seeds(7, 12000, 5000), chunk_seeds(7, 12000, 5000)
     assert a == b and [n for n, _ in a] == [5000, 5000, 2000] and len({s for _, s in a}) == 3

@@ -4,6 +4,9 @@ terminal), progress bars on a terminal (tqdm), or nothing but errors (`--quiet`)
 A `Reporter` hears of the sweep's messages, of each α started and finished, of every Ipopt
 iteration (objective and constraint violation) and of the Monte Carlo's steps. The full Ipopt log
 of each α goes to a file in the results folder (usooc_mj.sweep), not here.
+
+For the other waits (`usooc validate`'s replay in chunks, the steps of a study that is not a sweep):
+`Estimate`, the time left from the rate so far, and `TrialsProgress`, a line per finished chunk.
 """
 
 import sys
@@ -84,6 +87,70 @@ class Bars(Reporter):
             if bar is not None:
                 bar.close()
         self.sweep = self.line = None
+
+
+def duration(seconds: float) -> str:
+    """`seconds` (s) in words a reader takes in at a glance: "8 s", "3 min 5 s", "2 h 4 min"."""
+    s = max(0, int(round(seconds)))
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60} s"
+    return f"{s // 3600} h {s % 3600 // 60} min"
+
+
+class Estimate:
+    """The time left of a run of `total` units (trials, steps) of like cost, from the rate so far:
+    a run that did `done` units in t seconds has (total − done)·t/done seconds left."""
+
+    def __init__(self, total: int, clock: Callable[[], float] = time.perf_counter):
+        self.total, self.clock, self.start = total, clock, clock()
+
+    def left(self, done: int) -> float:
+        """Seconds left after `done` of the `total` units (nan before the first unit is done)."""
+        return (self.total - done) * self.elapsed() / done if done > 0 else float("nan")
+
+    def elapsed(self) -> float:
+        """Seconds since the run started."""
+        return self.clock() - self.start
+
+    def text(self, done: int, scope: str = "") -> str:
+        """The text `{elapsed} so far, about {left} left{scope}` after `done` units (`{elapsed} so far`
+        before the first and after the last); scope says of what, e.g. " for the 3 α"."""
+        so_far = f"{duration(self.elapsed())} so far"
+        if done <= 0 or done >= self.total:
+            return so_far
+        return f"{so_far}, about {duration(self.left(done))} left{scope}"
+
+
+class TrialsProgress:
+    """A line per finished chunk of a chunked replay (usooc_mj.plant.replay_chunked), `{label}: {done}
+    of {n} trials ({%}), ` and the estimate's text (`Estimate.text`, with `scope`), the estimate taken
+    over the whole run (`estimate`, of which `before` trials were done before this replay). `step` is the
+    replay's progress(step, steps), which ends each chunk with step == steps; `finish` reports the
+    whole replay once it returned (chunks on Dask workers report nothing while they run)."""
+
+    def __init__(self, label: str, sizes, estimate: Estimate, before: int = 0, scope: str = "",
+                 write: Callable[[str], None] = print):
+        self.label, self.sizes, self.estimate, self.before, self.scope = label, list(sizes), estimate, before, scope
+        self.write, self.n, self.chunks, self.done = write, sum(self.sizes), 0, 0
+
+    def step(self, step: int, steps: int):
+        """A replay's progress: the end of a chunk (step == steps) reports its trials done."""
+        if step == steps and self.chunks < len(self.sizes):
+            self.done += self.sizes[self.chunks]
+            self.chunks += 1
+            self._report()
+
+    def finish(self):
+        """The replay returned: every trial is done (reported unless the last chunk was)."""
+        if self.done < self.n:
+            self.done, self.chunks = self.n, len(self.sizes)
+            self._report()
+
+    def _report(self):
+        self.write(f"{self.label}: {self.done} of {self.n} trials ({100 * self.done / self.n:.0f} %), "
+                   f"{self.estimate.text(self.before + self.done, self.scope)}")
 
 
 def reporter_for(quiet: bool) -> Reporter:

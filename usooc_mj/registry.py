@@ -24,7 +24,9 @@ class Program:
     """A shipped study that is not a sweep over α (paper 001's reaching tasks, standing balance):
     `usooc study NAME` runs `run(out, **options)`, its module command's work with the same records
     written to the folder `out`, and gets the records back (each with "converged"). `options`: the
-    `usooc study` options that apply besides --out and --report ("task", "rollouts", "seed").
+    `usooc study` options that apply besides --out and --report ("task", "rollouts", "seed", "quiet": a
+    program prints its table on standard output and, unless quiet, a line as each step starts on
+    standard error).
     A program of named tasks whose plans `usooc validate --task` can replay gives `tasks` and
     `replay(task) -> (problem, plant)` (a usooc_mj.problem.Problem and the plant it is replayed on),
     with `state` the state whose spread the validation figure shows."""
