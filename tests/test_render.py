@@ -6,6 +6,7 @@ no GPU) or OSMesa (MUJOCO_GL=osmesa). These tests skip only when neither library
 
 import ctypes
 import ctypes.util
+import json
 import os
 import subprocess
 import sys
@@ -21,6 +22,7 @@ from usooc_mj.errors import ModelError
 
 # A small picture is enough to check what is drawn where; clips stay short (10-11 frames).
 W, H = 320, 240
+DEFAULT_SIZE = (640, 480)    # `usooc render`'s default picture
 NOT_BLANK_VAR = 100.0        # pixel variance of a frame (grey levels², over all channels); a blank frame is ~0
 PATCH_DIFF = 25.0            # mean |Δ| (grey levels) in a 7×7 patch where the model should have moved
 SHIPPED = sorted(p.stem for p in mjmodels.path("wrist").parent.glob("*.xml"))
@@ -270,6 +272,15 @@ def test_cli_video_single(wrist_results, tmp_path, capsys):
     video = read_video(out)
     assert video.shape == (11, H, W, 3)                            # 0.5 s at 20 fps, both ends
     assert all(f.var() > NOT_BLANK_VAR for f in video)
+    # the poster frame beside it: the frame at T, the video's last as decoded (up to H.264's loss),
+    # recorded in renders.json for `usooc report`'s <video poster>
+    poster = out.with_suffix(".poster.png")
+    still = read_image(poster)
+    assert still.shape == (H, W, 3) and str(poster) in io.out
+    assert np.abs(still.astype(float) - video[-1]).mean() < 4 < np.abs(still.astype(float) - video[0]).mean()
+    entries = json.loads((wrist_results / "renders.json").read_text())
+    entry = next(e for e in entries if e["path"] == str(out.resolve()))
+    assert entry["kind"] == "video" and entry["poster"] == str(poster.resolve())
 
 
 @needs_gl
@@ -458,8 +469,9 @@ def test_the_bodies_that_move_are_the_subtree_of_the_joints_that_move():
 @needs_gl
 def test_the_default_view_frames_myosuites_forearm(tmp_path):
     """MyoSuite's elbow has no camera and a whole skeleton around its one moving forearm. In the
-    default still the forearm, measured from its mesh vertices posed by MuJoCo and projected with
-    the still's camera, spans at least a third of the frame's width or height, inside the frame."""
+    default still (640 × 480: a smaller picture is zoomed out to leave its captions room) the
+    forearm, measured from its mesh vertices posed by MuJoCo and projected with the still's camera,
+    spans at least a third of the frame's width or height, inside the frame."""
     import mujoco
 
     from usooc_mj.modelpath import resolve_model
@@ -469,7 +481,7 @@ def test_the_default_view_frames_myosuites_forearm(tmp_path):
     except (FileNotFoundError, ValueError) as err:
         pytest.skip(f"MyoSuite's models are not installed (pip install --no-deps myo-sim==0.2.4): {err}")
     panel = _swing(path, n=6)
-    r = R.Renderer(path, W, H)
+    r = R.Renderer(path, *DEFAULT_SIZE)
     try:
         image = next(R.iter_frames(path, panel, [0.45], renderer=r))
         model = mujoco.MjModel.from_xml_path(str(path))
@@ -486,21 +498,23 @@ def test_the_default_view_frames_myosuites_forearm(tmp_path):
     finally:
         r.close()
     span = px.max(axis=0) - px.min(axis=0)
-    assert max(span[0] / W, span[1] / H) >= 1 / 3, f"the forearm spans {span} px of {W}×{H}"
-    assert np.all(px.min(axis=0) >= -1) and np.all(px.max(axis=0) <= (W + 1, H + 1)), "the forearm leaves the frame"
+    w, h = DEFAULT_SIZE
+    assert max(span[0] / w, span[1] / h) >= 1 / 3, f"the forearm spans {span} px of {w}×{h}"
+    assert np.all(px.min(axis=0) >= -1) and np.all(px.max(axis=0) <= (w + 1, h + 1)), "the forearm leaves the frame"
     assert image.var() > NOT_BLANK_VAR
 
 
 @needs_gl
 def test_the_framed_view_of_the_shipped_arm_shows_its_forearm_large():
-    """The shipped arm filmed through the framing free camera (its own camera set aside): from the
+    """The shipped arm filmed through the framing free camera (its own camera set aside), at the
+    default size (640 × 480; a smaller picture is zoomed out to leave its captions room): from the
     elbow (the forearm body's origin) to the hand site, posed by MuJoCo at the still's time and
     projected with the still's camera, the forearm spans at least a third of the width or height."""
     import mujoco
 
     path = mjmodels.path("arm")
     panel = R.demo_panel(path, n=6, T=0.5, K=21, keyframes=("reach_start", "reach_end"))
-    with R.Renderer(path, W, H, camera="") as r:
+    with R.Renderer(path, *DEFAULT_SIZE, camera="") as r:
         next(R.iter_frames(path, panel, [0.45], renderer=r))
         model = mujoco.MjModel.from_xml_path(str(path))
         data = mujoco.MjData(model)
@@ -508,8 +522,9 @@ def test_the_framed_view_of_the_shipped_arm_shows_its_forearm_large():
         mujoco.mj_kinematics(model, data)
         px = r.project(np.stack([data.xpos[model.body("forearm").id], data.site_xpos[model.site("hand").id]]))
     span = np.abs(px[1] - px[0])
-    assert max(span[0] / W, span[1] / H) >= 1 / 3, f"the forearm spans {span} px of {W}×{H}"
-    assert np.all((px >= 0) & (px <= (W, H)))
+    w, h = DEFAULT_SIZE
+    assert max(span[0] / w, span[1] / h) >= 1 / 3, f"the forearm spans {span} px of {w}×{h}"
+    assert np.all((px >= 0) & (px <= (w, h)))
 
 
 @needs_gl
@@ -652,3 +667,159 @@ def test_render_draws_a_reaching_task_from_its_folder(tmp_path, monkeypatch, cap
     assert "no task 'bar'" in capsys.readouterr().err
     assert main(["render", str(out), "--still", str(still)]) == 2
     assert "give --alpha" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------------------------
+# Captions off the moving bodies; ghosts over the mean
+# ---------------------------------------------------------------------------------------------
+
+MYO_ELBOW = "myo_sim:models/legacy/elbow/myoelbow_1dof6muscles.xml"
+
+
+def _myo_elbow():
+    from usooc_mj.modelpath import resolve_model
+
+    try:
+        return resolve_model(MYO_ELBOW)
+    except (FileNotFoundError, ValueError) as err:
+        pytest.skip(f"MyoSuite's models are not installed (pip install --no-deps myo-sim==0.2.4): {err}")
+
+
+def _default_still(name, wrist_results):
+    """(model, Panel) of a model's default still: the wrist's from its study folder (α = 0.5, the
+    20 trials `usooc render` draws); the arm's reach between its keyframes in T = 0.75 s with ξ from
+    t = 0, and MyoSuite's elbow as its preview moves it, each with 20 made-up trials (demo_panel),
+    titled as a study's panel is."""
+    from usooc_mj.results import StudyResults
+
+    if name == "wrist":
+        return mjmodels.path("wrist"), R.panel_from_results(StudyResults(wrist_results), 0.5, 20)
+    if name == "arm":
+        return mjmodels.path("arm"), R.demo_panel(mjmodels.path("arm"), n=20, T=0.75, K=76, onset=0.0,
+                                                  keyframes=("reach_start", "reach_end"), title="arm   alpha = 0.2")
+    path = _myo_elbow()
+    return path, R.demo_panel(path, n=20, T=0.5, K=51, onset=0.25, title="myo_elbow   alpha = 0.5")
+
+
+def _drawn(model, g):
+    """Whether MuJoCo's default scene options draw geom g: groups 0-2, not wholly transparent."""
+    alpha = model.geom_rgba[g, 3]
+    if model.geom_matid[g] >= 0 and np.allclose(model.geom_rgba[g], (0.5, 0.5, 0.5, 1)):
+        alpha = model.mat_rgba[model.geom_matid[g], 3]
+    return model.geom_group[g] < 3 and alpha > 0
+
+
+def _surface(model, data, g):
+    """World points (…, 3) on geom g's surface as posed in `data`: a mesh's vertices; a primitive's
+    surface sampled (sphere, ellipsoid, capsule and cylinder by direction and height, box by its faces)."""
+    import mujoco
+
+    G = mujoco.mjtGeom
+    kind, size = int(model.geom_type[g]), model.geom_size[g]
+    k = np.arange(200) + 0.5
+    polar, azimuth = np.arccos(1 - 2 * k / 200), np.pi * (1 + 5 ** 0.5) * k  # even directions
+    u = np.stack([np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth), np.cos(polar)], axis=-1)
+    ring = np.stack([np.cos(azimuth[:24]), np.sin(azimuth[:24]), np.zeros(24)], axis=-1)
+    heights = np.linspace(-1, 1, 11)[:, None, None] * np.array([0, 0, 1.0])
+    if kind == G.mjGEOM_MESH:
+        mid = model.geom_dataid[g]
+        local = model.mesh_vert[model.mesh_vertadr[mid]:model.mesh_vertadr[mid] + model.mesh_vertnum[mid]]
+    elif kind in (G.mjGEOM_SPHERE, G.mjGEOM_ELLIPSOID):
+        local = u * (size[0] if kind == G.mjGEOM_SPHERE else size)
+    elif kind == G.mjGEOM_CAPSULE:
+        r, h = size[0], size[1]
+        local = np.concatenate([r * u + np.sign(u[:, 2:]) * [0, 0, h], (r * ring + h * heights).reshape(-1, 3)])
+    elif kind == G.mjGEOM_CYLINDER:
+        r, h = size[0], size[1]
+        disc = (np.linspace(0, 1, 5)[:, None, None] * r * ring).reshape(-1, 3)
+        local = np.concatenate([(r * ring + h * heights).reshape(-1, 3), disc + [0, 0, h], disc - [0, 0, h]])
+    elif kind == G.mjGEOM_BOX:
+        local = size * u / np.abs(u).max(axis=1, keepdims=True)
+    else:
+        raise AssertionError(f"geom type {kind} not sampled here")
+    return np.asarray(local) @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
+
+
+@needs_gl
+@pytest.mark.parametrize("name", ["wrist", "arm", "myo_elbow"])
+def test_no_caption_covers_a_moving_body_in_the_default_still(name, wrist_results):
+    """In the default still (640 × 480, at T, the trials' deviations as `usooc render` enlarges
+    them), the boxes the renderer reports for its captions hold none of the moving bodies' points:
+    each drawn geom of the subtree that moves, at the mean's and every trial's pose at T (posed by
+    MuJoCo, mesh vertices or points on a primitive's surface), projected with the still's camera.
+    And the boxes are where the captions are: the same still drawn without them differs only inside."""
+    import mujoco
+
+    path, panel = _default_still(name, wrist_results)
+    with R.Renderer(path, *DEFAULT_SIZE) as r:
+        shown, _ = R.frame_and_place(r, [panel])
+        T = float(panel.t[-1])
+        image = next(R.iter_frames(path, shown, [T], renderer=r))
+        boxes = dict(r.caption_boxes)
+        r.captions = False
+        bare = next(R.iter_frames(path, shown, [T], renderer=r))
+        model = mujoco.MjModel.from_xml_path(str(path))
+        data = mujoco.MjData(model)
+        drawn = shown[0]
+        moving = R.moving_bodies(model, [drawn.nominal_qpos, *drawn.trial_qpos])
+        geoms = [g for g in range(model.ngeom) if moving[model.geom_bodyid[g]] and _drawn(model, g)]
+        points = []
+        for q in R.interpolate(drawn.t, np.concatenate([drawn.nominal_qpos[None], drawn.trial_qpos]), [T])[:, 0]:
+            data.qpos[:] = q
+            mujoco.mj_kinematics(model, data)
+            points += [_surface(model, data, g) for g in geoms]
+        px = r.project(np.concatenate(points))
+    assert geoms and set(boxes) == {"caption", "legend"}
+    on_screen = (px >= 0).all(axis=1) & (px < DEFAULT_SIZE).all(axis=1)
+    assert on_screen.mean() > 0.9, "the moving bodies should be in the picture"
+    changed = np.any(image != bare, axis=-1)
+    inside = np.zeros_like(changed)
+    for label, (left, top, right, bottom) in boxes.items():
+        covered = (px[:, 0] >= left) & (px[:, 0] < right) & (px[:, 1] >= top) & (px[:, 1] < bottom)
+        assert not covered.any(), (f"{name}: the {label} box {(left, top, right, bottom)} covers {covered.sum()} "
+                                   f"points of the moving bodies")
+        assert changed[top:bottom, left:right].mean() > 0.2, f"{name}: nothing drawn in the {label} box"
+        inside[top:bottom, left:right] = True
+    assert not (changed & ~inside).any(), f"{name}: the captions draw outside the boxes reported"
+
+
+@needs_gl
+def test_a_ghost_on_the_mean_is_drawn_over_it():
+    """A trial that coincides with the mean (the wrist turning from 0 to 0.3 rad) tints the mean's
+    hand in its colour, orange where ξ struck and blue where not, rather than hiding inside it; and
+    the mean still shows through: the hand is nearer its own colour than the ghost's."""
+    from usooc_mj.render.settings import CALM_RGB, STRUCK_RGB
+
+    path = mjmodels.path("wrist")
+    t = np.array([0.0, 0.5])
+    mean = np.array([[0.0], [0.3]])
+    frames = {}
+    with R.Renderer(path, W, H, traces=False, captions=False) as r:
+        for key, struck in (("bare", None), ("struck", True), ("calm", False)):
+            trials = None if struck is None else mean[None]
+            frames[key] = r.render(R.Panel(t, mean, trials, None if struck is None else [struck]).checked(1, "wrist"),
+                                   0.5)
+        xy = r.project(0.6 * r.site_positions([0.3]))  # on the fingers (the hinge is at the origin)
+    colour = {k: patch(v, xy, 1).mean(axis=(0, 1)) for k, v in frames.items()}
+    redness = {k: c[0] - c[2] for k, c in colour.items()}
+    assert redness["struck"] > redness["bare"] + 10 > redness["calm"] + 20, colour
+    for key, rgb in (("struck", STRUCK_RGB), ("calm", CALM_RGB)):
+        own, ghost = (np.linalg.norm(colour[key] - c) for c in (colour["bare"], 255 * np.array(rgb)))
+        assert own < ghost, (key, colour)
+
+
+@needs_gl
+def test_the_caption_states_the_magnification(wrist_results):
+    """A panel drawn with its deviations enlarged K times has one caption line more ("deviations
+    xK") than the same panel at true size: its caption box is one line taller."""
+    from usooc_mj.results import StudyResults
+
+    panel = R.panel_from_results(StudyResults(wrist_results), 0.5, 8).checked(1, "wrist")
+    heights = []
+    with R.Renderer(mjmodels.path("wrist"), W, H) as r:
+        for p in (panel, panel.enlarged(3)):
+            r.render(p, 0.5)
+            left, top, right, bottom = r.caption_boxes["caption"]
+            heights.append(bottom - top)
+        line = r.context.charHeight + 4
+    assert heights[1] - heights[0] == line

@@ -3,23 +3,29 @@
 Nothing is simulated here: the frames are drawn from trajectories already computed, the solution's
 mean motion m(t) (drawn solid, in the model's own colours) and the joint positions of N sampled
 Monte Carlo trials (semi-transparent ghosts, orange where ξ struck in that trial, blue where it did
-not), interpolated linearly from the grid to the frame times. Traced sites leave a line behind each
-trajectory; a caption names the study, α and the time, and a time bar marks the disturbance onset.
+not, drawn over the mean, which shows through them), interpolated linearly from the grid to the
+frame times. Traced sites leave a line behind each trajectory; a caption names the study, α, the
+time and the deviations' magnification, over a time bar that marks the disturbance onset, and a
+legend counts the trials; both sit in corners clear of the bodies that move (captions).
 
 Modules, one job each:
 
     settings    the per-model settings below, colours and drawing constants, cameras and sites
     gl          the offscreen OpenGL context (EGL or OSMesa) and what to install without one
     framing     the bodies a replay moves, and the free camera that frames them (FreeCamera)
+    captions    the caption and the legend: their text, their boxes in pixels, and the corners (or
+                the zoom-out) that keep them off the moving bodies over the whole replay
     ghostmesh   one simplified mesh per moving body, drawn for the ghosts
     scene       Panel (one trajectory set: mean, trials, ξ, title, onset, spread); Renderer, a
                 context manager that draws one frame of a Panel at time t into an RGB array
-                (ghosts, traces, captions, the time bar; `project` maps world points to pixels
-                with the same camera); iter_frames / render_frames (one or several Panels in
-                sync); default_slowmo, auto_spread; demo_panel (made-up motion)
+                (ghosts, traces, captions; `project` maps world points to pixels with the same
+                camera, `caption_boxes` gives the captions' boxes); iter_frames / render_frames (one
+                or several Panels in sync); default_slowmo, auto_spread, frame_and_place (what
+                `usooc render` draws); demo_panel (made-up motion)
     encoding    write_video / write_still: H.264 MP4 through mediapy (its ffmpeg from
                 imageio-ffmpeg, set on import), PNG
-    cli         panel_from_results, cmd_render: `usooc render` on a study folder (usooc_mj.results)
+    cli         panel_from_results, cmd_render: `usooc render` on a study folder (usooc_mj.results);
+                a video's poster frame (poster_path) and renders.json
 
 Per-model settings live in the MJCF as a custom text element (all keys optional):
 
@@ -48,16 +54,17 @@ offsamples> on a GPU (`--samples` chooses); each trace segment is a line geom, s
 a budget of GHOST_TRACE_BUDGET points. benchmarks/bench_render.py measures it.
 """
 
-from .cli import cmd_render, panel_from_results, resolve_model
+from .cli import cmd_render, panel_from_results, poster_path, resolve_model
 from .encoding import write_still, write_video
 from .framing import FreeCamera, camera_axes, moving_bodies
 from .gl import APT_EGL, APT_OSMESA, gl_backend, gl_context
+from .captions import Layout
 from .scene import (MIN_CLIP_S, MIN_SPREAD_PX, NICE_FACTORS, Panel, Renderer, auto_spread, default_slowmo, demo_panel,
-                    frame_times, grid_columns, interpolate, iter_frames, render_frames)
+                    frame_and_place, frame_times, grid_columns, interpolate, iter_frames, render_frames)
 from .settings import DEFAULT_FPS, RENDER_TEXT, RenderError, RenderSettings, load_model, model_settings
 
-__all__ = ["APT_EGL", "APT_OSMESA", "DEFAULT_FPS", "FreeCamera", "camera_axes", "moving_bodies", "MIN_CLIP_S", "MIN_SPREAD_PX", "NICE_FACTORS", "RENDER_TEXT",
-           "Panel", "RenderError", "RenderSettings", "Renderer", "auto_spread", "cmd_render", "default_slowmo",
-           "demo_panel", "frame_times", "gl_backend", "gl_context", "grid_columns", "interpolate", "iter_frames",
-           "load_model", "model_settings", "panel_from_results", "render_frames", "resolve_model", "write_still",
-           "write_video"]
+__all__ = ["APT_EGL", "APT_OSMESA", "DEFAULT_FPS", "FreeCamera", "Layout", "MIN_CLIP_S", "MIN_SPREAD_PX", "NICE_FACTORS",
+           "RENDER_TEXT", "Panel", "RenderError", "RenderSettings", "Renderer", "auto_spread", "camera_axes", "cmd_render",
+           "default_slowmo", "demo_panel", "frame_and_place", "frame_times", "gl_backend", "gl_context", "grid_columns",
+           "interpolate", "iter_frames", "load_model", "model_settings", "moving_bodies", "panel_from_results",
+           "poster_path", "render_frames", "resolve_model", "write_still", "write_video"]

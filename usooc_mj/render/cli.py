@@ -13,7 +13,7 @@ from ..program_results import ProgramResults
 from ..sweep import alpha_tag
 from .encoding import write_still, write_video
 from .framing import FreeCamera
-from .scene import MIN_SPREAD_PX, Panel, Renderer, auto_spread, default_slowmo, demo_panel, frame_times, iter_frames
+from .scene import MIN_SPREAD_PX, Panel, Renderer, default_slowmo, demo_panel, frame_and_place, frame_times, iter_frames
 from .settings import RenderError, load_model
 
 
@@ -66,9 +66,15 @@ def panel_from_results(results, alpha: float, trials: int, title: Optional[str] 
 RENDERS = "renders.json"  # in a results folder: what `usooc render` wrote of it, read by `usooc report`
 
 
-def record_render(folder: Path, kind: str, path: Path, alphas) -> None:
+def poster_path(video: Path) -> Path:
+    """The poster frame written beside a video: FILE.mp4 → FILE.poster.png."""
+    return Path(video).with_suffix(".poster.png")
+
+
+def record_render(folder: Path, kind: str, path: Path, alphas, poster: Optional[Path] = None) -> None:
     """Add {kind: "video" | "still", path (absolute), alphas} to the folder's renders.json (one
-    entry per path, the latest kept), atomically; a folder that cannot be written is left as it is."""
+    entry per path, the latest kept), with "poster" (absolute), the video's poster frame, where
+    given; atomically; a folder that cannot be written is left as it is."""
     import json
 
     from ..solution import save_text
@@ -79,7 +85,10 @@ def record_render(folder: Path, kind: str, path: Path, alphas) -> None:
     except (OSError, ValueError):
         entries = []
     path = str(Path(path).resolve())
-    entries = [e for e in entries if e.get("path") != path] + [{"kind": kind, "path": path, "alphas": list(alphas)}]
+    entry = {"kind": kind, "path": path, "alphas": list(alphas)}
+    if poster is not None:
+        entry["poster"] = str(Path(poster).resolve())
+    entries = [e for e in entries if e.get("path") != path] + [entry]
     try:
         save_text(record, json.dumps(entries, indent=1))
     except OSError:
@@ -205,10 +214,9 @@ def cmd_render(args) -> int:
         raise RenderError(f"--distance must be > 0, got {args.distance}")
     with Renderer(model_path, args.width, args.height, camera=args.camera, fps=args.fps, samples=args.samples,
                   free=free, hide_static=args.hide_static) as renderer:
-        renderer.frame(panels)  # the camera and the moving bodies, over the whole replay of every panel
+        # the camera, the moving bodies and the captions, over the whole replay of every panel
+        panels, spread = frame_and_place(renderer, panels, args.spread, slowmo)
         fps = renderer.settings.fps
-        spread = args.spread if args.spread is not None else max(auto_spread(renderer, p) for p in panels)
-        panels = [p.enlarged(spread) for p in panels]
         if args.spread is None and spread != 1:
             print(f"the trials' spread at T is under {MIN_SPREAD_PX} px: their deviations from the mean are drawn "
                   f"×{spread:g} (--spread K to choose, --spread 1 for true size)")
@@ -221,9 +229,11 @@ def cmd_render(args) -> int:
             times = frame_times(t0, t1, fps, slowmo)
             frames = iter_frames(model_path, panels, times, slowmo=slowmo, renderer=renderer)
             n = write_video(out, frames, fps, _Progress(f"rendering {out.name}"), len(times))
-            record_render(folder, "video", out, alphas)
+            poster = poster_path(out)  # the frame at T, shown before the video plays
+            write_still(poster, next(iter_frames(model_path, panels, [t1], slowmo=slowmo, renderer=renderer)))
+            record_render(folder, "video", out, alphas, poster)
             print(f"video: {out} ({n} frames at {fps:g} fps, {n / fps:.2f} s"
-                  + (f", {slowmo:g}x slow motion" if slowmo != 1 else "") + ")")
+                  + (f", {slowmo:g}x slow motion" if slowmo != 1 else "") + f"), poster frame: {poster}")
     return 0
 
 

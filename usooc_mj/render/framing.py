@@ -61,6 +61,17 @@ def moving_bodies(model: mujoco.MjModel, trajectories: Sequence[np.ndarray]) -> 
     return moving
 
 
+def drawn_geoms(model: mujoco.MjModel, opt: mujoco.MjvOption) -> np.ndarray:
+    """(ngeom,) bool: the geoms MuJoCo's scene draws under `opt`: their group shown and their colour
+    (the material's where the geom keeps the default rgba) not wholly transparent."""
+    groups = np.asarray(opt.geomgroup)
+    shown = groups[np.clip(model.geom_group, 0, len(groups) - 1)] != 0
+    alpha = np.array(model.geom_rgba[:, 3], float)
+    default = np.all(np.isclose(model.geom_rgba, (0.5, 0.5, 0.5, 1)), axis=1) & (model.geom_matid >= 0)
+    alpha[default] = model.mat_rgba[model.geom_matid[default], 3]
+    return shown & (alpha > 0)
+
+
 def _geom_corners(model, data, geoms) -> np.ndarray:
     """World positions (len(geoms)·8, 3) of the corners of each geom's bounding box (geom_aabb)."""
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)

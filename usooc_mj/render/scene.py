@@ -6,18 +6,21 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, Optional, Sequence
+from typing import Iterator, List, Optional, Sequence, Tuple
 
 import mujoco
 import numpy as np
 
 from ..profiles import minimum_jerk
-from .framing import FreeCamera, fit, moving_bodies, swept_points, view_direction
+from . import captions as cap
+from .framing import FreeCamera, _geom_corners, drawn_geoms, fit, moving_bodies, swept_points, view_direction
 from .ghostmesh import GHOST_FACES, with_ghost_meshes
 from .gl import gl_context, software_gl
-from .settings import (CALM_RGB, FAST_SLICES, GHOST_SHRINK, GHOST_TRACE_BUDGET, MAX_TRACE_POINTS, MIN_TRACE_POINTS,
-                       NOMINAL_TRACE_LIFT, NOMINAL_TRACE_ON_DARK, NOMINAL_TRACE_RGBA, STRUCK_RGB, _RENDER_FLAGS_OFF,
-                       _SHRINK, RenderError, _camera_id, _site_ids, load_model, model_settings)
+from .settings import (CALM_RGB, FAST_SLICES, GHOST_GAP, GHOST_TRACE_BUDGET, MAX_TRACE_POINTS, MEAN_OVERLAY_ALPHA,
+                       MIN_TRACE_POINTS, NEARER_STEP, NOMINAL_TRACE_ON_DARK, NOMINAL_TRACE_RGBA, STRUCK_RGB,
+                       _RENDER_FLAGS_OFF, RenderError, _camera_id, _site_ids, load_model, model_settings)
+
+CAPTION_SAMPLES = 24  # grid times per trajectory at which the moving bodies are projected to place the captions
 
 
 @dataclass
@@ -106,17 +109,84 @@ def auto_spread(renderer: "Renderer", panel: Panel) -> float:
     return 1.0 if px >= MIN_SPREAD_PX else _nice_at_least(MIN_SPREAD_PX / max(px, 1e-6))
 
 
+@dataclass(frozen=True)
+class _Nearer:
+    """Moves world points towards the eye along their lines of sight, so that they are drawn in
+    front of what they were behind with their picture unchanged: scaled by `scale` about the eye
+    (a perspective camera), or shifted `shift` m along the view (an orthographic one)."""
+
+    eye: np.ndarray
+    forward: np.ndarray
+    scale: float = 1.0
+    shift: float = 0.0
+    depth: float = 0.0  # m, the depth the moved points end up in front of
+    orthographic: bool = False
+
+    @staticmethod
+    def over(eye, forward, mean_near: float, ghost_far: float, near_plane: float, orthographic: bool) -> "_Nearer":
+        """What puts points at depths up to `ghost_far` (m along the view) GHOST_GAP of the depth in
+        front of `mean_near`, the nearest depth of the mean's moving bodies (and no nearer than
+        twice the near clipping plane); nothing where they are in front already."""
+        target = (1 - GHOST_GAP) * mean_near
+        none = _Nearer(eye, forward, depth=mean_near, orthographic=orthographic)
+        if ghost_far <= target or ghost_far <= 0:
+            return none
+        if orthographic:
+            return dataclasses.replace(none, shift=ghost_far - target)
+        return dataclasses.replace(none, scale=max(target / ghost_far, 2 * near_plane / ghost_far, 1e-3))
+
+    def ahead(self, share: float) -> "_Nearer":
+        """The same move and then `share` of the depth nearer still."""
+        if self.orthographic:
+            return dataclasses.replace(self, shift=self.shift + share * self.depth)
+        return dataclasses.replace(self, scale=self.scale * (1 - share))
+
+    def points(self, p: np.ndarray) -> np.ndarray:
+        """World points (…, 3) m, moved."""
+        return self.eye + self.scale * (np.asarray(p, float) - self.eye) - self.shift * self.forward
+
+    def move(self, g) -> None:
+        """Move a scene geom (mjvGeom), its size with it (through its frame's scale)."""
+        g.pos[:] = self.points(np.asarray(g.pos, float))
+        if self.scale != 1.0:
+            g.mat[:] = self.scale * np.asarray(g.mat)
+
+
+def frame_and_place(renderer: "Renderer", panels: Sequence[Panel], spread: Optional[float] = None,
+                    slowmo: float = 1.0) -> Tuple[List[Panel], float]:
+    """(the Panels as they are to be drawn, the factor K of their deviations): frames `renderer`'s
+    camera on the checked `panels` (Renderer.frame), places their captions (Renderer.place_captions),
+    enlarges every trial's deviation from the mean K times (`spread`, or the largest `auto_spread`
+    of the panels on that view) and places the captions again for the enlarged trials (which may
+    zoom the view out further: K is the one chosen before). What `usooc render` draws, and what a
+    caller that draws several Panels to compare calls once for all of them; the caption says
+    "deviations xK" where K != 1."""
+    panels = [p.checked(renderer.model.nq, str(renderer.model_path)) for p in panels]
+    renderer.frame(panels)
+    renderer.place_captions(panels, slowmo)
+    k = spread if spread is not None else max(auto_spread(renderer, p) for p in panels)
+    shown = [p.enlarged(k) for p in panels]
+    renderer.place_captions(shown, slowmo)
+    return shown, float(k)
+
+
 class Renderer:
     """Draws Panels of one MJCF model at width×height pixels through an offscreen OpenGL context.
 
     `render(panel, tf)` returns one frame (height, width, 3) uint8; `project(points)` gives the pixel
-    (column, row) of world points with the camera of the last frame.
+    (column, row) of world points with the camera of the last frame; `caption_boxes` the boxes the
+    last frame's captions were drawn in (captions.Box: left, top, right, bottom px, row 0 at the top),
+    by name: "caption" (the title, the time, the deviations' magnification, the time bar and the
+    disturbance's onset) and "legend"; `layout` where they go (captions.Layout). With captions=False
+    none are drawn. The ghosts are drawn over the mean motion, each trial's geoms scaled about the
+    eye (which leaves their picture as it is) to lie nearer than the mean's moving bodies, and the
+    mean's moving bodies once more over them, see-through, so that both show.
     """
 
     def __init__(self, model_path, width: int = 640, height: int = 480, camera: Optional[str] = None,
                  sites: Optional[Sequence[str]] = None, fps: Optional[float] = None, traces: bool = True,
                  samples: Optional[int] = None, free: Optional[FreeCamera] = None, hide_static: bool = False,
-                 ghost_faces: int = GHOST_FACES):
+                 ghost_faces: int = GHOST_FACES, captions: bool = True):
         self.model_path = Path(model_path)
         model = load_model(self.model_path)
         model, self.ghost_meshes = with_ghost_meshes(self.model_path, model, ghost_faces)
@@ -144,6 +214,13 @@ class Renderer:
             model.vis.headlight.diffuse[:] = self.settings.headlight
             model.vis.headlight.specular[:] = self.settings.headlight
         self.model = model
+        self._fovy = (float(model.vis.global_.fovy), np.array(model.cam_fovy, copy=True))  # as written
+        self.zoom = 1.0           # the picture's scale about its centre, < 1 where captions need room
+        self.captions = bool(captions)
+        self.layout = cap.Layout()
+        self.caption_boxes = {}   # name → box of the last frame's captions
+        self._placed_for = set()  # "caller" once place_captions() is called, else the (panel id, slowmo, total) placed
+        self._caption_sizes = None
         self.camera_id = _camera_id(model, self.settings.camera, source)
         self.site_ids = _site_ids(model, self.settings.sites, source)
         self.traces = bool(traces)
@@ -168,7 +245,7 @@ class Renderer:
         self._static_rgba = np.array(model.geom_rgba, copy=True)  # the geoms' colours as written
         self.moving = None        # (nbody,) bool, the bodies the replay moves: set by frame()
         self._framed_on = None    # "caller" once frame() is called, else the Panel last framed
-        self._still_geoms = self._ghostless_geoms = np.zeros(0, int)
+        self._still_geoms = self._ghostless_geoms = self._moving_drawn = np.zeros(0, int)
         self._carriers = {ghost.carrier: ghost for ghost in self.ghost_meshes.values()}
         self._scene = None
         self._scene_size = 0
@@ -177,9 +254,8 @@ class Renderer:
             model.vis.quality.offsamples = int(samples)
         elif software_gl():  # on the CPU, 4× multisampling costs 2-2.5× the frame (bench_render.py)
             model.vis.quality.offsamples = 0
-        scale = (mujoco.mjtFontScale.mjFONTSCALE_100 if self.height < 400 else
-                 mujoco.mjtFontScale.mjFONTSCALE_150 if self.height < 900 else mujoco.mjtFontScale.mjFONTSCALE_200)
-        self.context = mujoco.MjrContext(model, scale)
+        font = getattr(mujoco.mjtFontScale, f"mjFONTSCALE_{cap.font_scale(self.height)}")
+        self.context = mujoco.MjrContext(model, font)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.context)
         self.viewport = mujoco.MjrRect(0, 0, self.width, self.height)
         self._pixels = np.empty((self.height, self.width, 3), np.uint8)
@@ -201,10 +277,13 @@ class Renderer:
     def _frame(self, panels) -> None:
         panels = [panels] if isinstance(panels, Panel) else list(panels)
         m = self.model
+        self._set_zoom(1.0)
+        self._placed_for = set()
         trajectories = [q for p in panels for q in [p.nominal_qpos] + list(p.trial_qpos if p.trial_qpos is not None
                                                                              else [])]
         self.moving = moving_bodies(m, trajectories)
         self._still_geoms = np.flatnonzero(~self.moving[m.geom_bodyid])
+        self._moving_drawn = np.flatnonzero(self.moving[m.geom_bodyid] & drawn_geoms(m, self.opt))
         others = [g for ghost in self.ghost_meshes.values() for g in ghost.others]
         self._ghostless_geoms = np.union1d(self._still_geoms, np.asarray(others, int))
         self._show_still_geoms()
@@ -237,6 +316,90 @@ class Renderer:
         if lookat is not None:
             self.cam.lookat[:] = np.asarray(lookat, float)
 
+    # -- captions -----------------------------------------------------------------------------------
+
+    def place_captions(self, panels, slowmo: float = 1.0, total_time: Optional[float] = None) -> cap.Layout:
+        """Choose where the captions of these Panels (as they will be drawn: checked, enlarged) go,
+        off their moving bodies over the whole replay (captions.choose), with the camera as framed;
+        zoom the view out (a wider field of view) where no arrangement is free at full size. The
+        layout then holds for every frame drawn after; without a call, each new Panel that
+        `render` gets is placed on its own. Returns the layout (its zoom included)."""
+        panels = [panels] if isinstance(panels, Panel) else list(panels)
+        self._place(panels, slowmo, total_time, zoom=True)
+        self._placed_for = "caller"
+        return self.layout
+
+    def _place(self, panels, slowmo, total_time, zoom: bool):
+        """Choose the layout for `panels`: the corners, and with `zoom` the zoom the view needs
+        (else the corners at the current view, wherever the bodies leave them)."""
+        if self._framed_on is None:
+            self.frame(panels)
+        total = max(p.t[-1] for p in panels) if total_time is None else total_time
+        if self._placed_for != "caller":
+            self._placed_for = {(id(p), slowmo, total) for p in panels}
+        self._caption_sizes = cap.sizes(self.context, [self._title(p) for p in panels],
+                                        [p.trial_struck for p in panels], [p.onset for p in panels], total, slowmo,
+                                        max(p.spread for p in panels))
+        if zoom:
+            self._set_zoom(1.0)
+        # a wider field of view scales the picture about its principal point: the outlines with it
+        outlines = cap.Outlines(*self.moving_outlines(panels), edges=cap.BOX_EDGES)
+        layout = cap.choose(outlines, self._caption_sizes, self.width, self.height, cap.ZOOMS if zoom else (1.0,))
+        self._set_zoom(self.zoom * layout.zoom)
+        self.layout = cap.Layout(layout.caption, layout.legend, self.zoom, layout.clear)
+
+    def moving_outlines(self, panels) -> tuple:
+        """(outlines (N, 8, 2) px, centre (2,) px): the projected corners (column, row; row 0 at the
+        top) of the bounding box of each drawn geom of the moving bodies at CAPTION_SAMPLES times of
+        every trajectory of `panels`, with the current camera (each geom's picture lies in the convex
+        hull of its 8); and the picture's principal point. (0, 8, 2) when nothing moves."""
+        m = self.model
+        trajectories = [q for p in panels for q in [p.nominal_qpos] + list(p.trial_qpos if p.trial_qpos is not None
+                                                                             else [])]
+        self._camera_at(trajectories[0][0])
+        cam = self._eye()
+        centre = self.project(np.asarray(cam.pos) + np.asarray(cam.forward))
+        moving = self.moving if self.moving is not None else np.zeros(m.nbody, bool)
+        geoms = np.flatnonzero(moving[m.geom_bodyid])
+        keep = drawn_geoms(m, self.opt)[geoms]
+        if not keep.any():
+            return np.zeros((0, 8, 2)), centre
+        corners = swept_points(m, trajectories, moving, CAPTION_SAMPLES)
+        corners = corners.reshape(len(corners), len(geoms), 8, 3)[:, keep]
+        return self.project(corners).reshape(-1, 8, 2), centre
+
+    def _camera_at(self, qpos):
+        """The scene's camera as it is with the model at qpos (a fixed camera may ride on a body)."""
+        m, d = self.model, self.data
+        scn = self._scene_for(0, 0)
+        self._kinematics(d, qpos)
+        mujoco.mj_camlight(m, d)
+        mujoco.mjv_updateCamera(m, d, self.cam, scn)
+
+    def _eye(self):
+        """The camera of the last scene: the mean of its two eyes (MuJoCo's stereo pair)."""
+        return mujoco.mjv_averageCamera(self._scene.camera[0], self._scene.camera[1])
+
+    def _set_zoom(self, zoom: float) -> None:
+        """Widen the field of view as written (the model camera's, or the free camera's) so that the
+        picture shrinks by `zoom` (≤ 1) about its centre."""
+        m = self.model
+        fovy, cam_fovy = self._fovy
+
+        def wider(f, orthographic):  # a perspective view's degrees, or an orthographic view's extent
+            return f / zoom if orthographic else float(np.degrees(2 * np.arctan(np.tan(np.radians(f) / 2) / zoom)))
+
+        m.cam_fovy[:] = cam_fovy
+        m.vis.global_.fovy = fovy
+        if self.camera_id >= 0:
+            m.cam_fovy[self.camera_id] = wider(cam_fovy[self.camera_id], int(m.cam_projection[self.camera_id]) != 0)
+        else:
+            m.vis.global_.fovy = wider(fovy, bool(m.vis.global_.orthographic))
+        self.zoom = float(zoom)
+
+    def _title(self, panel: Panel) -> str:
+        return panel.title or self.model_path.stem
+
     def _show_still_geoms(self):
         """The geoms of the bodies that do not move drawn as written, or not at all with hide_static
         (MuJoCo's scene leaves out a geom whose alpha is 0)."""
@@ -260,6 +423,31 @@ class Renderer:
         if self.model.nq != self.model.nv:  # ball/free joints: interpolated quaternions need unit length
             mujoco.mj_normalizeQuat(self.model, d.qpos)
         mujoco.mj_kinematics(self.model, d)
+
+    def _add_ghost(self, scn, rgba) -> None:
+        """Add the moving bodies' geoms at the pose in self.ghost to the scene, see-through: in the
+        colour `rgba`, or (None) in their own at MEAN_OVERLAY_ALPHA; each body's meshes as its one
+        coarse mesh (ghostmesh)."""
+        m = self.model
+        start = scn.ngeom
+        mujoco.mjv_addGeoms(m, self.ghost, self.ghost_opt, self.pert, mujoco.mjtCatBit.mjCAT_DYNAMIC, scn)
+        for j in range(start, scn.ngeom):
+            g = scn.geoms[j]
+            coarse = self._carriers.get(g.objid) if int(g.objtype) == int(mujoco.mjtObj.mjOBJ_GEOM) else None
+            if coarse is not None:
+                b = m.geom_bodyid[g.objid]
+                pos, mat = coarse.pose(self.ghost.xpos[b], self.ghost.xmat[b].reshape(3, 3))
+                g.pos[:], g.mat[:] = pos, mat
+                g.dataid = coarse.dataid
+            if rgba is None:
+                g.rgba[3] = MEAN_OVERLAY_ALPHA
+            else:
+                g.rgba[:] = np.asarray(rgba, np.float32)
+                g.specular = 0.2
+                g.emission = 0.15
+            g.transparent = 1
+            g.texid = -1
+            g.matid = -1
 
     def _trace_points(self, panel: Panel, key):
         """Traced site positions on time grids (cached per panel): [(ts, P (T, nsite, 3)) per trajectory];
@@ -299,6 +487,9 @@ class Renderer:
         if self._framed_on != "caller" and self._framed_on is not panel:
             self._frame(panel)
             self._framed_on = panel
+        total = total_time if total_time is not None else panel.t[-1]
+        if self.captions and self._placed_for != "caller" and (id(panel), slowmo, total) not in self._placed_for:
+            self._place([panel], slowmo, total, zoom=False)
         m, d, scn_alpha = self.model, self.data, self.settings.ghost_alpha
         n = len(panel.trial_qpos)
         ntrace = len(self.site_ids) * (MAX_TRACE_POINTS + GHOST_TRACE_BUDGET + (n + 1) * (MIN_TRACE_POINTS + 2)) \
@@ -316,34 +507,35 @@ class Renderer:
         # ghosts: the moving bodies' geoms at each trial's pose, recoloured and see-through, each
         # body's meshes as its one coarse mesh (ghostmesh); bodies the replay does not move left out
         m.geom_rgba[self._ghostless_geoms, 3] = 0
+        cam = self._eye()
+        eye, forward = np.array(cam.pos, float), np.array(cam.forward, float)
+        depth = lambda data: (_geom_corners(m, data, self._moving_drawn) - eye) @ forward  # noqa: E731
+        mean_depth = depth(d) if n and len(self._moving_drawn) else np.zeros(1)
+        ghost_far, ghosts = 0.0, scn.ngeom
         for i in range(n):
             self._kinematics(self.ghost, q[1 + i])
+            if len(self._moving_drawn):
+                ghost_far = max(ghost_far, float(depth(self.ghost).max()))
+            self._add_ghost(scn, (*(STRUCK_RGB if panel.trial_struck[i] else CALM_RGB), scn_alpha))
+        # over the mean: every ghost nearer than the mean's nearest moving point, along its line of sight
+        nearer = _Nearer.over(eye, forward, float(mean_depth.min()), ghost_far, float(cam.frustum_near),
+                              bool(cam.orthographic))
+        for j in range(ghosts, scn.ngeom):
+            nearer.move(scn.geoms[j])
+        if n:  # and the mean's moving bodies once more over the ghosts, see-through, so that both show
             start = scn.ngeom
-            mujoco.mjv_addGeoms(m, self.ghost, self.ghost_opt, self.pert, mujoco.mjtCatBit.mjCAT_DYNAMIC, scn)
-            rgba = np.array((*(STRUCK_RGB if panel.trial_struck[i] else CALM_RGB), scn_alpha), np.float32)
+            self._kinematics(self.ghost, q[0])
+            self._add_ghost(scn, None)
+            overlay = nearer.ahead(NEARER_STEP)
             for j in range(start, scn.ngeom):
-                g = scn.geoms[j]
-                if int(g.type) in _SHRINK:  # just inside the mean's surface where they coincide
-                    g.size[:] = np.asarray(g.size) * GHOST_SHRINK
-                coarse = self._carriers.get(g.objid) if int(g.objtype) == int(mujoco.mjtObj.mjOBJ_GEOM) else None
-                if coarse is not None:
-                    b = m.geom_bodyid[g.objid]
-                    pos, mat = coarse.pose(self.ghost.xpos[b], self.ghost.xmat[b].reshape(3, 3))
-                    g.pos[:], g.mat[:] = pos, mat
-                    g.dataid = coarse.dataid
-                g.rgba[:] = rgba
-                g.transparent = 1
-                g.specular = 0.2
-                g.emission = 0.15
-                g.texid = -1
-                g.matid = -1
+                overlay.move(scn.geoms[j])
         self._show_still_geoms()
         # traces of the traced sites up to tf
         if self.traces and self.site_ids:
             if self._nominal_trace_rgba is None:
                 self._nominal_trace_rgba = self._trace_colour()
             paths = self._trace_points(panel, panel_key if panel_key is not None else id(panel))
-            lift = -NOMINAL_TRACE_LIFT * np.array(scn.camera[0].forward)  # the mean's trace in front
+            mean_trace = nearer.ahead(2 * NEARER_STEP)  # the mean's trace in front of everything it passes
             for j in range(n + 1):
                 self._kinematics(self.ghost, q[j])
                 now = self.ghost.site_xpos[self.site_ids]
@@ -355,12 +547,11 @@ class Renderer:
                 upto = int(np.searchsorted(ts, tf, side="right"))
                 for s in range(len(self.site_ids)):
                     path = np.concatenate([pts[:upto, s], now[s][None]], axis=0)
-                    if j == 0:
-                        path = path + lift
+                    path = (mean_trace if j == 0 else nearer).points(path)
                     for a, b in zip(path[:-1], path[1:]):
                         self._add_line(scn, a, b, rgba, width)
         mujoco.mjr_render(self.viewport, scn, self.context)
-        self._caption(panel, tf, total_time if total_time is not None else panel.t[-1], slowmo)
+        self._caption(panel, tf, total, slowmo)
         mujoco.mjr_readPixels(self._pixels, None, self.viewport, self.context)
         return np.flipud(self._pixels).copy()
 
@@ -371,40 +562,13 @@ class Renderer:
         return NOMINAL_TRACE_ON_DARK if self._pixels.mean() < 90 else NOMINAL_TRACE_RGBA
 
     def _caption(self, panel: Panel, tf, total, slowmo):
-        con, W, H = self.context, self.width, self.height
-        font = mujoco.mjtFont.mjFONT_NORMAL
-        lines = [panel.title or self.model_path.stem, f"t = {tf:.3f} s"]
-        if slowmo != 1:
-            lines[-1] += f"   ({slowmo:g}x slower)"
-        if panel.spread != 1:
-            lines.append(f"deviations x{panel.spread:g}")
-        mujoco.mjr_overlay(font, mujoco.mjtGridPos.mjGRID_TOPLEFT, self.viewport, "\n".join(lines), "", con)
-        struck = int(np.sum(panel.trial_struck))
-        legend = ["mean: solid"]
-        if len(panel.trial_struck):
-            legend += [f"xi struck: {struck}", f"xi not struck: {len(panel.trial_struck) - struck}"]
-        fh = max(12, int(con.charHeight * 1.25))
-        lw = max(8 + con.charWidth[ord("x")] * max(len(s) for s in legend), W // 5)
-        colours = [(0.1, 0.1, 0.1), STRUCK_RGB, CALM_RGB]
-        for k, (text, rgb) in enumerate(zip(legend, colours)):
-            rect = mujoco.MjrRect(W - lw - 4, H - 4 - (k + 1) * fh, lw, fh)
-            mujoco.mjr_label(rect, font, text, 1, 1, 1, 0.75, *rgb, con)
-        # time bar: elapsed part, onset tick, and a label that turns red once ξ may act
-        x0, bw, bh, y0 = W // 20, W - 2 * (W // 20), max(4, H // 80), max(6, H // 40)
-        span = max(total - panel.t[0], 1e-12)
-        mujoco.mjr_rectangle(mujoco.MjrRect(x0, y0, bw, bh), 0.75, 0.75, 0.75, 0.9)
-        done = int(round(bw * np.clip((tf - panel.t[0]) / span, 0, 1)))
-        if done:
-            mujoco.mjr_rectangle(mujoco.MjrRect(x0, y0, done, bh), 0.3, 0.3, 0.3, 1)
-        if panel.onset is not None and panel.t[0] <= panel.onset <= total:
-            xo = x0 + int(round(bw * (panel.onset - panel.t[0]) / span))
-            mujoco.mjr_rectangle(mujoco.MjrRect(xo - 2, y0 - bh, 4, 3 * bh), 0.85, 0.1, 0.1, 1)
-            on = tf >= panel.onset
-            text = f"xi onset {panel.onset:.2f} s" + (" - acting" if on else "")
-            tw = 8 + con.charWidth[ord("x")] * len(text)
-            lx = int(np.clip(xo - tw // 2, 0, W - tw))
-            mujoco.mjr_label(mujoco.MjrRect(lx, y0 + 2 * bh, tw, fh), font, text, 1, 1, 1, 0.75,
-                             *((0.85, 0.05, 0.05) if on else (0.3, 0.3, 0.3)), con)
+        """Draw the captions where the layout puts them; keeps the boxes drawn in caption_boxes."""
+        if not self.captions:
+            self.caption_boxes = {}
+            return
+        lines = cap.caption_lines(self._title(panel), tf, slowmo, panel.spread)
+        self.caption_boxes = cap.draw(self.context, self.layout, self._caption_sizes, self.width, self.height, lines,
+                                      panel.trial_struck, float(panel.t[0]), tf, total, panel.onset)
 
     # -- geometry for tests -----------------------------------------------------------------------
 
@@ -476,11 +640,14 @@ def iter_frames(model_path, panels, times=None, *, fps=None, slowmo=1.0, width=6
     if not panels:
         raise RenderError("nothing to render: no panel")
     panels = [p.checked(r.model.nq, str(r.model_path)) for p in panels]
-    if r._framed_on != "caller":
+    framed_here = r._framed_on != "caller"
+    if framed_here:
         r.frame(panels)
     r._trace_cache.clear()
     t0 = min(p.t[0] for p in panels)
     t1 = max(p.t[-1] for p in panels)
+    if r.captions and r._placed_for != "caller":  # one layout for every panel of the grid; the view
+        r._place(panels, slowmo, t1, zoom=framed_here)  # zoomed out for it only where framed here
     if times is None:
         times = frame_times(t0, t1, r.settings.fps, slowmo)
     cols = grid_columns(len(panels))

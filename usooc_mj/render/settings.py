@@ -18,15 +18,13 @@ STRUCK_RGB = (0.95, 0.38, 0.08)       # ghosts and traces of trials in which ξ 
 CALM_RGB = (0.12, 0.42, 0.95)         # ... and of those in which it did not
 NOMINAL_TRACE_RGBA = (0.05, 0.05, 0.05, 1.0)   # on a light background; NOMINAL_TRACE_ON_DARK on a dark one
 NOMINAL_TRACE_ON_DARK = (0.95, 0.95, 0.95, 1.0)
-GHOST_SHRINK = 0.97                   # ghosts' geoms are drawn 3 % smaller: see Renderer.render
-NOMINAL_TRACE_LIFT = 0.002            # m towards the camera, so ghost traces do not cover the mean's
+GHOST_GAP = 0.01                      # ghosts are drawn this share of the depth nearer than the mean's nearest point,
+NEARER_STEP = 0.01                    # the mean's see-through copy this share nearer still, the mean's trace twice that
+MEAN_OVERLAY_ALPHA = 0.45             # opacity of the mean's moving bodies drawn again over the ghosts
 MAX_TRACE_POINTS = 160                # points of the mean's trace (per site): caps its line geoms
 GHOST_TRACE_BUDGET = 600              # points of all ghost traces together (each line geom costs time)
 MIN_TRACE_POINTS = 16
 FAST_SLICES = (16, 8)                 # capsule/sphere tessellation used where the MJCF keeps MuJoCo's (28, 16)
-_G = mujoco.mjtGeom
-_SHRINK = {int(g) for g in (_G.mjGEOM_SPHERE, _G.mjGEOM_CAPSULE, _G.mjGEOM_ELLIPSOID, _G.mjGEOM_CYLINDER,
-                            _G.mjGEOM_BOX, _G.mjGEOM_MESH)}
 _RENDER_FLAGS_OFF = (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION,
                      mujoco.mjtRndFlag.mjRND_SKYBOX, mujoco.mjtRndFlag.mjRND_HAZE, mujoco.mjtRndFlag.mjRND_FOG)
 
