@@ -490,9 +490,9 @@ def test_the_circle_reachs_page_from_its_real_solve(tmp_path):
 
 @pytest.mark.slow
 def test_a_pulsed_studys_time_courses_and_page(tmp_path):
-    """A study file whose muscles are commanded by pulses (the six-muscle reach, α = 0, 100 trials):
-    `usooc study` writes the time courses, their commands the duty-averaged ones, and the page shows
-    them with every image decoding."""
+    """A study file whose muscles are commanded by pulses (the six-muscle reach, α = 0, 100 trials;
+    6.7 min on two loaded cores): `usooc study` writes the time courses and the page shows them, with
+    every image decoding."""
     from pathlib import Path
 
     study = Path(__file__).parents[1] / "studies" / "six_muscle_reach.toml"
