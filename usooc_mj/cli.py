@@ -3,8 +3,8 @@
     usooc study NAME|FILE.toml|MODULE.py:NAME [--alpha 0,0.5,1] [--rollouts N] [--seed S] [--model FILE.xml] [--out DIR]
                      [--backend mujoco|symbolic] [--transcription usooc|mixture|ensemble] [--noise-free]
                      [--nodes N] [--max-iter N] [--workers N | --scheduler ADDRESS] [--quiet] [--report]
-    usooc study reaching [--task NAME ...] [--rollouts N] [--seed S] [--out DIR] [--report]
-    usooc study standing_balance [--rollouts N] [--seed S] [--out DIR] [--report]
+    usooc study reaching [--task NAME ...] [--rollouts N] [--seed S] [--out DIR] [--quiet] [--report]
+    usooc study standing_balance [--rollouts N] [--seed S] [--out DIR] [--quiet] [--report]
     usooc render RESULTS --alpha A|--task NAME [--trials N] [--layout single|grid] [--out FILE.mp4 | --still FILE.png]
                  [--camera NAME | --azimuth DEG --elevation DEG --distance M --lookat X,Y,Z] [--hide-static]
     usooc validate RESULTS [--alpha A | --task NAME] [--rollouts 100000] [--seed S] [--model FILE.xml] [--noise-scale K]
@@ -45,15 +45,17 @@ def _point(text):
     return point
 
 
-def _print_table(records, key, measures):
-    """One line per α record; `measures` are the record keys of the study's figure panels.
+def _print_table(records, key, measures, window=None):
+    """One line per α record under a header row; `measures` are the record keys of the study's figure
+    panels.
 
     The self-check (usooc_mj.agreement) follows the replay's columns: `sd ratio` (sampled/predicted
     sd of the outcome at T) and `offset/sd` ((sampled − predicted mean)/predicted sd), each ± the
     half-width of its 95 % sampling interval, and a `!` on an α whose replay disagrees with its
     prediction beyond sampling; footnotes after the table say which α and what that means (a
     warning: the exit status does not change). The `success` column is shown, and explained, only
-    when a record has a success rate."""
+    when a record has a success rate; `window` (target, halfwidth) of the outcome puts the numbers of
+    the study's target window in that explanation."""
     from .agreement import RULE, disagrees, short
 
     done = [r for r in records if r["converged"]]
@@ -85,7 +87,8 @@ def _print_table(records, key, measures):
           "each ± the half-width of its 95 % sampling interval.")
     print(f"{RULE[0].upper() + RULE[1:]}; ! marks one that does not.")
     if success:
-        print("success: the share of trials whose outcome at T lies within the study's target window.")
+        inside = f", {window[0]:.4g} ± {window[1]:.4g}" if window else ""
+        print(f"success: the share of trials whose {key} at T lies within the study's target window{inside}.")
     marked = [r for r in done if disagrees(r.get("agreement"))]
     if marked:
         which = ", ".join(f"{r['alpha']:.3f}" for r in marked)
@@ -139,6 +142,7 @@ def cmd_study(args):
     from .results import StudyResults
     from .resolve import resolve
     from .sweep import check, run
+    from .time_courses import time_course_figure
 
     program = programs().get(args.name)
     if program is not None:
@@ -174,12 +178,15 @@ def cmd_study(args):
               "to resume.", file=sys.stderr)
         return stop.exit_status
     print()
-    _print_table(records, study.outcome.key, list(dict.fromkeys(p.key for p in study.panels)))
+    outcome = study.outcome
+    _print_table(records, outcome.key, list(dict.fromkeys(p.key for p in study.panels)),
+                 window=None if outcome.halfwidth is None else (outcome.target, outcome.halfwidth))
     written = []
     if any(r["converged"] for r in records):  # a figure of nothing converged would be empty
         results = StudyResults(out)
         drawn = [(out / "figure.png", lambda path: study_figure(results, path, study.panels, study.outcome.state,
-                                                                study.outcome.label, variable=study.variable))]
+                                                                study.outcome.label, variable=study.variable)),
+                 (out / "time_courses.png", lambda path: time_course_figure(results, path))]
         drawn += [(out / f"{name}.png", lambda path, draw=draw: draw(results, path)) for name, draw in study.figures.items()]
         for path, draw in drawn:
             before = path.stat().st_mtime_ns if path.is_file() else None

@@ -21,8 +21,9 @@ constraints.
     python -m usooc_mj.studies.standing_balance --help
 """
 
+import sys
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 import mujoco
 import numpy as np
@@ -35,6 +36,7 @@ from usooc_mj.mjsystem import MjSystem
 from usooc_mj.montecarlo import replay_mujoco
 from usooc_mj.noise import MotorNoise
 from usooc_mj.problem import Bernoulli, StationaryProblem
+from usooc_mj.progress import Estimate
 from usooc_mj.registry import Program, register_program
 from usooc_mj.solution import Solution
 from usooc_mj.solver import solve_stationary
@@ -312,30 +314,37 @@ def montecarlo(problem_: StationaryProblem, sol: Solution, rollouts: int = ROLLO
 
 def run(levels: Sequence[float] = TRANSLATION_LEVELS, models: Sequence = ("hill", "srs"),
         vestibular: bool = True, activation_gamma: Optional[float] = None, rollouts: int = ROLLOUTS, seed: int = 0,
-        horizon: float = HORIZON, verbose: bool = False) -> list:
+        horizon: float = HORIZON, verbose: bool = False, progress: Optional[Callable[[str], None]] = None) -> list:
     """The README's table: for each muscle model (a MODELS name, or k_SRS per muscle) and each
     platform-translation level σ_SS,trans (m/s²/√Hz), solve the stationary problem (`problem`, with
     `vestibular` and `activation_gamma`) and, when it
     converged and rollouts > 0, replay it (`montecarlo`, seed `seed` for every row). Returns one plain
     dict per (model, level): the inputs, `measures`, the mc_* keys of `montecarlo` and `mc_ratio` = MC
-    over predicted sway sd. verbose: print each row as it is done (`format_row`)."""
-    rows = []
-    for model in models:
-        for level in levels:
-            prob = problem(level, model, vestibular, activation_gamma)
-            sol = solve(prob)
-            row = {"model": model if isinstance(model, str) else "custom", "k_srs": list(_k_srs(model)),
-                   "translation_sd": float(level), "vestibular": bool(vestibular),
-                   "activation_gamma": activation_gamma,
-                   "joint_noise_Nm": MASS * LENGTH * float(level), "hessian": sol.info["hessian"],
-                   "attempts": sol.info["attempts"],
-                   **measures(prob, sol)}
-            if sol.converged and rollouts:
-                row.update(montecarlo(prob, sol, rollouts, seed, horizon))
-                row["mc_ratio"] = row["mc_sway_sd_deg"] / row["sway_sd_deg"]
-            rows.append(row)
-            if verbose:
-                print(format_row(row), flush=True)
+    over predicted sway sd. verbose: print each row as it is done (`format_row`). progress: gets a line
+    as each row starts ("[k/n] model, level: solving and replaying …", with the time so far and an
+    estimate of the time left, usooc_mj.progress.Estimate)."""
+    rows, steps = [], [(model, level) for model in models for level in levels]
+    estimate = Estimate(len(steps))
+    for number, (model, level) in enumerate(steps):
+        name = model if isinstance(model, str) else "custom"
+        if progress is not None:
+            replayed = f" and replaying {rollouts} trials" if rollouts else ""
+            progress(f"[{number + 1}/{len(steps)}] {name}, σ_SS,trans = {level:g} m/s²/√Hz: solving{replayed} "
+                     f"({estimate.text(number)})")
+        prob = problem(level, model, vestibular, activation_gamma)
+        sol = solve(prob)
+        row = {"model": name, "k_srs": list(_k_srs(model)),
+               "translation_sd": float(level), "vestibular": bool(vestibular),
+               "activation_gamma": activation_gamma,
+               "joint_noise_Nm": MASS * LENGTH * float(level), "hessian": sol.info["hessian"],
+               "attempts": sol.info["attempts"],
+               **measures(prob, sol)}
+        if sol.converged and rollouts:
+            row.update(montecarlo(prob, sol, rollouts, seed, horizon))
+            row["mc_ratio"] = row["mc_sway_sd_deg"] / row["sway_sd_deg"]
+        rows.append(row)
+        if verbose:
+            print(format_row(row), flush=True)
     return rows
 
 
@@ -366,10 +375,13 @@ TABLE_HEADER = ("| model | σ_SS,trans (m/s²/√Hz) | converged, iterations | s
 
 def main(argv=None):
     """python -m usooc_mj.studies.standing_balance [--rollouts N] [--seed S] [--models a,b] [--levels x,y]
-    [--vestibular-loss] [--activation-gamma γ] [--json FILE]: print the README's table (and write the
-    rows as JSON)."""
+    [--vestibular-loss] [--activation-gamma γ] [--json FILE] [--quiet]: print the README's table on
+    standard output, a row as each is done (and write the rows as JSON), and on standard error a line
+    as each row starts, with an estimate of the time left (none with --quiet)."""
     import argparse
     import json
+
+    from usooc_mj.sweep import versions
 
     parser = argparse.ArgumentParser(description=main.__doc__)
     parser.add_argument("--rollouts", type=int, default=ROLLOUTS)
@@ -380,11 +392,16 @@ def main(argv=None):
     parser.add_argument("--activation-gamma", type=float, default=None,
                         help="chance constraints ā − γ·sd(a) ≥ 0 on both activations (ours, not paper 001's)")
     parser.add_argument("--json", default=None)
+    parser.add_argument("--quiet", action="store_true", help="print the table only (no line as each row starts)")
     args = parser.parse_args(argv)
-    print(TABLE_HEADER)
+    print(TABLE_HEADER, flush=True)
     rows = run(levels=[float(v) for v in args.levels.split(",")], models=args.models.split(","),
                vestibular=not args.vestibular_loss, activation_gamma=args.activation_gamma, rollouts=args.rollouts,
-               seed=args.seed, verbose=True)
+               seed=args.seed, verbose=True,
+               progress=None if args.quiet else lambda line: print(line, file=sys.stderr, flush=True))
+    for row in rows:  # what every row ran on, for `usooc report`'s Inputs
+        row["inputs"] = {"model": str(mjmodels.path("standing"))}
+        row["versions"] = versions()
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)
@@ -392,18 +409,25 @@ def main(argv=None):
 
 
 
-def _command(out, rollouts=None, seed=None) -> list:
-    """`usooc study standing_balance [--rollouts N] [--seed S] --out FOLDER`: what
+def _command(out, rollouts=None, seed=None, quiet=False) -> list:
+    """`usooc study standing_balance [--rollouts N] [--seed S] [--quiet] --out FOLDER`: what
     `python -m usooc_mj.studies.standing_balance --json FOLDER/summary.json` does (the README's
-    table, printed, and its rows written); returns the rows."""
+    table, printed, and its rows written), and the table as a figure in FOLDER/figure.png
+    (studies/standing_balance/figure.py); returns the rows."""
     from pathlib import Path
 
     Path(out).mkdir(parents=True, exist_ok=True)
     argv = ["--json", str(Path(out) / "summary.json")]
     argv += ["--rollouts", str(rollouts)] if rollouts is not None else []
     argv += ["--seed", str(seed)] if seed is not None else []
-    return main(argv)
+    argv += ["--quiet"] if quiet else []
+    rows = main(argv)
+    if any(r.get("converged") for r in rows):  # the table as a figure, beside it (`usooc report` shows it)
+        from usooc_mj.studies.standing_balance.figure import sway_figure
+
+        sway_figure(rows, Path(out) / "figure.png")
+    return rows
 
 
-PROGRAM = register_program(Program("standing_balance", _command, ("rollouts", "seed"),
+PROGRAM = register_program(Program("standing_balance", _command, ("rollouts", "seed", "quiet"),
                                    "paper 001's standing balance: constant commands and gains under noise"))
