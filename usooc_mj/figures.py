@@ -1,12 +1,16 @@
 """The study figure: impedance against α (Fig 6C-D of Berret et al. 2024) and predicted against
-Monte Carlo spread of the task variable over time."""
+Monte Carlo spread of the task variable over time; and `save_figure`, which every figure of the
+package and its studies is written through: it wraps a label, title or suptitle longer than the
+room it has (`fit_text`), so that no text runs off the canvas."""
 
+import textwrap
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.text  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .results import StudyResults  # noqa: E402
@@ -14,6 +18,62 @@ from .study import VARIABLES  # noqa: E402
 
 
 ACTIVATION_SUM_LABEL = "mean activation sum a_f + a_e (stiffness index)"
+FIT_PASSES = 5   # draws of a figure by fit_text: each wrap changes the layout the next measures
+
+
+def wrap_lines(text: str, lines: int) -> str:
+    """`text` (its own line breaks as spaces) on word boundaries in `lines` lines as even as its words
+    allow (more where one word is longer than an even share)."""
+    words = " ".join(text.split())
+    for width in range(max(1, len(words) // lines), len(words) + 1):
+        wrapped = textwrap.wrap(words, width, break_long_words=False, break_on_hyphens=False)
+        if len(wrapped) <= lines:
+            return "\n".join(wrapped)
+    return words
+
+
+def _extent(text, renderer) -> float:
+    """A Text artist's length in px along its reading direction."""
+    box = text.get_window_extent(renderer)
+    return box.height if round(text.get_rotation()) % 180 == 90 else box.width
+
+
+def fit_text(fig) -> None:
+    """Wrap, on word boundaries, every axis label longer than its axis, every axes title wider than
+    its axes, and every text of a (sub)figure (suptitle, supxlabel, fig.text) wider (or, turned,
+    taller) than that (sub)figure: each into one line more until it fits, measured on the drawn
+    figure again after each change of layout (FIT_PASSES draws at most)."""
+    written = {}  # Text → its text as written
+    for _ in range(FIT_PASSES):
+        fig.draw_without_rendering()
+        renderer = fig.canvas.get_renderer()
+        rooms = []
+        for ax in fig.get_axes():
+            box = ax.get_window_extent(renderer)
+            titles = [c for c in ax.get_children() if isinstance(c, matplotlib.text.Text) and c not in ax.texts]
+            rooms += [(ax.xaxis.label, box.width), (ax.yaxis.label, box.height)] + [(t, box.width) for t in titles]
+        for sub in [fig, *fig.subfigs]:
+            rooms += [(t, sub.bbox.height if round(t.get_rotation()) % 180 == 90 else sub.bbox.width)
+                      for t in sub.texts]
+        changed = False
+        for text, room in rooms:
+            if text.get_visible() and text.get_text().strip() and _extent(text, renderer) > room:
+                original = written.setdefault(text, text.get_text())
+                wrapped = wrap_lines(original, text.get_text().count("\n") + 2)
+                if wrapped != text.get_text():
+                    text.set_text(wrapped)
+                    changed = True
+        if not changed:
+            return
+
+
+def save_figure(fig, path, dpi: int = 110, **options):
+    """Write `fig` to `path` (PNG, `dpi` dots per inch; `options` go to savefig) after `fit_text`,
+    close it to pyplot, and return it (still drawable: e.g. `fig.canvas.draw()`)."""
+    fit_text(fig)
+    fig.savefig(path, dpi=dpi, **options)
+    plt.close(fig)
+    return fig
 
 
 def axis_label(panel, records) -> str:
@@ -47,7 +107,7 @@ def study_figure(results: StudyResults, path, panels, outcome_state: str, label:
     for up to `max_columns` converged α spread over the sweep, in α order, predicted m ± sd (line,
     band) against Monte Carlo mean ± sd (dashed, dotted) of `outcome_state` over time, and the two
     standard deviations themselves, with the disturbance's onset marked; the title names the study
-    and its model file (an edited model's own name)."""
+    and its model file (an edited model's own name). Returns the Figure (save_figure)."""
     var = VARIABLES[variable]
     records = sorted(results.records, key=lambda r: r["alpha"])  # α order, whatever the solve order
     done = [r for r in records if r["converged"]]
@@ -95,5 +155,4 @@ def study_figure(results: StudyResults, path, panels, outcome_state: str, label:
     sd_axes[0].set_ylabel(f"sd of {label}")
     axes[0].legend(loc="lower right", fontsize=8)
     sd_axes[0].legend(loc="upper left", fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return save_figure(fig, path)

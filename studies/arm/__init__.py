@@ -265,7 +265,9 @@ def _pyplot():
 
 def draw_timecourses(results, path, alphas=(0.0, 0.2)):
     """Fig 3B-D: activations of the six muscles, co-contraction per pair and joint stiffness over time,
-    for the converged α nearest to each of `alphas` (rows)."""
+    for the converged α nearest to each of `alphas` (rows). Returns the Figure (figures.save_figure)."""
+    from usooc_mj.figures import save_figure
+
     plt = _pyplot()
     done = [r for r in results.records if r["converged"]]
     sys_ = system(results.model_path if results.model_path.is_file() else None)
@@ -289,12 +291,14 @@ def draw_timecourses(results, path, alphas=(0.0, 0.2)):
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7)
     fig.suptitle("Planar arm reach in a random lateral force field F = 1.5 ξ ẏ (Fig 3B-D)")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return save_figure(fig, path)
 
 
 def draw_paths(results, path, alphas=(0.0, 0.2, 0.5)):
-    """Fig 3A: the mean hand path for the converged α nearest to each of `alphas`, with the target."""
+    """Fig 3A: the mean hand path for the converged α nearest to each of `alphas`, with the target.
+    Returns the Figure (figures.save_figure)."""
+    from usooc_mj.figures import save_figure
+
     plt = _pyplot()
     done = [r for r in results.records if r["converged"]]
     sys_ = system(results.model_path if results.model_path.is_file() else None)
@@ -312,8 +316,7 @@ def draw_paths(results, path, alphas=(0.0, 0.2, 0.5)):
     ax.set_title("A  mean hand paths", loc="left", fontweight="bold")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="lower left")
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    return save_figure(fig, path, dpi=90)
 
 
 def _log_fit_panel(ax, alphas, y, ylabel, letter, failed=()):
@@ -343,8 +346,8 @@ def draw_impedance(results, path):
     of `log_fit` over the interior α; E: the model's −∂τ/∂q against α, with its intrinsic part
     (muscle force-length slopes through fixed moment arms) and the rest (what moment arms changing
     with q add); F: the intrinsic part against α(1 − α) with its log fit. An α that did not converge
-    is marked on every panel's axis (`figures.mark_failed`)."""
-    from usooc_mj.figures import mark_failed
+    is marked on every panel's axis (`figures.mark_failed`). Returns the Figure (figures.save_figure)."""
+    from usooc_mj.figures import mark_failed, save_figure
 
     plt = _pyplot()
     done = sorted((r for r in results.records if r["converged"]), key=lambda r: r["alpha"])
@@ -372,8 +375,7 @@ def draw_impedance(results, path):
     _log_fit_panel(axes[1, 2], alphas, K_m, "intrinsic stiffness −Rᵀ(∂F/∂L)R (N·m/rad)", "F", failed)
     fig.suptitle("Planar arm: impedance against the disturbance probability (A-C: Fig 4A-C, the paper's "
                  "indices; E-F: the model's joint stiffness)")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return save_figure(fig, path)
 
 
 STUDY = register(Study(

@@ -55,8 +55,9 @@ def fits(results: StudyResults, key: str):
 
 def draw(sweeps, path):
     """Two panels per measure of `MEASURES`: against α, and against α(1 − α) with each sweep's log
-    fit, each α a sweep did not converge marked on the axis; sweeps: (label, StudyResults) pairs."""
-    from usooc_mj.figures import mark_failed
+    fit, each α a sweep did not converge marked on the axis; sweeps: (label, StudyResults) pairs.
+    Returns the Figure (figures.save_figure)."""
+    from usooc_mj.figures import mark_failed, save_figure
 
     plt = arm._pyplot()
     fig, axes = plt.subplots(2, len(MEASURES), figsize=(6.2 * len(MEASURES), 8), layout="constrained", squeeze=False)
@@ -80,8 +81,7 @@ def draw(sweeps, path):
         axes[0, col].set_title("AB"[col], loc="left", fontweight="bold")
         axes[1, col].set_title("CD"[col] + "  with the log fit a + b ln α(1 − α)", loc="left", fontweight="bold")
     fig.suptitle("Planar arm: impedance against α under Problem 1 and under the mixture (Fig 4A-C both ways)")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return save_figure(fig, path)
 
 
 def main(argv=None):

@@ -136,13 +136,14 @@ def plant(model_path: Optional[Path] = None) -> MujocoPlant:
 
 def draw(results, path):
     """Fig 2A-F: time courses of a1 + a2, min(a1, a2), a1 − a2 for every converged α (colour = α),
-    and their time means against α, in α order, each α that did not converge marked."""
+    and their time means against α, in α order, each α that did not converge marked. Returns the
+    Figure (figures.save_figure)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from usooc_mj.figures import mark_failed
+    from usooc_mj.figures import mark_failed, save_figure
 
     records = sorted(results.records, key=lambda r: r["alpha"])
     done = [r for r in records if r["converged"]]
@@ -175,8 +176,7 @@ def draw(results, path):
     fig.colorbar(sm, ax=axes[0].tolist(), label="α", shrink=0.9)
     fig.suptitle("Inverted forearm (Fig 2): mean activations a = τ/kn of flexor (1) and extensor (2); "
                  "1 N·m torque with probability α")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return save_figure(fig, path)
 
 
 STUDY = register(Study(
