@@ -56,13 +56,14 @@ def test_a_study_with_antagonists_plots_their_activation_sum_and_says_so(reverse
     assert record["mean_stiffness"] == record["mean_activation_sum"] != record["mean_joint_stiffness"]
     study = resolve(slider_file)
     top, bottom = _axes(_drawn(monkeypatch, results, tmp_path / "f.png", study))
-    assert top[0].get_ylabel() == ACTIVATION_SUM_LABEL and "N·m/rad" not in top[0].get_ylabel()
+    label = " ".join(top[0].get_ylabel().split())  # as written: save_figure may wrap it to its axis' height
+    assert label == ACTIVATION_SUM_LABEL and "N·m/rad" not in label
     # the same records under the generic stiffness label (a Python study with the default panels)
     generic = [Panel("mean_stiffness", "mean stiffness (N·m/rad)")]
     kept = []
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig", lambda fig, *a, **k: kept.append(fig))
     study_figure(results, tmp_path / "g.png", generic, study.outcome.state, study.outcome.label)
-    assert _axes(kept[0])[0][0].get_ylabel() == ACTIVATION_SUM_LABEL
+    assert " ".join(_axes(kept[0])[0][0].get_ylabel().split()) == ACTIVATION_SUM_LABEL
     # panels in α order whatever the solve order: the line runs left to right, the columns too
     xs = top[0].lines[0].get_xdata()
     assert list(xs) == sorted(xs) == [0.2, 0.35, 0.5]

@@ -191,6 +191,7 @@ def test_a_validation_is_kept_unless_asked_and_its_figure_names_the_model_and_no
     second = tmp_path / "second"
     assert main(["validate", str(solved), "--rollouts", "200", "--noise-scale", "1.1", "--out", str(second)]) == 0
     assert (second / "validation.json").is_file() and (first / "validation.json").read_bytes() == kept
+    titles = [" ".join(t.split()) for t in titles]  # as written: save_figure wraps a title wider than the figure
     assert titles == ["study replayed on slider.xml: 200 trials per α, motor noise × 1.1"]
     assert main(["validate", str(solved), "--rollouts", "200", "--out", str(second), "--overwrite"]) == 0
 

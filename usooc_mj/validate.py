@@ -25,7 +25,8 @@ import numpy as np
 
 from .agreement import standard_errors
 from .modelpath import resolve_model
-from .plant import CHUNK, replay_chunked
+from .plant import CHUNK, chunk_seeds, replay_chunked
+from .progress import Estimate, TrialsProgress
 from .resolve import resolve
 from .results import StudyResults
 from .solution import Solution
@@ -167,7 +168,9 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
     replaced only with `overwrite`) and returns the report. The plan is replayed on `model_path` when
     given (an edited MJCF: a plan's robustness to a model error), with every noise intensity scaled
     by noise_scale, in chunks (plant.replay_chunked) on the Dask `client`'s workers when one is
-    given. ValueError for bad input, before any replay."""
+    given. progress gets a line as each α starts and as each chunk of its replay ends (its trials done
+    of the α's, and the time the whole validation has left: usooc_mj.progress.TrialsProgress).
+    ValueError for bad input, before any replay."""
     check_replay_options(rollouts, noise_scale, seed)
     results = StudyResults(folder)
     summary = json.loads((Path(folder) / "summary.json").read_text())
@@ -193,13 +196,19 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
                          "model": str(model_path) if model_path else recorded_model},
               "versions": versions(), "alphas": {}}
     start = time.perf_counter()
-    for alpha in chosen:
+    estimate = Estimate(rollouts * len(chosen))
+    scope = f" for the {len(chosen)} α" if len(chosen) > 1 else ""
+    for number, alpha in enumerate(chosen):
         problem = study.problem(alpha, inputs["backend"], Path(recorded_model) if recorded_model else None,
                                 inputs["nodes"], inputs["noise_free"])
         solution = results.solution(alpha)
         replay_seed = alpha_seed(seed, alpha)
         progress(f"α = {alpha:.4f}: {rollouts} trials in chunks of {chunk}…")
-        mc = replay_chunked(plant, solution, problem, rollouts, replay_seed, noise_scale, chunk, keep=0, client=client)
+        trials = TrialsProgress(f"α = {alpha:.4f}", [size for size, _ in chunk_seeds(replay_seed, rollouts, chunk)],
+                                estimate, before=number * rollouts, scope=scope, write=progress)
+        mc = replay_chunked(plant, solution, problem, rollouts, replay_seed, noise_scale, chunk, keep=0, client=client,
+                            progress=trials.step)
+        trials.finish()
         moments = Moments.of(mc, solution)
         report["alphas"][alpha_tag(alpha)] = {"alpha": alpha, "seed": replay_seed, **compare(solution, moments),
                                               "copies": compare_copies(solution, mc.final, mc.xi)}
@@ -223,11 +232,14 @@ def write_report(report: dict, state: str, out: Path) -> None:
 
 def _figure(report, state: str, path):
     """Predicted sd (line) against sampled sd ± 2 SE (band) of `state` over time, and the z-scores
-    of its mean and sd over time, one column per α (or per entry, titled by its "title")."""
+    of its mean and sd over time, one column per α (or per entry, titled by its "title"), written to
+    `path`; returns the Figure (figures.save_figure)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from .figures import save_figure
 
     entries = list(report["alphas"].values())
     fig, axes = plt.subplots(2, len(entries), figsize=(3.4 * len(entries), 6), squeeze=False, sharex=True,
@@ -252,5 +264,4 @@ def _figure(report, state: str, path):
     model = Path(inputs["model"]).name if inputs.get("model") else "its own equations (symbolic)"
     fig.suptitle(f"{report['study']} replayed on {model}: {inputs['rollouts']} trials per α, "
                  f"motor noise × {inputs['noise_scale']:g}")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return save_figure(fig, path)
