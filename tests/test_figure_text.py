@@ -3,7 +3,6 @@ legends, suptitles), its extent on the Agg canvas inside the figure's. Each figu
 own function from a small real results folder (reduced sweeps, few trials); the functions return
 the Figure they saved (usooc_mj.figures.save_figure), which is drawn again here and measured."""
 
-import importlib.util
 import json
 from pathlib import Path
 from unittest import mock
@@ -143,20 +142,9 @@ def _validation(*alphas):
 
 def _time_courses(name):
     def draw(folders, path):
-        """The Figure time_course_figure returns, or (where it returns none) the one it saved."""
-        import matplotlib.figure
-
         from usooc_mj.time_courses import time_course_figure
 
-        saved, save = [], matplotlib.figure.Figure.savefig
-
-        def recording(fig, *args, **kwargs):
-            saved.append(fig)
-            return save(fig, *args, **kwargs)
-
-        with mock.patch.object(matplotlib.figure.Figure, "savefig", recording):
-            fig = time_course_figure(StudyResults(folders(name)), path)
-        return fig if fig is not None else saved[-1]
+        return time_course_figure(StudyResults(folders(name)), path)
     return draw
 
 
@@ -170,9 +158,7 @@ FIGURES["arm: transcriptions"] = _transcriptions
 FIGURES["pendulum: timecourses"] = _study_figures_of("pendulum", "timecourses")
 FIGURES["validate: one α"] = _validation(0.5)
 FIGURES["validate: two α"] = _validation(0.0, 0.5)
-if importlib.util.find_spec("usooc_mj.time_courses") is not None:
-    FIGURES.update({f"time_course_figure: {name}": _time_courses(name)
-                    for name in ("wrist", "own model", "myo_elbow")})
+FIGURES.update({f"time_course_figure: {name}": _time_courses(name) for name in ("wrist", "own model", "myo_elbow")})
 
 
 def _cases():

@@ -321,15 +321,14 @@ def problem_inputs(results: StudyResults) -> dict:
 def _drawn_stills(model: Path, panels: dict, log: Callable[[str], None]) -> dict:
     """{key: {"src": data URL of the still at T, "trials": ghosts drawn, "spread": the factor their
     deviations from the mean are drawn enlarged by}} of the Panels `panels` ({key: Panel}) of the
-    MJCF `model`, framed together and drawn with one spread (the largest `auto_spread` asks of any,
-    as `usooc render` does, so that the stills compare)."""
+    MJCF `model`, framed together, their captions placed off the moving bodies and drawn with one
+    spread (the largest `auto_spread` asks of any), as `usooc render` does (`render.frame_and_place`),
+    so that the stills compare."""
     stills = {}
     with R.Renderer(model, *STILL_SIZE) as renderer:
-        renderer.frame(list(panels.values()))
-        spread = max(R.auto_spread(renderer, p) for p in panels.values())
-        for key, panel in panels.items():
+        shown, _ = R.frame_and_place(renderer, list(panels.values()))
+        for key, panel in zip(panels, shown):
             log(f"still: {key}")
-            panel = panel.enlarged(spread)
             image = next(R.iter_frames(model, panel, [float(panel.t[-1])], renderer=renderer))
             stills[key] = {"src": _array_png_data(image), "spread": panel.spread,
                            "trials": 0 if panel.trial_qpos is None else len(panel.trial_qpos)}

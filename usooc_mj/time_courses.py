@@ -29,6 +29,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import metrics  # noqa: E402
+from .figures import save_figure  # noqa: E402
 from .results import StudyResults  # noqa: E402
 from .study import VARIABLES  # noqa: E402
 
@@ -162,13 +163,13 @@ def _cocontraction(ax, sol, mc, context: _Context):
             ax.plot(mc.t, metrics.cocontraction(context.system, replayed, [pair]), "--", color=color, lw=1.2)
 
 
-def time_course_figure(results: StudyResults, path, alphas: Optional[Sequence[float]] = None) -> None:
+def time_course_figure(results: StudyResults, path, alphas: Optional[Sequence[float]] = None):
     """Write the time-course figure of the results folder `results` (a StudyResults) to `path` (a PNG
     file, or a binary file object): one column per α of `alphas` (default `shown_alphas`: up to
     MAX_COLUMNS converged α spread over the sweep), rows ROWS as the module's docstring lists them,
     time in s on every x axis, the outcome in its label's unit, activations and commands in the
-    actuators' own (dimensionless for a muscle). ValueError when no α converged or `alphas` names one
-    that did not."""
+    actuators' own (dimensionless for a muscle); returns the Figure (figures.save_figure: labels
+    wrapped to fit). ValueError when no α converged or `alphas` names one that did not."""
     alphas = shown_alphas(results) if alphas is None else [results.record(a)["alpha"] for a in alphas]
     if not alphas:
         raise ValueError(f"{results.folder}: no α converged, so there are no time courses to draw")
@@ -231,5 +232,4 @@ def time_course_figure(results: StudyResults, path, alphas: Optional[Sequence[fl
     title = (f"{results.study}{model}: time courses per {var.symbol}, predicted (line, band) against Monte Carlo "
              f"(dashed, dotted); {when}; transcription {transcription}{mixture}")
     fig.suptitle("\n".join(textwrap.wrap(title, int(fig.get_figwidth() * 12))), fontsize=10)
-    fig.savefig(path, dpi=100, format="png")
-    plt.close(fig)
+    return save_figure(fig, path, dpi=100, format="png")
