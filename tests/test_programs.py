@@ -182,8 +182,10 @@ def test_validate_replays_a_reaching_tasks_saved_plan(monkeypatch, tmp_path, cap
     assert main(["validate", str(out), "--task", "circle", "--rollouts", "64", "--out", str(tmp_path / "v")]) == 0
     entry = json.loads((tmp_path / "v" / "validation.json").read_text())["alphas"]["circle"]
     assert entry["n"] == 64 and entry["alpha"] == 0.0 and entry["title"] == "circle (α = 0)"
+    titles = [" ".join(t.split()) for t in titles]  # as written: save_figure wraps a title wider than the figure
     assert titles == ["reaching replayed on arm.xml: 64 trials per α, motor noise × 1"]
-    assert "circle (α = 0)" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "circle (α = 0)" in printed and "circle: 64 of 64 trials (100 %)" in printed  # the replay's progress
     first = entry["states"]["act_shoulder_flexor"]  # at t = 0 every trial starts from the plan's mean ± sd
     assert abs(first["sampled_mean"][0] - first["predicted_mean"][0]) <= 4 * first["se_mean"][0] + 1e-12
     for argv, word in ((["--task", "bar"], "no task 'bar'"), (["--task", "circle", "--alpha", "0"], "give no --alpha"),

@@ -8,8 +8,9 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from .plant import CHUNK, replay_chunked
+from .plant import CHUNK, chunk_seeds, replay_chunked
 from .program_results import ProgramResults
+from .progress import Estimate, TrialsProgress
 from .registry import program_of_tasks
 from .sweep import versions
 from .validate import Moments, check_replay_options, compare, output_folder, write_report
@@ -27,7 +28,9 @@ def validate_tasks(folder, tasks: Optional[Sequence[str]] = None, rollouts: int 
     of named tasks, with every noise intensity scaled by noise_scale, and compare
     (usooc_mj.validate.compare); writes validation.json and validation.png to `out` (default
     `folder`; a validation there already is replaced only with `overwrite`) and returns the report,
-    one entry per task with its ξ's probability as "alpha". ValueError for bad input, before any replay."""
+    one entry per task with its ξ's probability as "alpha". progress gets a line as each task starts and
+    as each chunk of its replay ends (usooc_mj.progress.TrialsProgress). ValueError for bad input,
+    before any replay."""
     check_replay_options(rollouts, noise_scale, seed)
     results = ProgramResults(folder)
     program = program_of_tasks(results.records)
@@ -49,12 +52,18 @@ def validate_tasks(folder, tasks: Optional[Sequence[str]] = None, rollouts: int 
                          "model": str(results.model_path)},
               "versions": versions(), "alphas": {}}
     start = time.perf_counter()
-    for task in chosen:
+    estimate = Estimate(rollouts * len(chosen))
+    scope = f" for the {len(chosen)} tasks" if len(chosen) > 1 else ""
+    for number, task in enumerate(chosen):
         problem, plant = program.replay(task)
         solution = results.solution(task)
         replay_seed = task_seed(seed, program.tasks.index(task))
         progress(f"{task}: {rollouts} trials in chunks of {chunk}…")
-        mc = replay_chunked(plant, solution, problem, rollouts, replay_seed, noise_scale, chunk, keep=0, client=client)
+        trials = TrialsProgress(task, [size for size, _ in chunk_seeds(replay_seed, rollouts, chunk)], estimate,
+                                before=number * rollouts, scope=scope, write=progress)
+        mc = replay_chunked(plant, solution, problem, rollouts, replay_seed, noise_scale, chunk, keep=0, client=client,
+                            progress=trials.step)
+        trials.finish()
         alpha = float(getattr(problem.xi, "alpha", float("nan")))
         report["alphas"][task] = {"alpha": alpha, "title": f"{task} (α = {alpha:g})", "seed": replay_seed,
                                   **compare(solution, Moments.of(mc, solution))}
