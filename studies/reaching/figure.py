@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from usooc_mj.figures import save_figure  # noqa: E402
 from usooc_mj.program_results import ProgramResults  # noqa: E402
 from usooc_mj.studies import reaching  # noqa: E402
 from usooc_mj.studies.arm import hand_kinematics, keyframe  # noqa: E402
@@ -24,7 +25,7 @@ def _predicted_sd(sys_, solution) -> np.ndarray:
     return 1e3 * np.array([reaching.hand_sd(sys_, solution, k) for k in range(len(solution.t))])
 
 
-def hand_figure(folder, path) -> None:
+def hand_figure(folder, path):
     """Write the figure of the reaching results `folder` (as `usooc study reaching` writes it) to
     `path` (PNG): a column per converged task; top, the hand's mean path (mm: x lateral, y forward)
     predicted by the plan (line, with its sd at T as bars) against the sampled trials (grey, the
@@ -32,7 +33,7 @@ def hand_figure(folder, path) -> None:
     hand's sd over time (mm), predicted against sampled, with the task's bound (SD_MAX); bottom,
     where the task was replayed perturbed, the mean lateral deviation of the perturbed reach from
     the unperturbed one (mm), sampled against its first-order prediction. ValueError when no task
-    converged."""
+    converged. Returns the Figure (figures.save_figure)."""
     results = ProgramResults(folder)
     tasks = [task for task, record in results.records.items() if record.get("converged") and "." not in task]
     if not tasks:
@@ -94,5 +95,4 @@ def hand_figure(folder, path) -> None:
         axes[2, 0].legend(fontsize=7)
     title = f"reaching ({Path(sys_.model_path).name}): the hand, predicted by the plan against its Monte Carlo replay"
     fig.suptitle("\n".join(textwrap.wrap(title, int(fig.get_figwidth() * 12))), fontsize=10)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    return save_figure(fig, path, dpi=100)

@@ -7,14 +7,16 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from usooc_mj.figures import save_figure  # noqa: E402
 
-def sway_figure(rows, path) -> None:
+
+def sway_figure(rows, path):
     """Write the figure of standing balance's `rows` (as `standing_balance.run` returns them and
     summary.json holds them) to `path` (PNG): against the translation noise σ_SS,trans (m/s²/√Hz, log
     scale), per muscle model, left the sway sd (°) predicted (line) against the Monte Carlo's (± its
     standard error, bars; where the rows were replayed), on a log scale; right the mean activations a_SOL, a_TA and
     their co-contraction min(a_SOL, a_TA). A row that did not converge is marked at the floor.
-    ValueError when no row converged."""
+    Returns the Figure (figures.save_figure). ValueError when no row converged."""
     done = [r for r in rows if r.get("converged")]
     if not done:
         raise ValueError("no standing-balance row converged, so there is nothing to draw")
@@ -50,5 +52,4 @@ def sway_figure(rows, path) -> None:
     ax_act.set_ylabel("mean activation (dimensionless)")
     fig.suptitle("standing balance: sway predicted by the stationary plan against its Monte Carlo replay, "
                  "and the muscles' co-contraction", fontsize=10)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    return save_figure(fig, path, dpi=100)
