@@ -190,25 +190,21 @@ def test_an_explicit_tolerance_wins_over_an_ipopt_tol_option():
     assert solve(problem, tol=1e-8, ipopt=unreachable, max_iter=200).converged
 
 
-def test_a_start_from_the_coarse_grid_restarts_the_barrier_lower_than_one_from_a_neighbour():
-    """The fine solve from the coarse grid's optimum gets COARSE_START_OPTIONS (μ from 1e-9, near where
-    the coarse solve's barrier ended), one from a neighbour's solution WARM_START_OPTIONS, a cold solve
-    neither; each overrides the study's own barrier start (the arm's μ0 = 1e-2)."""
+def test_a_start_from_the_coarse_grid_or_a_neighbour_restarts_the_barrier_near_where_its_solve_ended():
+    """A fine solve from the coarse grid's optimum and one from a neighbour's solution both get
+    WARM_START_OPTIONS (μ from 1e-9, near where the start's own solve ended: from 1e-6 the arm's warm
+    α took 52-111 iterations instead of 13-21, docs/solver.md), a cold solve none; each overrides the
+    study's own barrier start (the arm's μ0 = 1e-2)."""
     from types import SimpleNamespace
 
-    from usooc_mj.solver import COARSE_START_OPTIONS, WARM_START_OPTIONS, _start_options, ipopt_options
+    from usooc_mj.solver import WARM_START_OPTIONS, _start_options, ipopt_options
     from usooc_mj.studies import arm
 
-    start, coarse = object(), object()
-    assert _start_options(None, None) is None
-    assert _start_options(None, coarse) is None  # the coarse solve failed: the fine one starts cold
-    assert _start_options(start, coarse) is COARSE_START_OPTIONS
-    assert _start_options(start, None) is WARM_START_OPTIONS
+    assert _start_options(None) is None  # a cold start, or a coarse solve that failed
+    assert _start_options(object()) is WARM_START_OPTIONS
     dyn = SimpleNamespace(tolerance=1e-8, ipopt_defaults={})  # a backend without Ipopt defaults of its own
     study_barrier = dict(arm.STUDY.solver.solver_options)
-    cold = ipopt_options(dyn, "taylor", 10, None, _start_options(None, None), False, study_barrier)
-    fine = ipopt_options(dyn, "taylor", 10, None, _start_options(start, coarse), False, study_barrier)
-    warm = ipopt_options(dyn, "taylor", 10, None, _start_options(start, None), False, study_barrier)
+    cold = ipopt_options(dyn, "taylor", 10, None, _start_options(None), False, study_barrier)
+    warm = ipopt_options(dyn, "taylor", 10, None, _start_options(object()), False, study_barrier)
     assert cold["mu_init"] == study_barrier["mu_init"] == 1e-2
-    assert fine["mu_init"] == 1e-9 < warm["mu_init"] == 1e-6
-    assert fine["bound_push"] == warm["bound_push"] == 1e-8
+    assert warm["mu_init"] == 1e-9 and warm["bound_push"] == 1e-8

@@ -84,12 +84,11 @@ def _variable_scale(tr, w0):
 
 
 # Ipopt's options for a start that is already near the optimum (a neighbouring α's solution, or the
-# same problem on a coarser grid): a small initial barrier and bound push, so that the first
-# iterates stay where the start is (docs/solver.md, "Steps, scaling, tolerance and starts")
-WARM_START_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}
-# The same for a start from the problem's optimum on the coarse grid (`_coarse_start`), with the barrier
-# from 1e-9, near where that solve ended (docs/solver.md, "Steps, scaling, tolerance and starts")
-COARSE_START_OPTIONS = {**WARM_START_OPTIONS, "mu_init": 1e-9}
+# same problem on a coarser grid, `_coarse_start`): the barrier from 1e-9, near where the start's own
+# solve ended, and a small bound push, so that the first iterates stay where the start is; from 1e-6
+# the barrier first pushes the commands at their bounds off them and back, with Ipopt's inertia
+# correction at most iterations (docs/solver.md, "Steps, scaling, tolerance and starts")
+WARM_START_OPTIONS = {"mu_init": 1e-9, "bound_push": 1e-8, "bound_frac": 1e-8}
 
 
 class HessianWeights:
@@ -158,7 +157,7 @@ def ipopt_options(dyn, hessian, max_iter, tol, start, verbose, ipopt) -> dict:
     Hessian mode's approximation), updated in turn by the dynamics' own (`Dynamics.ipopt_defaults`:
     none but dynamics.pulsed's), by `ipopt` (a study's own, e.g. the arm's monotone barrier),
     by an explicit `tol` (a fallback step's) and by `start`, the options of the solve's start
-    (WARM_START_OPTIONS, COARSE_START_OPTIONS; None from a cold start: `_start_options`)."""
+    (WARM_START_OPTIONS; None from a cold start: `_start_options`)."""
     options = {"max_iter": max_iter, "tol": dyn.tolerance, "print_level": 5 if verbose else 0, "sb": "yes",
                "mu_strategy": "adaptive",
                "hessian_approximation": "limited-memory" if hessian == "lbfgs" else "exact"}
@@ -237,13 +236,10 @@ def _coarse_start(solver, problem, coarse_nodes, warm_start, guess, **options):
     return coarse, coarse.resampled(problem.t) if coarse.converged else None
 
 
-def _start_options(warm_start, coarse):
-    """The Ipopt options of a solve's start: None from a cold start (no `warm_start`),
-    COARSE_START_OPTIONS from the coarse grid's optimum (`coarse`, `_coarse_start`'s), else
-    WARM_START_OPTIONS."""
-    if warm_start is None:
-        return None
-    return COARSE_START_OPTIONS if coarse is not None else WARM_START_OPTIONS
+def _start_options(warm_start):
+    """The Ipopt options of a solve's start: None from a cold start (no `warm_start`), else
+    WARM_START_OPTIONS (a neighbour's solution, or the coarse grid's optimum, `_coarse_start`'s)."""
+    return None if warm_start is None else WARM_START_OPTIONS
 
 
 GAIN_STARTS = ("regulated", "zero")  # solve's gain_start: where a feedback problem's gains start
@@ -334,7 +330,7 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     tr = transcribe(problem, hessian, probe=(m, u), covariance=covariance)
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
         tr, tr.pack(m, P, D, u, K, lift=warm_start is None), dyn, hessian, max_iter, tol,
-        _start_options(warm_start, coarse), verbose, ipopt, on_iterate, monitor)
+        _start_options(warm_start), verbose, ipopt, on_iterate, monitor)
     iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
     iterations, elapsed = _count_start("open_loop", open_loop, timing, iterations, elapsed)
     m, P, D, u = tr.unpack(w)
@@ -437,7 +433,7 @@ def solve_mixture(problem: Problem, *, warm_start: Optional[Solution] = None, gu
     tr = transcribe_mixture(problem, hessian, probe=(M, u), covariance=covariance, points=points)
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
         tr, tr.pack(M, P, u, _start_gains(problem, warm_start), lift=warm_start is None), dyn, hessian, max_iter, tol,
-        _start_options(warm_start, coarse), verbose, ipopt, monitor=monitor)
+        _start_options(warm_start), verbose, ipopt, monitor=monitor)
     iterations, elapsed = _count_start("coarse", coarse, timing, iterations, elapsed)
     iterations, elapsed = _count_start(first_name, first, timing, iterations, elapsed)
     M, P_j, u = tr.unpack(w)

@@ -38,7 +38,7 @@ from .interrupt import Interrupted
 from .montecarlo import MonteCarlo
 from .progress import Reporter
 from .solution import Solution, save_text
-from .solver import mixture_copies
+from .solver import WARM_START_OPTIONS, mixture_copies
 from .solve_alpha import TRANSCRIPTIONS, AlphaResult, RunSettings, alpha_seed, solve_alpha
 from .study import Study, check_values
 
@@ -254,6 +254,7 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
               "outcome": vars(study.outcome), "noise": described_fields(noise), "disturbance_onset_s": study.disturbance_onset,
               "solver_options": dict(solver.solver_options), "hessian": hessian, "coarse_nodes": solver.coarse_nodes,
               "cold_covariance": solver.cold_covariance,
+              "start_options": dict(WARM_START_OPTIONS),  # Ipopt's barrier from a warm or coarse start
               **({"gain_start": solver.gain_start} if solver.gain_start is not None else {}),
               **({"noise_steps": list(solver.noise_steps)} if solver.noise_steps else {}), **mixture,
               "problem_sha256": problem_fingerprint(first), "plant_sha256": plant_fingerprint(plant, first.t)}
