@@ -16,6 +16,7 @@ from html.parser import HTMLParser
 import matplotlib.figure
 import numpy as np
 import pytest
+from test_figure_text import clipped_text  # every shipped figure's text inside its canvas
 
 from usooc_mj.cli import main
 from usooc_mj.montecarlo import MonteCarlo
@@ -439,7 +440,8 @@ def _check_program_page(page, tmp_path, model: str):
 def test_a_reaching_page_has_inputs_a_figure_and_predicted_against_sampled(monkeypatch, tmp_path):
     """`usooc study reaching --report` (the solve replaced by `_held_reach`, the replay real): the
     page has the program's figure, its Inputs and the hand's sd at T predicted against the replay's,
-    the sampled figure being the sd of the trials' hands computed here from the saved replay."""
+    the sampled figure being the sd of the trials' hands computed here from the saved replay; the
+    figure's text lies inside its canvas (`clipped_text`)."""
     from usooc_mj.studies import reaching
     from usooc_mj.studies.arm import hand_kinematics
 
@@ -452,6 +454,9 @@ def test_a_reaching_page_has_inputs_a_figure_and_predicted_against_sampled(monke
     sampled = 1e3 * hands.std(axis=0, ddof=1)
     rows = {row[1]: row[2:] for row in _words_and_cells(html, "checks")[1:]}
     assert rows["hand T sd (mm)"][1] == ", ".join(format(v, ".4g") for v in sampled)
+    from usooc_mj.studies.reaching.figure import hand_figure
+
+    assert clipped_text(hand_figure(out, tmp_path / "again.png")) == []
 
 
 @pytest.fixture(scope="module")
@@ -470,13 +475,16 @@ def standing_folder(tmp_path_factory):
 def test_a_standing_balance_page_has_inputs_a_figure_and_predicted_against_sampled(standing_folder, tmp_path):
     """Standing balance's page: its figure (the table as a figure), its Inputs (the model file and the
     versions the program now records), and each row's sway sd predicted against the replay's, as the
-    rows hold them."""
+    rows hold them; the figure's text lies inside its canvas (`clipped_text`)."""
     html = _check_program_page(standing_folder / "report.html", tmp_path, "standing.xml")
     rows = json.loads((standing_folder / "summary.json").read_text())
     assert len(rows) == 4
     checks = [row for row in _words_and_cells(html, "checks")[1:] if row[1] == "sway sd (°)"]
     assert [c[2] for c in checks] == [format(r["sway_sd_deg"], ".4g") for r in rows]
     assert [c[3].split(" ± ")[0] for c in checks] == [format(r["mc_sway_sd_deg"], ".4g") for r in rows]
+    from usooc_mj.studies.standing_balance.figure import sway_figure
+
+    assert clipped_text(sway_figure(rows, tmp_path / "again.png")) == []
 
 
 @pytest.mark.slow
