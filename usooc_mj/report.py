@@ -41,7 +41,6 @@ from . import render as R  # noqa: E402
 from . import time_courses as TC  # noqa: E402
 from .figures import axis_label  # noqa: E402
 from .render.cli import RENDERS, panel_from_task  # noqa: E402
-from .resolve import resolve  # noqa: E402
 from .results import StudyResults  # noqa: E402
 from .study import VARIABLES  # noqa: E402
 
@@ -284,7 +283,7 @@ def resolved(results: StudyResults) -> tuple:
     """(the Study of the results folder, built again from its recorded source or name, "") or
     (None, why it cannot be built here)."""
     try:
-        return resolve(results.summary.get("source") or results.summary["study"]), ""
+        return results.built_study(), ""
     except Exception as err:  # a study file moved away, a module gone: the page shows less and says why
         return None, f"the study could not be built again here ({type(err).__name__}: {err})"
 

@@ -28,6 +28,14 @@ class StudyResults:
     def study(self) -> str:
         return self.summary["study"]
 
+    def built_study(self):
+        """The usooc_mj.study.Study these results are of, built again from the recorded source (a
+        study file or module) or shipped name (usooc_mj.resolve); raises what resolve raises where it
+        cannot be built here (a study file moved away)."""
+        from .resolve import resolve  # the studies import this module: resolved at call time
+
+        return resolve(self.summary.get("source") or self.summary["study"])
+
     @property
     def model_path(self) -> Path:
         """The MJCF file the study ran on, as recorded (absolute since the sweep resolves it)."""

@@ -64,11 +64,9 @@ class _Context:
 def _context(results: StudyResults, pulsed: bool) -> _Context:
     """The study built again from what its results recorded (its source or name, model, backend,
     grid); a _Context with only a note when it cannot be."""
-    from .resolve import resolve
-
-    summary, inputs = results.summary, results.summary.get("inputs", {})
+    inputs = results.summary.get("inputs", {})
     try:
-        study = resolve(summary.get("source") or summary["study"])
+        study = results.built_study()
         model = Path(inputs["model"]) if inputs.get("model") else None
         plant = study.plant(model)
         dynamics = None

@@ -27,7 +27,6 @@ from .agreement import standard_errors
 from .modelpath import resolve_model
 from .plant import CHUNK, chunk_seeds, replay_chunked
 from .progress import Estimate, TrialsProgress
-from .resolve import resolve
 from .results import StudyResults
 from .solution import Solution
 from .solve_alpha import alpha_seed
@@ -174,7 +173,7 @@ def validate(folder, alphas: Optional[Sequence[float]] = None, rollouts: int = 1
     check_replay_options(rollouts, noise_scale, seed)
     results = StudyResults(folder)
     summary = json.loads((Path(folder) / "summary.json").read_text())
-    study = resolve(summary.get("source") or summary["study"])
+    study = results.built_study()
     inputs = summary["inputs"]
     done = {r["alpha"]: r for r in results.records if r["converged"]}
     chosen = sorted(done) if alphas is None else [float(a) for a in alphas]
