@@ -1,59 +1,62 @@
-"""A sweep's wall time and iterations with a neighbour's warm start under the barrier it had before
-issue 38 (μ from 1e-6) and under today's (μ from 1e-9, `solver.WARM_START_OPTIONS`), side by side in
-one run, per study.
+"""A sweep's wall time and iterations with every start from a given solution under the barrier it had
+before issue 38 (μ from 1e-6) and under today's (μ from 1e-9, `solver.WARM_START_OPTIONS`), side by
+side in one run, per study.
 
     python benchmarks/bench_sweep.py [--studies arm,pendulum,tendon_arm] [--rollouts N] [--alphas A,B,…]
                                      [--transcription usooc|mixture] [--order new-first|old-first]
 
 Each study is swept into a fresh temporary folder by `sweep.run` twice: as it runs today, and with
-every solve that starts from a given solution (a neighbour's α, a step in the noise, a fallback
-step) under the earlier barrier, the start from the coarse grid left at 1e-9 as it was before. The
-table gives each path's converged α, iterations, seconds of solving and the sweep's wall time, and
-the largest relative cost difference of the new optima against the earlier ones (negative: the new
-one is lower). Studies without warm starts (the wrist, the feedback studies) are unchanged by
-construction. Run on a quiet machine: the two paths run one after the other, so a load that changes
-between them moves the ratio.
+the earlier rule for a solve's start (`solver._start_options` patched): the start from the coarse
+grid's optimum at 1e-9, every other given start (a neighbour's α, the open-loop optimum a feedback
+solve starts from, a step in the noise, a fallback step) at 1e-6. The table gives each path's
+converged α, iterations, seconds of solving and the sweep's wall time, and the largest relative cost
+difference of the new optima against the earlier ones (negative: the new one is lower). Run on a
+quiet machine: the two paths run one after the other, so a load that changes between them moves the
+ratio.
 """
 
 import argparse
+import contextlib
 import tempfile
 import time
 from pathlib import Path
+from unittest import mock
 
-import usooc_mj.solve_alpha as solve_alpha
 import usooc_mj.solver as solver
 from usooc_mj import sweep
 from usooc_mj.resolve import resolve
 
-BEFORE = {**solver.WARM_START_OPTIONS, "mu_init": 1e-6}  # a neighbour's start before issue 38
+BEFORE = {**solver.WARM_START_OPTIONS, "mu_init": 1e-6}  # a start other than the coarse one, before issue 38
 
 
-def _before(solve):
-    """`solve` with a given start (warm_start) under BEFORE, as solver.solve was before issue 38."""
-    def solve_as_before(problem, *, warm_start=None, **options):
+@contextlib.contextmanager
+def _earlier_starts():
+    """solver.solve and solve_mixture under the earlier start rule (module docstring): the coarse
+    grid's start is marked as it is made, and every unmarked given start gets BEFORE."""
+    coarse_start, from_coarse = solver._coarse_start, set()
+
+    def marking(*args, **kwargs):
+        coarse, start = coarse_start(*args, **kwargs)
+        if coarse is not None and start is not None:
+            from_coarse.add(id(start))
+        return coarse, start
+
+    def options(warm_start):
         if warm_start is None:
-            return solve(problem, **options)
-        kept, solver.WARM_START_OPTIONS = solver.WARM_START_OPTIONS, BEFORE
-        try:
-            return solve(problem, warm_start=warm_start, **options)
-        finally:
-            solver.WARM_START_OPTIONS = kept
-    return solve_as_before
+            return None
+        return solver.WARM_START_OPTIONS if id(warm_start) in from_coarse else BEFORE
+
+    with mock.patch.object(solver, "_coarse_start", marking), mock.patch.object(solver, "_start_options", options):
+        yield
 
 
 def run(name, before, rollouts, alphas, transcription):
-    """(records, wall s) of study `name` swept as today, or with its given starts as `before` them."""
-    kept = dict(solve_alpha.TRANSCRIPTIONS)
-    if before:
-        solve_alpha.TRANSCRIPTIONS.update({k: _before(v) for k, v in kept.items()})
-    try:
-        with tempfile.TemporaryDirectory() as out:
-            start = time.perf_counter()
-            records = sweep.run(resolve(name), Path(out) / name, alphas=alphas, rollouts=rollouts,
-                                transcription=transcription, progress=lambda msg: None)
-            return records, time.perf_counter() - start
-    finally:
-        solve_alpha.TRANSCRIPTIONS.update(kept)
+    """(records, wall s) of study `name` swept as today, or under the earlier start rule (`before`)."""
+    with _earlier_starts() if before else contextlib.nullcontext(), tempfile.TemporaryDirectory() as out:
+        start = time.perf_counter()
+        records = sweep.run(resolve(name), Path(out) / name, alphas=alphas, rollouts=rollouts,
+                            transcription=transcription, progress=lambda msg: None)
+        return records, time.perf_counter() - start
 
 
 def main():
