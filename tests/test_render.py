@@ -609,8 +609,9 @@ def test_the_ghosts_coarse_mesh_lies_on_the_body_as_written(tmp_path):
     assert np.allclose(drawn.max(axis=0), written.max(axis=0), atol=0.02)
 
 
-def test_every_render_option_is_in_its_help_and_the_readme(capsys):
-    """Each option `usooc render --help` lists is explained there and named in the README."""
+def test_every_render_option_is_in_its_help_and_its_docs(capsys):
+    """Each option `usooc render --help` lists is explained there and named in docs/rendering.md, which
+    the README points to for them."""
     import re
     from pathlib import Path
 
@@ -622,8 +623,8 @@ def test_every_render_option_is_in_its_help_and_the_readme(capsys):
     blocks = re.split(r"\n  (?=-)", text.split("options:", 1)[1])  # one block per option, flag then its help
     unexplained = [b.split()[0] for b in blocks if b.strip() and len(re.sub(r"^-\S+( [A-Z_{},]+)?", "", b).split()) < 3]
     assert unexplained == []
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    assert [o for o in sorted(options) if o not in readme] == []
+    docs = (Path(__file__).parents[1] / "docs" / "rendering.md").read_text()
+    assert [o for o in sorted(options) if o not in docs] == []
 
 
 @needs_gl
