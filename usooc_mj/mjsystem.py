@@ -3,7 +3,8 @@
 MuJoCo plumbing only: loading and checking the model, resolving named elements, and evaluating
 the drift f(x, u, t; ξ) = (qvel, qacc, act_dot) for many rows at once with `mujoco.batch`.
 What ξ does to the model (usooc_mj.disturbances) and how the muscles' rest point moves in time
-(`AffineGainReference`) are declared by the study and referred to by MJCF name.
+(`AffineGainReference`) are declared by the study and referred to by MJCF name. A gain that is
+affine in the actuator's own activation as well (`ACTIVATION_GAIN`) is declared in the MJCF.
 """
 
 import copy
@@ -54,6 +55,38 @@ def use_threads(n: int) -> None:
     """Run every mujoco.batch made from now on on n threads (0: all CPUs)."""
     global BATCH_THREADS
     BATCH_THREADS = int(n)
+
+
+# The MJCF's <custom><text name=ACTIVATION_GAIN data="NAME NAME …"/> lists the <general> actuators
+# with gaintype="affine" whose gain is also affine in their own activation a:
+#     gain = gainprm[0] + gainprm[3]·a + gainprm[1]·L + gainprm[2]·L',  force = gain·a + bias,
+# so that the force has a term gainprm[3]·a² (Katayama & Kawato's muscle, mjmodels/kawato_arm.xml:
+# a stiffness affine in the command times a rest length shifted by it). MuJoCo itself ignores
+# gainprm[3] for an affine gain: MjSystem writes gainprm[0] + gainprm[3]·a into gainprm[0] of each
+# simulation before every evaluation and step, at the activation the step starts from.
+ACTIVATION_GAIN = "usooc_activation_gain"
+
+
+def activation_gain_actuators(model: mujoco.MjModel) -> np.ndarray:
+    """Indices of the actuators that the model's ACTIVATION_GAIN text names (none without it);
+    raises ModelError for a name that is not an actuator, or one that is not affine in its gain, has
+    no activation of its own or has gainprm[3] = 0 (nothing to apply)."""
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, ACTIVATION_GAIN)
+    if key < 0:
+        return np.zeros(0, int)
+    adr, size = model.text_adr[key], model.text_size[key]
+    names = bytes(model.text_data[adr:adr + size - 1]).decode().split()
+    ids = []
+    for name in names:
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+        if i < 0:
+            raise ModelError(f"<custom><text name={ACTIVATION_GAIN!r}> names {name!r}, which is not an actuator")
+        if (model.actuator_gaintype[i] != int(mujoco.mjtGain.mjGAIN_AFFINE) or model.actuator_actnum[i] != 1
+                or model.actuator_gainprm[i, 3] == 0):
+            raise ModelError(f"actuator {name!r} is named in {ACTIVATION_GAIN!r} but needs gaintype='affine', an "
+                             "activation (a dyntype) and a non-zero gainprm[3], the gain per unit activation")
+        ids.append(i)
+    return np.array(ids, int)
 
 
 def unsmoothed_muscles(model: mujoco.MjModel) -> list:
@@ -160,6 +193,16 @@ class MjSystem:
             if both:
                 raise ModelError(f"actuators {[self.model.actuator(j).name for j in both]} have a moving rest point "
                                  "and an uncertain gain: the two would set the same gain parameters")
+        self._act_gain = activation_gain_actuators(m)
+        others = (set(self._ref_actuators) if reference is not None else set()) | {
+            j for a in self._actions for j in a.actuators}
+        both = sorted(set(self._act_gain) & others)
+        if both:
+            raise ModelError(f"actuators {[m.actuator(j).name for j in both]} have a gain affine in their activation "
+                             f"({ACTIVATION_GAIN!r}) and a moving rest point or an uncertain gain: the two would set "
+                             "the same gain parameters")
+        self._act_gain_col = m.actuator_actadr[self._act_gain]  # each one's column in act
+        self._act_gain_prm = m.actuator_gainprm[self._act_gain][:, [0, 3]].copy()
         joint_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
         self.control_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
         act_names = [self.control_names[i] for i in range(m.nu) if m.actuator_actnum[i] > 0]
@@ -284,6 +327,20 @@ class MjSystem:
         g = self._ref_gain0
         return g[:, 0] - g[:, 1] * Lr - g[:, 2] * Lr_dot
 
+    def activation_gain_offsets(self, act):
+        """gainprm[0] of the ACTIVATION_GAIN actuators at activations act (rows, na):
+        gainprm[0] + gainprm[3]·a, array (rows, number of them)."""
+        act = np.atleast_2d(act)[:, self._act_gain_col]
+        return self._act_gain_prm[:, 0] + self._act_gain_prm[:, 1] * act
+
+    def _write_gains(self, gainprm, t, act):
+        """Write the time- and activation-dependent gainprm[0] of one model (gainprm (nu, 10)) at time t
+        and activations act (na,)."""
+        if self.reference is not None:
+            gainprm[self._ref_actuators, 0] = self.gain_offsets(t)
+        if len(self._act_gain):
+            gainprm[self._act_gain, 0] = self.activation_gain_offsets(act)[0]
+
     # -- batched evaluation -------------------------------------------------------------------
     def batch(self, nsim: int, model: Optional[mujoco.MjModel] = None) -> mjbatch.Batch:
         """A new `mujoco.batch.Batch` of nsim simulations of `model` (default: this model)."""
@@ -292,7 +349,7 @@ class MjSystem:
             b.bind(output)  # outputs are copied out only for fields bound before a call
         for name in {name for a in self._actions for name in a.expanded}:
             b.expand(name)
-        if self.reference is not None:
+        if self.reference is not None or len(self._act_gain):
             b.expand("actuator_gainprm")
         return b
 
@@ -319,6 +376,8 @@ class MjSystem:
             action.apply(b, rows, t, xi[:, i], kinematics)
         if self.reference is not None:
             b.expand("actuator_gainprm")[:rows, self._ref_actuators, 0] = self.gain_offsets(t)
+        if len(self._act_gain):  # at the activations the sims hold now (set_inputs writes them first)
+            b.expand("actuator_gainprm")[:rows, self._act_gain, 0] = self.activation_gain_offsets(b.bind("act")[:rows])
 
     def drift(self, t, x, u, xi):
         """f(x, u, t; ξ) = (qvel, qacc, act_dot) for each row, by mj_forward: (rows, nx)."""
@@ -415,15 +474,14 @@ class MjSystem:
         the current posture (the moment arm cancels)."""
         t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
         nq, nv = self.nq, self.nv
-        model = copy.deepcopy(self.model)  # the reference's gain offsets are written into it per row
+        model = copy.deepcopy(self.model)  # the time- and activation-dependent gains are written into it per row
         d = mujoco.MjData(model)
         out = np.empty((len(t), self.nu))
         for row, (time, state) in enumerate(zip(t, x)):
-            if self.reference is not None:
-                model.actuator_gainprm[self._ref_actuators, 0] = self.gain_offsets(time)
             forces = {}
             for name, qvel, act in (("active", state[nq:nq + nv], state[nq + nv:]), ("passive", state[nq:nq + nv], 0.0),
                                     ("max", 0.0, 1.0), ("rest", 0.0, 0.0)):
+                self._write_gains(model.actuator_gainprm, time, np.broadcast_to(act, (self.na,)))
                 d.time, d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = time, state[:nq], qvel, act, 0
                 mujoco.mj_fwdPosition(model, d)
                 mujoco.mj_fwdVelocity(model, d)
@@ -445,13 +503,12 @@ class MjSystem:
         """
         t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
         nq, nv = self.nq, self.nv
-        model = copy.deepcopy(self.model)  # the reference's gain offsets are written into it per row
+        model = copy.deepcopy(self.model)  # the time- and activation-dependent gains are written into it per row
         d = mujoco.MjData(model)
         R = np.zeros((self.nu, nv))
         K = np.empty((len(t), nv, nv))
         for row, (time, state) in enumerate(zip(t, x)):
-            if self.reference is not None:
-                model.actuator_gainprm[self._ref_actuators, 0] = self.gain_offsets(time)
+            self._write_gains(model.actuator_gainprm, time, state[nq + nv:])
             d.time, d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = time, state[:nq], state[nq:nq + nv], state[nq + nv:], 0
             mujoco.mj_fwdPosition(model, d)
             mujoco.mj_fwdVelocity(model, d)
