@@ -24,28 +24,6 @@ def by_alpha(records):
     return {r["alpha"]: r for r in records}
 
 
-def check_increasing_and_concave(records, key, slack=0.1):
-    """Fig 4C's shape for the measure `key`. Increasing: on each branch (α from 0 up to 0.5, and
-    from 1 down to 0.5) the measure, taken in order of rising α(1 − α), rises, and never falls below
-    its running maximum by more than `slack` of the branch's rise (the sweep's solves are local and
-    the paper reports some hysteresis). Concave: over the interior α the logarithmic fit
-    a + b ln α(1 − α) rises (b > 0) and explains the values better than a straight line in α(1 − α)
-    does. Returns (b, R² of the fit, R² of the line)."""
-    rec = by_alpha(records)
-    for branch in (sorted(a for a in rec if a <= 0.5), sorted((a for a in rec if a >= 0.5), reverse=True)):
-        y = np.array([rec[a][key] for a in branch])
-        rise = y.max() - y[0]
-        worst_drop = np.max(np.maximum.accumulate(y) - y)
-        assert rise > 0 and worst_drop <= slack * rise, (key, branch[0], rise, worst_drop)
-    inner = sorted(a for a in rec if 0 < a < 1)
-    var = np.array([a * (1 - a) for a in inner])
-    y = np.array([rec[a][key] for a in inner])
-    _, b, r2_log = arm.log_fit(var, y)
-    r2_line = arm.line_fit(var, y)[2]
-    assert b > 0 and r2_log > r2_line, (key, b, r2_log, r2_line)
-    return b, r2_log, r2_line
-
-
 @pytest.fixture(scope="module")
 def reduced(tmp_path_factory):
     out = tmp_path_factory.mktemp("arm")
@@ -96,16 +74,13 @@ def test_activations_stand_for_the_normalised_torques(reduced):
         assert r["mean_stiffness_from_torques"] == pytest.approx(r["mean_stiffness"], rel=0.05), r["alpha"]
 
 
-@pytest.mark.parametrize("alpha", [0.0, pytest.param(0.2, marks=pytest.mark.xfail(strict=True, reason=(
-    "measured not to hold at the issue-11 weights: the forward hand sd at T is 29 % below the "
-    "prediction (N = 15; 21 % at N = 75), where the endpoint spread is large and the field's ξ·δẏ "
-    "term, which the first-order moments drop, matters (studies/arm/README.md, Results)")))])
-def test_monte_carlo_spread_of_the_hand_matches_the_prediction(reduced, alpha):
-    """300 trials: the sampled sd of the hand at T against √(J P Jᵀ), both axes, within four
-    standard errors of a sample sd (4·√(1/(2·299)) = 16 %; measured at α = 0: 3 % and 0 % at
-    N = 75), and the mean hand within 5 mm of the prediction (the grid's discretisation error;
-    measured 1.1 mm at α = 0, N = 75)."""
-    r = by_alpha(reduced[1])[alpha]
+def test_monte_carlo_spread_of_the_hand_matches_the_prediction_without_the_field(reduced):
+    """α = 0, 300 trials: the sampled sd of the hand at T against √(J P Jᵀ), both axes, within four
+    standard errors of a sample sd (4·√(1/(2·299)) = 16 %; measured 3 % and 0 % at N = 75), and the
+    mean hand within 5 mm of the prediction (the grid's discretisation error; measured 1.1 mm at
+    N = 75). Where the field acts Problem 1's spread misses: that is a figure of
+    `python -m usooc_mj.studies.arm.transcriptions`, not a test (studies/arm/README.md, Results)."""
+    r = by_alpha(reduced[1])[0.0]
     mc = r["montecarlo"]
     for pred, sampled in zip(mc["hand_T_sd_predicted_mm"], mc["hand_T_sd_mm"]):
         assert sampled == pytest.approx(pred, rel=4 * np.sqrt(1 / (2 * (mc["n"] - 1))))
@@ -170,48 +145,11 @@ def test_full_sweep_converges_at_every_alpha(full_sweep):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "measured not to hold at the issue-11 weights: the mean hand lands up to 14 mm from the "
-    "prediction (studies/arm/README.md, Results)"))
-def test_full_sweep_lands_where_predicted(full_sweep):
-    """The replayed mean hand lands within 5 mm of the predicted one at every α (measured at the
-    former weights: at most 4.67 mm at N = 75)."""
-    for r in (r for r in full_sweep if r["converged"]):
-        assert r["montecarlo"]["hand_T_error_mm"] < 5, r["alpha"]
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "measured not to hold: the lateral sd is up to 35 % above the prediction at small α and 26 % below "
-    "it near α = 1, the first-order moments' own error for a field that moves the hand 16-24 cm "
-    "(studies/arm/README.md, Results; python -m usooc_mj.studies.arm.triggered)"))
-def test_full_sweep_spread_of_the_hand_matches_the_prediction(full_sweep):
-    """Issue 11: the Monte Carlo sd of the hand at T within 10 % of the predicted, both axes, at
-    every α where fewer than 1 % of the trials cross a joint limit."""
-    for r in (r for r in full_sweep if r["converged"]):
-        mc = r["montecarlo"]
-        if mc["trials_beyond_joint_limits"] < 0.01:
-            for pred, sampled in zip(mc["hand_T_sd_predicted_mm"], mc["hand_T_sd_mm"]):
-                assert sampled == pytest.approx(pred, rel=0.1), r["alpha"]
-
-
-@pytest.mark.slow
 @pytest.mark.parametrize("key", ["mean_stiffness", "mean_intrinsic_stiffness", "mean_cocontraction"])
 def test_full_sweep_impedance_at_alpha_02_exceeds_that_at_0(full_sweep, key):
     """Fig 3: at the Chebyshev α nearest 0.2 each measure exceeds its value at α = 0."""
     rec = by_alpha(full_sweep)
     assert rec[min(rec, key=lambda a: abs(a - 0.2))][key] > rec[0.0][key]
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "measured not to hold at the issue-11 weights: both rise on both branches, but a line in "
-    "α(1 − α) fits the interior better than the log (R² 0.98 vs 0.79, 0.95 vs 0.81; README, Results)"))
-@pytest.mark.parametrize("key", ["mean_stiffness", "mean_cocontraction"])
-def test_full_sweep_impedance_is_increasing_and_concave_in_the_variance(full_sweep, key):
-    """Fig 4C, for the paper's stiffness index (mean a_f + a_e of the pairs) and co-contraction.
-    The model's −∂τ/∂q is not an index the paper plots (README, "Stiffness"): not asserted."""
-    check_increasing_and_concave(full_sweep, key)
 
 
 def test_without_noise_or_disturbance_problem_1_is_the_deterministic_problem():
@@ -234,17 +172,17 @@ def test_log_fit_recovers_a_logarithm():
     assert arm.log_fit(x, x**2)[2] < 0.95
 
 
-def test_the_fig4_shape_check_tells_a_logarithm_from_a_peak():
-    """The check above passes a measure that grows as ln(α(1 − α) + 1e-3) and fails one that peaks at
-    α(1 − α) = 0.05 and then falls (as the model stiffness does, on one branch)."""
+def test_the_fig4_shape_tells_a_logarithm_from_a_peak():
+    """`transcriptions.shape` finds a measure that grows as ln(α(1 − α) + 1e-3) rising on both
+    branches and better fitted by the log than by a line, and one that peaks at α(1 − α) = 0.05 and
+    then falls (as the model stiffness does, on one branch) not rising."""
+    from usooc_mj.studies.arm.transcriptions import shape
     from usooc_mj.studies.toy import chebyshev_extrema
 
     alphas = chebyshev_extrema(30)
-    log_shaped = [{"alpha": a, "m": math.log(a * (1 - a) + 1e-3)} for a in alphas]
-    assert check_increasing_and_concave(log_shaped, "m")[0] > 0
-    peaked = [{"alpha": a, "m": a * (1 - a) * math.exp(-a * (1 - a) / 0.05)} for a in alphas]
-    with pytest.raises(AssertionError):
-        check_increasing_and_concave(peaked, "m")
+    log_shaped = shape([{"alpha": a, "m": math.log(a * (1 - a) + 1e-3)} for a in alphas], "m")
+    assert log_shaped["rises"] and log_shaped["b"] > 0 and log_shaped["r2_log"] > log_shaped["r2_line"]
+    assert not shape([{"alpha": a, "m": a * (1 - a) * math.exp(-a * (1 - a) / 0.05)} for a in alphas], "m")["rises"]
 
 
 def test_only_the_mujoco_backend_is_offered():

@@ -6,9 +6,13 @@ and of a straight line in α(1 − α) for each.
 
 PROBLEM1_FOLDER from `usooc study arm`, MIXTURE_FOLDER from `usooc study arm --transcription
 mixture`. Writes fig4_transcriptions.png in MIXTURE_FOLDER by default, and prints per transcription
-and measure the converged α, the log fit a + b ln α(1 − α) and both R² over the interior α; then per
+and measure the converged α, the log fit a + b ln α(1 − α) and both R² over the interior α; per
+transcription how its replays hold against its predictions over the converged α (`replay_summary`:
+the hand's sd ratio at T on each axis, how many α lie within 10 %, the largest distance of the
+sampled mean hand from the predicted one, the largest backward excursion of the mean path); then per
 α both sweeps' iterations, solve time, cost, the two measures, and the hand's sd at T predicted
-against replayed (x lateral, y forward; `arm.replay_check`).
+against replayed (x lateral, y forward; `arm.replay_check`). These are the figures that
+tests/test_arm_study.py once asserted as strict expected failures (issue 39).
 Whether Fig 4C's log shape appears is a result to read, not a target (README, "Mixture").
 """
 
@@ -53,6 +57,36 @@ def fits(results: StudyResults, key: str):
     return alphas, y, arm.log_fit(var, y[inner]), arm.line_fit(var, y[inner])
 
 
+def shape(records, key: str, slack: float = 0.1):
+    """Fig 4C's shape of the record key over the converged `records`: rises, whether on each branch
+    (α from 0 up to 0.5, and from 1 down to 0.5) the measure, in order of rising α(1 − α), ends above
+    where it starts and never falls below its running maximum by more than `slack` of the branch's
+    rise (the solves are local and the paper reports some hysteresis); b, r2_log, the log fit
+    a + b ln α(1 − α) over the interior α and its R²; r2_line, the R² of a line in α(1 − α)."""
+    rec = {r["alpha"]: r[key] for r in records if r.get("converged", True)}
+    rises = True
+    for branch in (sorted(a for a in rec if a <= 0.5), sorted((a for a in rec if a >= 0.5), reverse=True)):
+        y = np.array([rec[a] for a in branch])
+        rise = y.max() - y[0]
+        rises &= bool(rise > 0 and np.max(np.maximum.accumulate(y) - y) <= slack * rise)
+    inner = sorted(a for a in rec if 0 < a < 1)
+    var, y = np.array([a * (1 - a) for a in inner]), np.array([rec[a] for a in inner])
+    _, b, r2_log = arm.log_fit(var, y)
+    return {"rises": rises, "b": b, "r2_log": r2_log, "r2_line": arm.line_fit(var, y)[2]}
+
+
+def replay_summary(results: StudyResults):
+    """Over the converged α of `results`: (number converged, per axis (x, y) the (min, max) of the
+    sampled/predicted hand sd at T and how many α lie within 10 %, the largest hand_T_error_mm, the
+    largest hand_backward_mm)."""
+    done = [r for r in results.records if r["converged"]]
+    ratios = np.array([np.divide(r["montecarlo"]["hand_T_sd_mm"], r["montecarlo"]["hand_T_sd_predicted_mm"])
+                       for r in done])
+    axes = [(ratios[:, i].min(), ratios[:, i].max(), int(np.sum(np.abs(ratios[:, i] - 1) <= 0.1))) for i in (0, 1)]
+    return (len(done), axes, max(r["montecarlo"]["hand_T_error_mm"] for r in done),
+            max(r["hand_backward_mm"] for r in done))
+
+
 def draw(sweeps, path):
     """Two panels per measure of `MEASURES`: against α, and against α(1 − α) with each sweep's log
     fit, each α a sweep did not converge marked on the axis; sweeps: (label, StudyResults) pairs.
@@ -91,13 +125,22 @@ def main(argv=None):
     parser.add_argument("--out", type=Path, help="the figure (default MIXTURE/fig4_transcriptions.png)")
     args = parser.parse_args(argv)
     sweeps = (("Problem 1", StudyResults(args.problem1)), ("mixture", StudyResults(args.mixture)))
-    print("| transcription | measure | converged | log fit a, b | R² log | R² line |")
-    print("|---|---|---|---|---|---|")
+    print("| transcription | measure | converged | log fit a, b | R² log | R² line | better fit | rises on both branches |")
+    print("|---|---|---|---|---|---|---|---|")
     for name, results in sweeps:
         for key, _ in MEASURES:
             alphas, _, (a, b, r2_log), (_, _, r2_line) = fits(results, key)
+            rises = shape(results.records, key)["rises"]
             print(f"| {name} | {key} | {len(alphas)}/{len(results.records)} | {a:.4g}, {b:.4g} | {r2_log:.3f} "
-                  f"| {r2_line:.3f} |")
+                  f"| {r2_line:.3f} | {'log' if r2_log > r2_line else 'line'} | {'yes' if rises else 'no'} |")
+    print()
+    print("| transcription | converged | hand sd x replayed/predicted, min-max (within 10 %) "
+          "| hand sd y, min-max (within 10 %) | largest mean hand offset (mm) | largest backward excursion (mm) |")
+    print("|---|---|---|---|---|---|")
+    for name, results in sweeps:
+        n, axes, offset, backward = replay_summary(results)
+        cells = [f"{lo:.3f}-{hi:.3f} ({k}/{n})" for lo, hi, k in axes]
+        print(f"| {name} | {n}/{len(results.records)} | {cells[0]} | {cells[1]} | {offset:.2f} | {backward:.2f} |")
     print()
     print("| α | iterations | solve s | cost | index a_f + a_e | co-contraction | hand sd x predicted / replayed (mm) "
           "| hand sd y predicted / replayed (mm) |")
