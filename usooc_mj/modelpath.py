@@ -1,5 +1,8 @@
-"""Where an MJCF model named by a user lies: a file path, or a file inside an installed Python
-package written `PACKAGE:PATH` (e.g. `myo_sim:models/legacy/elbow/myoelbow_1dof6muscles.xml`).
+"""Where an MJCF model named by a user lies: a file path, a file inside an installed Python
+package written `PACKAGE:PATH` (e.g. `myo_sim:models/legacy/elbow/myoelbow_1dof6muscles.xml`), or
+a model that `myo_sim.load_spec` builds, written `myo_sim:NAME` (e.g. `myo_sim:myoarm`): that one is
+no file of the package, so its MJCF is written once to usooc_mj.model_edits' cache folder and the
+path of that file is returned.
 
 Every place that takes a model from a user resolves it here: a study file's `model`, and the
 `--model` / `MODEL` arguments of `usooc study`, `usooc validate`, `usooc check` and
@@ -12,15 +15,13 @@ from pathlib import Path
 from typing import Optional
 
 from .errors import ModelError
+from .model_edits import MYO_SIM_INSTALL, edited_model, is_model_name
 
 # PACKAGE:PATH, PACKAGE a dotted Python name of two characters or more (C:\… is a Windows drive)
 _PACKAGE_FORM = re.compile(r"(?P<package>[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)*):(?P<path>.+)")
 
 # How to install a package whose models a study may name, where the project knows it.
-INSTALL = {
-    "myo_sim": "pip install --no-deps myo-sim (MyoSuite's models; myo-sim pins mujoco < 4, which --no-deps "
-               "leaves aside: its models compile on the MuJoCo usooc_mj pins)",
-}
+INSTALL = {"myo_sim": MYO_SIM_INSTALL}
 
 
 def resolve_model(name, base: Optional[Path] = None) -> Path:
@@ -28,7 +29,9 @@ def resolve_model(name, base: Optional[Path] = None) -> Path:
     folder, or else a file path, relative to `base` (default: the working directory). A plain path
     is returned whether or not the file exists (its reader says so); for the package form,
     ModelError when the package is not installed (saying how to install it, where known) or has
-    no such file (naming the package's folder)."""
+    no such file (naming the package's folder). `myo_sim:NAME`, NAME a name `myo_sim.load_spec`
+    knows and no file of the package: the file model_edits writes of that model (ModelError naming
+    NAME and the known names when myo_sim does not know it)."""
     text = str(name)
     match = _PACKAGE_FORM.fullmatch(text)
     if match is None or len(match["package"]) < 2:
@@ -49,5 +52,7 @@ def resolve_model(name, base: Optional[Path] = None) -> Path:
         candidate = (folder / inner).resolve()
         if candidate.is_file() and candidate.is_relative_to(folder.resolve()):
             return candidate
+    if package == "myo_sim" and is_model_name(inner):
+        return edited_model(f"myo_sim:{inner}")
     raise ModelError(f"the model {text!r}: the package {package!r} has no file {inner!r} "
                      f"(package folder: {', '.join(map(str, folders))})")
