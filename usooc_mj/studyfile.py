@@ -11,6 +11,7 @@ Problem from it on the MuJoCo backend. States are named by group: `qpos` and `qv
 """
 
 import difflib
+import re
 import tomllib
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -21,14 +22,14 @@ from typing import Any, Dict, Mapping, Optional, Tuple
 import mujoco
 import numpy as np
 
-from . import build, profiles
+from . import build, model_edits, profiles
 from .dynamics import HESSIANS
 from .dynamics.pulsed import pulsed_problem
 from .errors import ModelError
 from .disturbances import PARAMETERS, JointTorque, ModelParameter, SiteForce, SitePositionField, SiteVelocityField
 from .feedback import ChanceConstraint, Feedback, SdBound
 from .mjsystem import AffineGainReference, MjSystem, SiteOutput, unsmoothed_muscles
-from .modelpath import resolve_model
+from .modelpath import is_model_name, resolve_model
 from .montecarlo import check_replayable
 from .noise import MotorNoise
 from .plant import MujocoPlant
@@ -751,15 +752,57 @@ def _toml(file: Path) -> dict:
     except FileNotFoundError:
         raise StudyFileError(f"study file not found: {file}") from None
     except tomllib.TOMLDecodeError as err:
+        text = file.read_text()
+        if re.search(r"^\s*model\s*=", text, re.M) and re.search(r"^\s*\[model\]", text, re.M):
+            raise StudyFileError(f"{file}: model: given both as model = \"…\" and as a [model] table: give one "
+                                 "(the file as [model] source = \"…\", beside its edits)") from err
         raise StudyFileError(f"{file}: not valid TOML: {err}") from err
 
 
 def _model(top: _Table) -> Path:
-    """`model`: the MJCF file, relative to the study file or PACKAGE:PATH (usooc_mj.modelpath)."""
+    """`model`: the MJCF file, relative to the study file, PACKAGE:PATH or myo_sim:NAME
+    (usooc_mj.modelpath); or the [model] table (`_model_table`)."""
+    if isinstance(top.data.get("model"), dict):
+        return _model_table(top.table("model"))
     try:
-        return resolve_model(top.take("model", str), base=top.file.parent)
+        return resolve_model(top.take("model", (str, dict)), base=top.file.parent)
     except ModelError as err:
         raise top.error("model", str(err)) from err
+
+
+# [model] keys by the ModelEdits field they set (usooc_mj.model_edits)
+MODEL_EDITS = {"keep_joints": "keep_joints", "lock": "lock", "coupled": "coupled",
+               "keep_actuators": "keep_actuators", "contacts": "contacts"}
+
+
+def _model_table(table: _Table) -> Path:
+    """[model]: `source` (as `model`) and its edits (model_edits.ModelEdits), applied with MjSpec; the
+    edited MJCF's file (model_edits.write). StudyFileError naming the key for a bad name."""
+    names = lambda v: all(isinstance(n, str) for n in v)  # noqa: E731
+    source = table.take("source", str)
+    edits = {}
+    for key, kinds, check, what in (
+            ("keep_joints", list, names, "a list of joint names"),
+            ("lock", (str, dict), lambda v: isinstance(v, str) or all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v.values()),
+             "a keyframe name, \"qpos0\" or a table { joint = qpos }"),
+            ("coupled", str, lambda v: v in model_edits.COUPLED, f"one of {list(model_edits.COUPLED)}"),
+            ("keep_actuators", list, names, "a list of actuator names"),
+            ("contacts", bool, None, "")):
+        table.known(key)
+        if key in table:
+            edits[MODEL_EDITS[key]] = table.take(key, kinds, check=check, what=what)
+    table.done()
+    try:
+        inner = source.split(":", 1)[1] if source.startswith("myo_sim:") else None
+        if inner is None or not is_model_name(inner):
+            source = resolve_model(source, base=table.file.parent)
+        spec = model_edits.build(source, model_edits.ModelEdits(**edits))
+        return model_edits.write(spec, model_edits.describe(source, model_edits.ModelEdits(**edits)))
+    except model_edits.ModelEditError as err:
+        raise table.error(err.field if err.field in MODEL_EDITS else "source", str(err)) from err
+    except ModelError as err:
+        raise table.error("source", str(err)) from err
 
 
 def _swept(top: _Table, distribution: str) -> list:

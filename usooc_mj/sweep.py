@@ -8,6 +8,8 @@ Outputs in the study's folder (`out`):
     alpha_<α>.ipopt.log         the full Ipopt output of its solves (starting and fallback solves too)
     alpha_<α>.json              the α's record, written once that α is finished (atomically, last)
     figure.png                  the study's figure
+    model.xml                   the MJCF of an edited model (usooc_mj.model_edits), which the
+                                inputs' "model" names and validate, render and report replay
 
 A sweep that is interrupted keeps every finished α, and its summary.json lists them (with
 "interrupted": true and the unfinished α): run again with the same inputs and it picks up
@@ -35,12 +37,16 @@ from .distributed import run_chains
 from .dynamics import check_hessian
 from .fingerprint import described_fields, file_sha256, plant_fingerprint, problem_fingerprint
 from .interrupt import Interrupted
+from .model_edits import is_edited
 from .montecarlo import MonteCarlo
 from .progress import Reporter
 from .solution import Solution, save_text
 from .solver import WARM_START_OPTIONS, mixture_copies
 from .solve_alpha import TRANSCRIPTIONS, AlphaResult, RunSettings, alpha_seed, solve_alpha
 from .study import Study, check_values
+
+
+EDITED_MODEL = "model.xml"  # an edited model's MJCF in the results folder (usooc_mj.model_edits)
 
 
 def versions():
@@ -247,7 +253,9 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
             mixture_copies(problem, solver.mixture_points, solver.max_copies)
     noise = first.dynamics.noise
     model = None if plant.model_path is None else Path(plant.model_path).resolve()
-    inputs = {"study": study.name, "model": None if model is None else str(model),
+    # an edited model (usooc_mj.model_edits) is recorded as the copy `run` writes into the folder
+    recorded = out.resolve() / EDITED_MODEL if model is not None and is_edited(model) else model
+    inputs = {"study": study.name, "model": None if model is None else str(recorded),
               "model_sha256": None if model is None else file_sha256(model), "backend": backend,
               "transcription": transcription, "noise_free": noise_free, "nodes": nodes, "rollouts": rollouts,
               "seed": seed, "max_iter": max_iter, "warm_start": warm_start, "alphas": alphas,
@@ -299,6 +307,8 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
         study, out, alphas, rollouts, seed, model_path, backend, nodes, max_iter, transcription, noise_free,
         warm_start, hessian)
     made = _make_folder(out)
+    if plant.model_path is not None and inputs["model"] == str(out.resolve() / EDITED_MODEL):
+        save_text(out / EDITED_MODEL, Path(plant.model_path).read_text())  # what validate, render and report read
     fingerprint = {k: v for k, v in inputs.items() if k != "alphas"}
     max_iter, warm_start, transcription, backend = settings.max_iter, settings.warm_start, settings.transcription, \
         settings.backend
@@ -369,7 +379,7 @@ def run(study: Study, out, alphas: Optional[Sequence[float]] = None, rollouts: O
         raise
     except BaseException:
         if not done:  # failed before any α was written (a simulation error at t = 0): no empty folder left
-            _remove_made(made, [out / f"{alpha_tag(a)}.ipopt.log" for a in alphas])
+            _remove_made(made, [out / f"{alpha_tag(a)}.ipopt.log" for a in alphas] + [out / EDITED_MODEL])
         raise
     finally:
         reporter.close()
