@@ -583,7 +583,9 @@ def edited_model(source, edits: Optional[ModelEdits] = None, folder: Optional[Pa
     spec = build(source, edits) if edits is not None else load_source(source)[0]
     if edits is None:
         try:
-            spec.compile()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # "Attaching a spec with an empty prefix…", again
+                spec.compile()
         except ValueError as err:
             raise ModelEditError(f"the model {source} does not compile: {err}") from err
     return write(spec, describe(source, edits), folder)
