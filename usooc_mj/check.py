@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from .errors import ModelError
-from .mjsystem import MjSystem, unsmoothed_muscles
+from .mjsystem import ACTIVATION_GAIN, MjSystem, activation_gain_actuators, unsmoothed_muscles
 from .montecarlo import grid_message
 from .modelpath import resolve_model
 from .muscle_pulses import REFERENCE_ACTIVATION, relaxed_hold
@@ -184,9 +184,12 @@ def _describe(report: ModelReport, m: mujoco.MjModel):
             f"damping {m.dof_damping[m.jnt_dofadr[j]]:g}")
     add(f"qpos0: {_posture(m, m.qpos0)}")
     add(f"controls u ({m.nu}):")
+    in_activation = set(activation_gain_actuators(m))
     for i in range(m.nu):
         dyn = mujoco.mjtDyn(m.actuator_dyntype[i]).name.removeprefix("mjDYN_").lower()
         gain = mujoco.mjtGain(m.actuator_gaintype[i]).name.removeprefix("mjGAIN_").lower()
+        if i in in_activation:
+            gain += f" and in its activation by gainprm[3] = {m.actuator_gainprm[i, 3]:g} ({ACTIVATION_GAIN}, applied by usooc_mj)"
         trn = mujoco.mjtTrn(m.actuator_trntype[i]).name.removeprefix("mjTRN_").lower()
         target = m.actuator_trnid[i, 0]
         target_name = _name(m, {"joint": O.mjOBJ_JOINT, "tendon": O.mjOBJ_TENDON, "site": O.mjOBJ_SITE,
