@@ -765,14 +765,13 @@ def _model(top: _Table) -> Path:
     if isinstance(top.data.get("model"), dict):
         return _model_table(top.table("model"))
     try:
-        return resolve_model(top.take("model", (str, dict)), base=top.file.parent)
+        return resolve_model(top.take("model", str), base=top.file.parent)
     except ModelError as err:
         raise top.error("model", str(err)) from err
 
 
-# [model] keys by the ModelEdits field they set (usooc_mj.model_edits)
-MODEL_EDITS = {"keep_joints": "keep_joints", "lock": "lock", "coupled": "coupled",
-               "keep_actuators": "keep_actuators", "contacts": "contacts"}
+# [model]'s edit keys, each the usooc_mj.model_edits.ModelEdits field of its name
+MODEL_EDITS = ("keep_joints", "lock", "coupled", "keep_actuators", "contacts")
 
 
 def _model_table(table: _Table) -> Path:
@@ -791,7 +790,7 @@ def _model_table(table: _Table) -> Path:
             ("contacts", bool, None, "")):
         table.known(key)
         if key in table:
-            edits[MODEL_EDITS[key]] = table.take(key, kinds, check=check, what=what)
+            edits[key] = table.take(key, kinds, check=check, what=what)
     table.done()
     try:
         inner = source.split(":", 1)[1] if source.startswith("myo_sim:") else None
