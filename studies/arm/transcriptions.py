@@ -114,7 +114,7 @@ def draw(sweeps, path):
             ax.legend(fontsize=8)
         axes[0, col].set_title("AB"[col], loc="left", fontweight="bold")
         axes[1, col].set_title("CD"[col] + "  with the log fit a + b ln α(1 − α)", loc="left", fontweight="bold")
-    fig.suptitle("Planar arm: impedance against α under Problem 1 and under the mixture (Fig 4A-C both ways)")
+    fig.suptitle(f"{sweeps[0][1].study}: impedance against α under Problem 1 and under the mixture (Fig 4A-C both ways)")
     return save_figure(fig, path)
 
 
