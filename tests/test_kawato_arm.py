@@ -106,3 +106,28 @@ def _edited(tmp_path, text, gainprm3="-56.610056"):
 def test_a_bad_activation_gain_list_is_refused_by_name(tmp_path, text, gainprm3, named):
     with pytest.raises(ModelError, match=named):
         MjSystem(_edited(tmp_path, text, gainprm3))
+
+
+@pytest.fixture(scope="module")
+def full_sweep(tmp_path_factory):
+    """The default study under Problem 1: 31 α, N = 75, warm along α, 1000 trials each (about 7 min
+    on two cores)."""
+    from usooc_mj.studies import kawato_arm
+    from usooc_mj.sweep import run
+
+    return run(kawato_arm.STUDY, tmp_path_factory.mktemp("kawato_full"), progress=lambda msg: None)
+
+
+@pytest.mark.slow
+def test_full_sweep_converges_reaches_forward_and_co_contracts_under_uncertainty(full_sweep):
+    """Issue 39: every α converges and is replayed 1000 times, the mean hand path goes no more than
+    5 mm backwards, and the index a_f + a_e and the co-contraction at the α nearest 0.2 and at 0.5
+    exceed their values at α = 0 and α = 1 (Fig 3)."""
+    for r in full_sweep:
+        assert r["converged"], (r["alpha"], r["solver_status"])
+        assert r["montecarlo"]["n"] >= 1000
+        assert r["hand_backward_mm"] <= 5.0, r["alpha"]
+    rec = {r["alpha"]: r for r in full_sweep}
+    for key in ("mean_stiffness", "mean_cocontraction"):
+        for alpha in (min(rec, key=lambda a: abs(a - 0.2)), 0.5):
+            assert rec[alpha][key] > max(rec[0.0][key], rec[1.0][key]), (key, alpha)

@@ -11,6 +11,9 @@ Settings (each against the study as it is; every value not named is the study's)
     ρ = 10 ms       the activation filter's time constant (the MJCF's dynprm, edited)
     ρ = 100 ms
     noise × 3       both motor-noise intensities tripled
+    k0 ÷ 10         the muscles' stiffness at a = 0, 81.08 N/m instead of 810.8 (k1, b, r as written):
+                    the passive joint stiffness a tenth of Katayama & Kawato's (the MJCF's bias and
+                    gain constants, edited)
 Each setting is solved along α from α = 0 (cold, through the study's N = 25 start), each α warm
 from the one before it, under Problem 1, with the study's solver options; no replay. Prints per
 setting and measure (the index mean a_f + a_e, the co-contraction mean min(a_f, a_e)) the values at
@@ -31,7 +34,7 @@ from usooc_mj.studies import arm, kawato_arm
 from usooc_mj.studies.arm.transcriptions import shape
 from usooc_mj.studies.toy import chebyshev_extrema
 
-SETTINGS = {  # name → changes: field (N·s/m), w_e, rho (s), noise factor
+SETTINGS = {  # name → changes: field (N·s/m), w_e, rho (s), noise factor, k0 factor
     "as chosen": {},
     "field × 4": {"field": 4 * arm.FIELD_GAIN},
     "w_e ÷ 10": {"w_e": kawato_arm.W_ENDPOINT / 10},
@@ -39,16 +42,27 @@ SETTINGS = {  # name → changes: field (N·s/m), w_e, rho (s), noise factor
     "ρ = 10 ms": {"rho": 0.01},
     "ρ = 100 ms": {"rho": 0.1},
     "noise × 3": {"noise": 3.0},
+    "k0 ÷ 10": {"k0": 0.1},
 }
+K0 = 810.8  # N/m, the muscles' stiffness at a = 0 (mjmodels/kawato_arm.xml)
 
 
-def with_time_constant(rho: float, folder: Path) -> Path:
-    """kawato_arm.xml with every actuator's activation time constant (dynprm[0]) set to rho s,
-    written into `folder`; returns its path."""
+def edited_model(changes, folder: Path) -> Path:
+    """kawato_arm.xml with the activation time constant (dynprm[0]) set to changes["rho"] s and the
+    stiffness at a = 0 scaled by changes["k0"] where they are given, written into `folder`. With
+    k0 → f·k0 the force's terms in k0 (MJCF header, "IN MJCF") become biasprm[0] = −f k0 c,
+    biasprm[1] = −f k0 and gainprm[0] = −k1 c − f k0 r, with the muscle's c = A q0 = biasprm[0]/biasprm[1]
+    and r = gainprm[3]/gainprm[1]."""
     spec = mujoco.MjSpec.from_file(str(kawato_arm.mjcf()))
     for actuator in spec.actuators:
-        actuator.dynprm[0] = rho
-    path = folder / f"kawato_arm_rho{rho:g}.xml"
+        if "rho" in changes:
+            actuator.dynprm[0] = changes["rho"]
+        if "k0" in changes:
+            f, k1 = changes["k0"], -actuator.gainprm[1]
+            c, r = actuator.biasprm[0] / actuator.biasprm[1], actuator.gainprm[3] / actuator.gainprm[1]
+            actuator.biasprm[0], actuator.biasprm[1] = -f * K0 * c, -f * K0
+            actuator.gainprm[0] = -k1 * c - f * K0 * r
+    path = folder / "kawato_arm_edited.xml"
     path.write_text(spec.to_xml())
     return path
 
@@ -72,8 +86,8 @@ def sweep(alphas, changes, model):
     for alpha in alphas:
         p = problem(alpha, changes, model)
         start = time.perf_counter()
-        sol = solve(p, warm_start=previous, guess=arm.guess(p), ipopt=dict(arm.STUDY.solver.solver_options),
-                    coarse_nodes=arm.COARSE_N, max_iter=arm.STUDY.solver.max_iter)
+        sol = solve(p, warm_start=previous, guess=arm.guess(p), ipopt=dict(kawato_arm.STUDY.solver.solver_options),
+                    coarse_nodes=arm.COARSE_N, max_iter=kawato_arm.STUDY.solver.max_iter)
         record = {"alpha": alpha, "converged": sol.converged, "iterations": sol.iterations,
                   "seconds": time.perf_counter() - start}
         if sol.converged:
@@ -96,12 +110,14 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as folder:
         for name in args.settings.split(","):
             changes = SETTINGS[name]
-            model = with_time_constant(changes["rho"], Path(folder)) if "rho" in changes else kawato_arm.mjcf()
+            edited = "rho" in changes or "k0" in changes
+            model = edited_model(changes, Path(folder)) if edited else kawato_arm.mjcf()
             records = sweep(alphas, changes, model)
             done = [r for r in records if r["converged"]]
             by_alpha = {r["alpha"]: r for r in done}
             for key in ("mean_stiffness", "mean_cocontraction"):
-                at = [f"{by_alpha[a][key]:.4f}" if a in by_alpha else "—" for a in (0.0, 0.5)]
+                at = [f"{by_alpha[a][key]:.4f}" if a in by_alpha else "—"
+                      for a in (0.0, min(alphas, key=lambda a: abs(a - 0.5)))]
                 s = shape(done, key) if len(done) >= 4 else None
                 cells = ("—",) * 4 if s is None else (
                     "yes" if s["rises"] else "no", f"{s['r2_log']:.3f}", f"{s['r2_line']:.3f}",
