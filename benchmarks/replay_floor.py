@@ -19,7 +19,6 @@ import os
 import time
 
 import mujoco
-import numpy as np
 from mujoco import batch as mjbatch
 
 from usooc_mj.studies import arm

@@ -18,7 +18,6 @@ from usooc_mj.plant import MujocoPlant
 from usooc_mj.problem import Problem
 from usooc_mj.registry import register
 from usooc_mj.studies import arm
-from usooc_mj.study import Outcome
 
 # Cost weights (ours; README, "Cost weights"). The shipped arm's rule for w_e, the weight at which the
 # endpoint variance (m²) equals the effort ∫Σu² dt at α = 0, gives 6.9e3 (one step of it from the
