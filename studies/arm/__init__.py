@@ -59,13 +59,14 @@ W_ENDPOINT = 5.6
 ALPHAS = chebyshev_extrema(30)
 
 
-def system(model_path: Optional[Path] = None, sensed: bool = False, field_gain: float = FIELD_GAIN) -> MjSystem:
-    """The MJCF arm with ξ as the lateral field F_x = field_gain·ξ·ẏ at the hand (N·s/m) and the
-    hand's (x, y) acceleration as outputs 0-1; sensed: also the hand's (x, y) position and velocity
-    as outputs 2-5 (for feedback, studies/arm_feedback)."""
+def system(model_path: Optional[Path] = None, sensed: bool = False, field_gain: Optional[float] = None) -> MjSystem:
+    """The MJCF arm with ξ as the lateral field F_x = field_gain·ξ·ẏ at the hand (N·s/m; None:
+    FIELD_GAIN as it is when called) and the hand's (x, y) acceleration as outputs 0-1; sensed: also
+    the hand's (x, y) position and velocity as outputs 2-5 (for feedback, studies/arm_feedback)."""
     sensed_outputs = [SiteOutput(HAND, "position", axes=(0, 1)), SiteOutput(HAND, "velocity", axes=(0, 1))]
     return MjSystem(model_path or mjmodels.path("arm"),
-                    disturbances=[SiteVelocityField(HAND, field_gain, force_axis=0, velocity_axis=1)],
+                    disturbances=[SiteVelocityField(HAND, FIELD_GAIN if field_gain is None else field_gain, force_axis=0,
+                                                    velocity_axis=1)],
                     outputs=[SiteOutput(HAND, "acceleration", axes=(0, 1)), *(sensed_outputs if sensed else [])])
 
 
