@@ -34,7 +34,9 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
+# the arm's case is `slow` (80 s on two cores): the default run keeps the pendulum's (17 s), and the
+# default suite stays under CI's 15 minutes
+@pytest.mark.parametrize("case", ["pendulum", pytest.param("arm", marks=pytest.mark.slow)])
 def test_no_iterate_has_an_indefinite_covariance_with_the_cholesky_factor(case):
     """Measured: the direct variable had an indefinite P at 21 of 47 iterates (pendulum) and at
     some of the arm's (N = 10), down to −3.8; the factor at none. On the arm both reach the same optimum; on
