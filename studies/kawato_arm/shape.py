@@ -4,10 +4,10 @@ problem with one thing changed at a time, swept over the order-10 Chebyshev α.
     python -m usooc_mj.studies.kawato_arm.shape [--settings NAME,NAME…] [--alphas A,B,…]
 
 Settings (each against the study as it is; every value not named is the study's):
-    as chosen       the study (ρ = 40 ms, w_e = 6.9e3, w_a = 1e-2, the field 1.5 N·s/m, the arm's noise)
+    as chosen       the study (ρ = 40 ms, w_e = 690, w_a = 1e-2, the field 1.5 N·s/m, the arm's noise)
     field × 4       F_x = 6 ξ ẏ
-    w_e ÷ 10        endpoint variance weight 690
-    w_e × 10        6.9e4
+    w_e ÷ 10        endpoint variance weight 69
+    w_e × 10        6.9e3 (the finite differences' floor stalls it: README, "Cost weights")
     ρ = 10 ms       the activation filter's time constant (the MJCF's dynprm, edited)
     ρ = 100 ms
     noise × 3       both motor-noise intensities tripled
@@ -18,7 +18,8 @@ Each setting is solved along α from α = 0 (cold, through the study's N = 25 st
 from the one before it, under Problem 1, with the study's solver options; no replay. Prints per
 setting and measure (the index mean a_f + a_e, the co-contraction mean min(a_f, a_e)) the values at
 α = 0 and 0.5, whether it rises on both branches, the log fit's and the line's R² over the interior
-α (`studies.arm.transcriptions.shape`), and the largest backward excursion of the mean hand path.
+α (`studies.arm.transcriptions.shape`), the largest backward excursion of the mean hand path and
+the seconds of solving. 2-4 minutes a setting on two cores (README, "What the shape depends on").
 """
 
 import argparse
