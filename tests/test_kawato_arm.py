@@ -129,5 +129,5 @@ def test_full_sweep_converges_reaches_forward_and_co_contracts_under_uncertainty
         assert r["hand_backward_mm"] <= 5.0, r["alpha"]
     rec = {r["alpha"]: r for r in full_sweep}
     for key in ("mean_stiffness", "mean_cocontraction"):
-        for alpha in (min(rec, key=lambda a: abs(a - 0.2)), 0.5):
+        for alpha in (min(rec, key=lambda a: abs(a - target)) for target in (0.2, 0.5)):  # Chebyshev α
             assert rec[alpha][key] > max(rec[0.0][key], rec[1.0][key]), (key, alpha)
