@@ -110,7 +110,7 @@ def test_a_bad_activation_gain_list_is_refused_by_name(tmp_path, text, gainprm3,
 
 @pytest.fixture(scope="module")
 def full_sweep(tmp_path_factory):
-    """The default study under Problem 1: 31 α, N = 75, warm along α, 1000 trials each (about 7 min
+    """The default study under Problem 1: 31 α, N = 75, warm along α, 1000 trials each (4 min 19 s
     on two cores)."""
     from usooc_mj.studies import kawato_arm
     from usooc_mj.sweep import run
