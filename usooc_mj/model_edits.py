@@ -272,6 +272,15 @@ def _nearest(name: str, names) -> str:
 
 # ---------------------------------------------------------------- the edit
 
+def _index(names, name: str, kind: str, field: str) -> int:
+    """The index of `name` in the model's `names` of elements of `kind`; ModelEditError naming it,
+    the nearest name and the edit `field` where there is none."""
+    if name not in names:
+        raise ModelEditError(f"the model has no {kind} named {name!r}{_nearest(name, filter(None, names))} ({field})",
+                             field)
+    return names.index(name)
+
+
 def _posture(spec: mujoco.MjSpec, model: mujoco.MjModel, lock, myo_name: Optional[str], locked_names) -> np.ndarray:
     """The full qpos that locked joints are welded at."""
     if isinstance(lock, str):
@@ -327,10 +336,7 @@ def build(source, edits: ModelEdits = ModelEdits()) -> mujoco.MjSpec:
     else:
         kept = set()
         for name in edits.keep_joints:
-            if name not in joint_names:
-                raise ModelEditError(f"the model has no joint named {name!r}{_nearest(name, filter(None, joint_names))}"
-                                     f" (keep_joints)", "keep_joints")
-            kept.add(joint_names.index(name))
+            kept.add(_index(joint_names, name, "joint", "keep_joints"))
     named = set(kept) if edits.keep_joints is not None else set()  # the joints that need an actuator
     couplings = [(int(model.eq_obj1id[e]), int(model.eq_obj2id[e])) for e in range(model.neq)
                  if model.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT and model.eq_active0[e] and model.eq_obj2id[e] >= 0]
@@ -352,10 +358,7 @@ def build(source, edits: ModelEdits = ModelEdits()) -> mujoco.MjSpec:
     else:
         kept_actuators = set()
         for name in edits.keep_actuators:
-            if name not in actuator_names:
-                raise ModelEditError(f"the model has no actuator named {name!r}"
-                                     f"{_nearest(name, filter(None, actuator_names))} (keep_actuators)", "keep_actuators")
-            a = actuator_names.index(name)
+            a = _index(actuator_names, name, "actuator", "keep_actuators")
             if not moves[a] & kept:
                 raise ModelEditError(f"the actuator {name!r} acts only on locked joints "
                                      f"{sorted(joint_names[j] for j in moves[a])}: it would move nothing", "keep_actuators")
