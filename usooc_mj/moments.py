@@ -121,6 +121,25 @@ def covariance_defect(P0, D0, A0, C0, G0, P1, D1, A1, C1, G1, Sigma, h):
     return residual[:n, :n], residual[:n, n:]
 
 
+def covariance_step(P0, D0, A0, C0, G0, A1, C1, G1, Sigma, h):
+    """(P₁, D₁): the moments at the end of an interval of length h that make `covariance_defect`
+    vanish, given those at its start — the Gillis–Diehl equation solved for S₁,
+
+        S₁ = E₁⁻¹ (F₀ S₀ F₀ᵀ + h/2 (Ḡ₀Ḡ₀ᵀ + Ḡ₁Ḡ₁ᵀ)) E₁⁻ᵀ,   E₁ = I − h/2 Ā₁,   F₀ = I + h/2 Ā₀,
+
+    a congruence of a positive semidefinite matrix (module docstring), so P₁ is a covariance for any
+    A. The ξξ block of S₁ is Σ again (Ā's last rows are 0). O((n + p)³); P₁ symmetrised against
+    round-off. For CasADi MX (or DM) matrices."""
+    n, p = D0.shape
+    I = ca.DM.eye(n + p)
+    Ab0, Ab1 = augmented_jacobian(A0, C0), augmented_jacobian(A1, C1)
+    Gb0, Gb1 = augmented_diffusion(G0, p), augmented_diffusion(G1, p)
+    F0, E1 = I + h / 2 * Ab0, I - h / 2 * Ab1
+    right = F0 @ augmented_covariance(P0, D0, Sigma) @ F0.T + h / 2 * (Gb0 @ Gb0.T + Gb1 @ Gb1.T)
+    S1 = ca.solve(E1, ca.solve(E1, right).T).T  # E₁⁻¹ (…) E₁⁻ᵀ
+    return (S1[:n, :n] + S1[:n, :n].T) / 2, S1[:n, n:]
+
+
 def joint_variance(Cx, Cxi, P, D, Sigma):
     """The covariance of q ≈ q̄ + Cx (x − m) + Cξ (ξ − μ) over (x, ξ): [Cx Cξ] S [Cx Cξ]ᵀ, S the
     augmented covariance [[P, D], [Dᵀ, Σ]]."""

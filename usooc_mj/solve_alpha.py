@@ -35,8 +35,10 @@ def warm_options(options):
     """The options of a solve that starts warm, from those of a cold one: no guess, and P held directly
     (the Cholesky factor converged worse from a warm start: docs/solver.md, "Covariance variable")
     unless the study holds the joint covariance's factors, which keep it positive semidefinite at
-    every iterate of every solve."""
-    return {k: v for k, v in options.items() if k != "guess" and not (k == "covariance" and v != "joint")}
+    every iterate of every solve, or condenses it out (usooc_mj.condensed: a model too large for P
+    as a variable stays too large warm)."""
+    kept = ("joint", "condensed")
+    return {k: v for k, v in options.items() if k != "guess" and not (k == "covariance" and v not in kept)}
 
 
 def solve_with_fallback(solve, problem, fallback, warm_start=None, **options):

@@ -15,6 +15,8 @@ from . import gains, interrupt, moments
 from .dynamics import GAUSS_NEWTON, check_hessian
 from .problem import Gaussian, Problem, StationaryProblem
 from .solution import Copies, Solution, resample
+from .condensed import transcribe_condensed
+from .transcription import COVARIANCES as TRANSCRIBED_COVARIANCES
 from .transcription import MIXTURE_REFUSES, noise_free, transcribe, transcribe_mixture, transcribe_stationary
 
 CONVERGED = ("Solve_Succeeded",)
@@ -312,12 +314,14 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     covariance: the variable that holds P and D, "direct" (vech P, vec D; a covariance wherever
     the defects hold), "cholesky" (P's lower-triangular factor; P a covariance at every iterate) or
     "joint" (the factors of the joint covariance of (x, ξ), positive semidefinite at every
-    iterate), `transcription.Transcription`.
+    iterate), `transcription.Transcription`; or "condensed", none: P and D are computed from the means
+    and commands, the NLP holds those alone (usooc_mj.condensed: its Hessian is "lbfgs", the default
+    there; no feedback, chance constraints or pulsed muscles).
     on_iterate(m, P, D, u): called with every iterate Ipopt accepts on the problem's grid. monitor:
     where the Ipopt log goes and who hears of each iteration (`Monitor`; the starting solves too).
     """
     dyn = problem.dynamics
-    hessian = check_hessian(dyn, hessian)
+    hessian = check_hessian(dyn, "lbfgs" if hessian is None and covariance == "condensed" else hessian)
     open_loop, warm_start = _open_loop_start(solve, problem, warm_start, gain_start, guess=guess, max_iter=max_iter,
                                              tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
                                              coarse_nodes=coarse_nodes, covariance=covariance, monitor=monitor)
@@ -327,7 +331,8 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     m, P, D, u = ((warm_start.m, warm_start.P, warm_start.D, warm_start.u) if warm_start is not None
                   else initial_guess(problem, path=guess))
     K = _start_gains(problem, warm_start)
-    tr = transcribe(problem, hessian, probe=(m, u), covariance=covariance)
+    tr = (transcribe_condensed(problem, hessian, probe=(m, u)) if covariance == "condensed"
+          else transcribe(problem, hessian, probe=(m, u), covariance=covariance))
     w, cost, status, iterations, converged, elapsed, timing = _run_ipopt(
         tr, tr.pack(m, P, D, u, K, lift=warm_start is None), dyn, hessian, max_iter, tol,
         _start_options(warm_start), verbose, ipopt, on_iterate, monitor)
@@ -352,6 +357,11 @@ def _start_gains(problem, warm_start):
         return warm_start.K
     return np.zeros(shape)
 
+
+# What a solve of Problem 1 holds P and D by (solve's `covariance`): a node variable of the direct NLP
+# (`transcription.COVARIANCES`), or none, the moments computed from the means and commands
+# (usooc_mj.condensed)
+COVARIANCES = (*TRANSCRIBED_COVARIANCES, "condensed")
 
 # The transcriptions of Problem 1 a study can be solved by (solve_alpha.TRANSCRIPTIONS: their solvers)
 TRANSCRIPTIONS = ("usooc", "mixture", "ensemble")

@@ -27,8 +27,9 @@ class SolverSettings:
     # (`solve_alpha.noise_continuation`); empty: straight from the cold start
     noise_steps: Sequence[float] = ()
     # the variable P is held by in a solve that is not warm-started (solver.solve's `covariance`):
-    # "direct", "cholesky" or "joint"; a warm-started solve holds P directly, except under "joint",
-    # whose factors every solve of the study holds (`solve_alpha.warm_options`)
+    # "direct", "cholesky", "joint" or "condensed" (no variable: usooc_mj.condensed); a warm-started
+    # solve holds P directly, except under "joint" and "condensed", which every solve of the study
+    # keeps (`solve_alpha.warm_options`)
     cold_covariance: str = "direct"
     # what to do when an α's solve fails: steps of solver.solve keyword overrides (tol, ipopt,
     # max_iter, hessian, covariance), each started from the step before it (the first from the

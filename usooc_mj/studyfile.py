@@ -34,10 +34,9 @@ from .montecarlo import check_replayable
 from .noise import MotorNoise
 from .plant import MujocoPlant
 from .problem import DISTRIBUTIONS, Problem, QuadraticCost
-from .solver import TRANSCRIPTIONS
+from .solver import COVARIANCES, TRANSCRIPTIONS
 from .solver_settings import SolverSettings
 from .study import Outcome, Panel, Study, check_values
-from .transcription import COVARIANCES
 
 GROUPS = ("qpos", "qvel", "act")  # how a study file names the parts of x = (qpos, qvel, act)
 AXES = {"x": 0, "y": 1, "z": 2}
@@ -732,7 +731,7 @@ def _read(file: Path) -> StudySpec:
     for table, site in zip(constraint_tables, constrained):
         constraints.append(_constraint(table, system, next_output if site else None, duration))
         next_output += sum(len(o.axes) for o in site)
-    solver, tausmooth, muscle_commands = _solver(top.table("solver"), system, model, nodes, feedback)
+    solver, tausmooth, muscle_commands = _solver(top.table("solver"), system, model, nodes, feedback, bool(constraints))
     top.done()
 
     return StudySpec(file=file, name=name, model=model, duration=duration, nodes=nodes,
@@ -911,9 +910,11 @@ def _antagonists(top: _Table, system: MjSystem) -> list:
     return pairs
 
 
-def _solver(table: _Table, system: MjSystem, model: Path, nodes: int, feedback):
+def _solver(table: _Table, system: MjSystem, model: Path, nodes: int, feedback, constrained: bool):
     """[solver]: (its keys as read, without tausmooth and muscle_commands, which StudySpec.study turns
-    into the Study's settings; tausmooth, None when absent; muscle_commands after its default)."""
+    into the Study's settings; tausmooth, None when absent; muscle_commands after its default).
+    constrained: whether the file has chance constraints or sd bounds (which covariance
+    "condensed" refuses, as it does pulses, feedback and the mixture)."""
     solver = {}
     for key, kinds, check, what in (
             ("tol", float, lambda v: 0 < v < 1, "a number in (0, 1)"),
@@ -937,6 +938,15 @@ def _solver(table: _Table, system: MjSystem, model: Path, nodes: int, feedback):
     if tausmooth is not None and not unsmoothed_muscles(system.model):
         raise table.error("tausmooth", f"{model.name} has no <muscle> actuator whose tausmooth is 0")
     muscle_commands = _muscle_commands(table, system, model, tausmooth, feedback)
+    if solver.get("covariance") == "condensed":
+        held = [what for what, there in (
+            ("pulsed muscles (their moments are taken over the activations' spread)", muscle_commands == "pulsed"),
+            ("[feedback] gains", feedback is not None), ("chance constraints or sd bounds", constrained),
+            (f"the {solver.get('transcription')} transcription", solver.get("transcription", "usooc") != "usooc"))
+            if there]
+        if held:
+            raise table.error("covariance", f"the condensed covariance cannot hold {held[0]}: each puts P in the "
+                                            "constraints (usooc_mj.condensed); use \"direct\"")
     table.done()
     return solver, tausmooth, muscle_commands
 
