@@ -85,12 +85,39 @@ def test_the_gradient_is_the_derivative_of_the_cost():
     np.testing.assert_allclose(g[rows], fd, rtol=1e-5)
 
 
+def pendulum_problem(N):
+    """θ'' = −sin θ − 0.1 θ' + u + ξ, G on the velocity: A depends on the mean, so P on the plan."""
+    dyn = SymbolicDynamics(2, 1, 1, 1, lambda x, u, t, xi: ca.vertcat(x[1], -ca.sin(x[0]) - 0.1 * x[1] + u[0] + xi[0]),
+                           lambda x, u, t: ca.vertcat(0.0, 0.2), ctrl_lo=[-np.inf], ctrl_hi=[np.inf],
+                           state_names=["q", "v"], control_names=["u"])
+    return Problem(dyn, Bernoulli(ALPHA), m0=np.array([0.3, 0.0]), P0=1e-3 * np.eye(2), T=0.05 * N, N=N,
+                   cost=QuadraticCost(R=[[1.0]], Qf=np.diag([30.0, 3.0]), r=[1.0, 0.0]))
+
+
+def test_the_frozen_curvature_is_the_hessian_where_p_reaches_the_cost_only_at_the_end():
+    """On one interval, P₁ enters the cost linearly (tr(Qf P₁)) and no later interval: the cross terms
+    that FrozenCurvature leaves out vanish, and it is the condensed cost's whole Hessian, against
+    central differences of the (exact) gradient."""
+    problem = pendulum_problem(1)
+    m, P, D, u = initial_guess(problem)
+    tr = transcribe_condensed(problem, "taylor", probe=(m, u))
+    w = tr.pack(m, P, D, u) + 0.1 * np.random.default_rng(1).normal(size=len(tr.lbw))
+    H = np.array(ca.densify(tr.nlp.lagrangian_hessian(w, 1.0, np.zeros(tr.nlp.n_con))))
+    H = H + np.triu(H, 1).T
+    eps = 1e-6
+    fd = np.stack([(tr.nlp.gradient(w + eps * e) - tr.nlp.gradient(w - eps * e)) / (2 * eps) for e in np.eye(len(w))])
+    np.testing.assert_allclose(H, fd, atol=1e-6 * np.abs(fd).max())
+    assert np.abs(fd).max() > 1.0  # the curvature is there to be missed
+
+
+@pytest.mark.parametrize("hessian", ["taylor", "lbfgs"])
 @pytest.mark.parametrize("alpha", [0.0, 0.5])
-def test_the_condensed_optimum_is_the_direct_transcriptions(alpha):
+def test_the_condensed_optimum_is_the_direct_transcriptions(alpha, hessian):
     """Both NLPs have the same feasible set (the defect solved, not approximated), so the same
-    optimum: the wrist's cost, plan and final sd against the direct transcription's."""
+    optimum: the wrist's cost, plan and final sd against the direct transcription's, under either
+    Hessian (the gradient is exact; the Hessian only steers)."""
     problem = wrist.problem(alpha, "symbolic")
-    direct, condensed = solve(problem), solve(problem, covariance="condensed")
+    direct, condensed = solve(problem), solve(problem, covariance="condensed", hessian=hessian)
     assert direct.converged and condensed.converged, (direct.solver_status, condensed.solver_status)
     assert abs(condensed.cost - direct.cost) <= 1e-6 * direct.cost
     np.testing.assert_allclose(condensed.u, direct.u, atol=1e-3 * np.abs(direct.u).max())  # flat: the plan to 1e-3
@@ -107,8 +134,8 @@ def test_what_the_condensed_covariance_cannot_hold_is_refused(changes, match):
         solve(linear_problem(**changes), covariance="condensed")
 
 
-def test_only_the_quasi_newton_hessian_is_offered():
-    with pytest.raises(ValueError, match="lbfgs"):
+def test_a_hessian_the_condensed_nlp_does_not_have_is_refused():
+    with pytest.raises(ValueError, match="taylor"):
         solve(linear_problem(), covariance="condensed", hessian="exact")
 
 

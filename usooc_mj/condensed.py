@@ -14,9 +14,14 @@ node's (m_k, P_k, D_k, u_k)) is one CasADi MX function of all nodes' z and param
 gradient comes by reverse-mode differentiation through the recursion: the adjoint Lyapunov
 recursion, O((n + p)³) per interval too. The constraints are the means' trapezoidal defects and
 the terminal means alone, sparse as the mean's, so Ipopt's linear algebra grows like (n + nu)³ per
-node. The cost couples every node to the ones before it, so its Hessian is dense; Ipopt gets
-none and builds its limited-memory quasi-Newton one ("lbfgs", the only Hessian of this
-transcription).
+node. The cost couples every node to the ones before it, so its exact Hessian is dense. Ipopt gets
+either ("taylor", the default) the Lagrangian's Hessian in the means and commands that the direct
+transcription would have with the adjoint in its covariance defects' multipliers' place — block
+banded like the mean's, exact but for the curvature that reaches the cost through P
+(`FrozenCurvature`) — or ("lbfgs") none, building its limited-memory quasi-Newton one. Either way
+the gradient is exact, so a converged solve is a KKT point of Problem 1; the Hessian only steers.
+Measured (docs/solver.md, "Condensed covariance"): the arm at α = 0.2061 in 53 iterations to the
+direct transcription's 93, the same cost to 10 digits; the tendon reach in 29 to its 281.
 
 It takes what Problem 1's moments at the mean take: no feedback, no chance constraints or sd
 bounds, and no backend whose moments are taken over the spread or bounded by it
@@ -24,6 +29,7 @@ bounds, and no backend whose moments are taken over the spread or bounded by it
 which.
 """
 
+import time
 from dataclasses import dataclass
 
 import casadi as ca
@@ -31,11 +37,11 @@ import numpy as np
 
 from . import moments
 from .dynamics import check_hessian
-from .dynamics.callbacks import CollocationNLP
+from .dynamics.callbacks import CollocationNLP, _Scatter, _sx_nonzeros
 from .problem import Problem
 from .transcription import _Collocated, _bounds, _node_cost, _node_size, _slices, node_slices, quadrature_weights
 
-HESSIANS = ("lbfgs",)  # what Ipopt can be given on this transcription (module docstring)
+HESSIANS = ("taylor", "lbfgs")  # what Ipopt can be given on this transcription (module docstring)
 
 
 class CondensedNLP(CollocationNLP):
@@ -44,12 +50,16 @@ class CondensedNLP(CollocationNLP):
     its gradient `gradient(Z, P)` (n, K); `moments(Z, P)` gives the moments the cost is taken over
     ((nx² + nx·p, K): vec P_k, then vec D_k, at every node), nx the number of states."""
 
-    def __init__(self, interval, terminal, parameters, weights, cost, gradient, moments_of, nx):
+    def __init__(self, interval, terminal, parameters, weights, cost, gradient, moments_of, nx, frozen=None):
         z, p = ca.SX.sym("z", interval.size1_in(0)), ca.SX.sym("p", interval.size1_in(2))
         q, e = ca.SX.sym("q"), ca.SX.sym("e")
         no_cost = ca.Function("no_node_cost", [z, p, q, e], [ca.SX(0)])
         super().__init__(interval, no_cost, terminal, parameters, weights)
-        self._cost, self._grad, self.moments_of, self.nx = cost, gradient, moments_of, nx
+        self._cost, self._grad, self.moments_of, self.nx, self.frozen = cost, gradient, moments_of, nx, frozen
+        if frozen is not None:  # Ipopt's Hessian: the mean defects' (the base's) and the frozen curvature's
+            self._frozen_scatter = _Scatter((self.n_var, self.n_var), frozen.rows, frozen.cols)
+            self.hessian = _Scatter((self.n_var, self.n_var), [self.hessian.rows, self._frozen_scatter.rows],
+                                    [self.hessian.cols, self._frozen_scatter.cols])
 
     def objective(self, w):
         return self._memo("f", w, False, lambda Z, P: float(self._cost(Z, P)))
@@ -58,7 +68,18 @@ class CondensedNLP(CollocationNLP):
         return self._memo("grad_f", w, True, lambda Z, P: np.array(self._grad(Z, P)).ravel(order="F"))
 
     def lagrangian_hessian(self, w, sigma, lam, scale=None, weights=(1.0, 0.0)):
-        raise NotImplementedError("the condensed transcription's cost has no Hessian here: solve with hessian='lbfgs'")
+        """The mean defects' σ-free part of the Lagrangian's Hessian (`CollocationNLP`) plus σ times the
+        cost's frozen curvature (`FrozenCurvature`), upper triangle, scaled as the base's."""
+        if self.frozen is None:
+            raise ValueError("the condensed NLP was transcribed for L-BFGS: it has no Hessian")
+        scale = np.ones(self.n_var) if scale is None else scale
+        base = super().lagrangian_hessian(w, sigma, lam, scale, weights)
+        Z, P, _ = self._point(w, True)
+        start = time.perf_counter()
+        local = self.frozen.local(Z, P, sigma)
+        frozen = self._frozen_scatter.assemble(local, scale, scale)
+        self.timings.assembly += time.perf_counter() - start
+        return ca.project(base + frozen, self.hessian.sparsity)
 
     def node_moments(self, w):
         """(P (K, nx, nx), D (K, nx, p)) at w, from the parameters Ipopt's last evaluation there used."""
@@ -67,6 +88,38 @@ class CondensedNLP(CollocationNLP):
         nx = self.nx
         P = S[:nx * nx].T.reshape(-1, nx, nx, order="F")
         return P, S[nx * nx:].T.reshape(len(P), nx, -1, order="F")
+
+
+class FrozenCurvature:
+    """The condensed cost's curvature with the covariance's adjoint held fixed: per interval the Hessian
+    in (z_k, z_{k+1}) of μ_{k+1}ᵀ S_{k+1}(S_k, z_k, z_{k+1}) (`moments.covariance_step`, S_k held),
+    μ_{k+1} = ∂cost/∂S_{k+1} the adjoint, and per node the Hessian in z_k of its cost at S_k held
+    — the direct transcription's Lagrangian Hessian in the means and commands, the adjoint in the
+    covariance defects' multipliers' place. What it leaves out is the curvature that reaches the cost
+    through P (the cross terms (∂S/∂z)ᵀ ∂²L/∂S∂z, dense over the nodes).
+
+    rows, cols: each block's upper-triangle nonzeros in the NLP's variables (lists per block);
+    local(Z, P, σ): their values at the nodes' variables Z (n, K) and parameters P, one column."""
+
+    def __init__(self, step, node_cost, full_nodes, moments_of, adjoint, n, K, Q, E):
+        nS, npar = step.size1_in(0), step.size1_in(3)
+        S, mu = ca.MX.sym("S", nS), ca.MX.sym("mu", nS)
+        y0, y1, r0, r1 = ca.MX.sym("z0", n), ca.MX.sym("z1", n), ca.MX.sym("p0", npar), ca.MX.sym("p1", npar)
+        yy = ca.vertcat(y0, y1)
+        hi, hr, hc = _sx_nonzeros(ca.triu(ca.hessian(ca.dot(mu, step(S, y0, y1, r0, r1)), yy)[0]))
+        self._interval = ca.Function("frozen_interval_hessian", [S, mu, y0, y1, r0, r1], [hi]).map(K - 1)
+        y, Sn, par = ca.SX.sym("z", n), ca.SX.sym("S", nS), ca.SX.sym("p", npar)
+        q, e = ca.SX.sym("q"), ca.SX.sym("e")
+        hn, nr, nc = _sx_nonzeros(ca.triu(ca.hessian(node_cost(full_nodes(y, Sn), par, q, e), y)[0]))
+        self._node = ca.Function("frozen_node_hessian", [y, Sn, par, q, e], [hn]).map(K)
+        self.rows = [hr + k * n for k in range(K - 1)] + [nr + k * n for k in range(K)]
+        self.cols = [hc + k * n for k in range(K - 1)] + [nc + k * n for k in range(K)]
+        self._moments, self._adjoint, self._Q, self._E = moments_of, adjoint, Q, E
+
+    def local(self, Z, P, sigma):
+        S, mu = self._moments(Z, P), self._adjoint(Z, P)
+        blocks = self._interval(S[:, :-1], mu, Z[:, :-1], Z[:, 1:], P[:, :-1], P[:, 1:])
+        return sigma * ca.vertcat(ca.vec(blocks), ca.vec(self._node(Z, S, P, self._Q, self._E)))
 
 
 @dataclass
@@ -96,15 +149,21 @@ class CondensedTranscription(_Collocated):
         return Z[:, s["m"]], P, D, Z[:, s["u"]]
 
 
-def _refuse(problem: Problem, node_model):
-    """ValueError for what the condensed NLP cannot hold (module docstring)."""
-    dyn = problem.dynamics
+def check_condensable(problem: Problem):
+    """ValueError for a problem whose feedback or chance constraints the condensed NLP cannot hold
+    (module docstring): before any solve (solver.solve would solve the open loop first)."""
     if problem.feedback is not None:
         raise ValueError("the condensed covariance takes no feedback (the gains' closed loop needs P in the "
                          "constraints); use covariance 'direct'")
     if problem.constraints:
         raise ValueError("the condensed covariance takes no chance constraints or sd bounds (they bound P at "
                          "every node); use covariance 'direct'")
+
+
+def _refuse(problem: Problem, node_model):
+    """ValueError for what the condensed NLP cannot hold (module docstring)."""
+    check_condensable(problem)
+    dyn = problem.dynamics
     x, u = ca.SX.sym("x", dyn.nx), ca.SX.sym("u", dyn.nu)
     P = ca.SX.sym("P", dyn.nx, dyn.nx)
     if dyn.spread_rows(x, u, P).numel():
@@ -117,10 +176,10 @@ def _refuse(problem: Problem, node_model):
 
 
 def transcribe_condensed(problem: Problem, hessian=None, probe=None) -> CondensedTranscription:
-    """The condensed NLP of `problem` (module docstring). hessian: "lbfgs" (the default and only
-    mode); probe: a path (m (K, nx), u (K, nu)) near which the backend's model is detected."""
+    """The condensed NLP of `problem` (module docstring). hessian: "taylor" (the default) or
+    "lbfgs"; probe: a path (m (K, nx), u (K, nu)) near which the backend's model is detected."""
     dyn = problem.dynamics
-    hessian = "lbfgs" if hessian is None else hessian
+    hessian = "taylor" if hessian is None else hessian
     if hessian not in HESSIANS:
         raise ValueError(f"the condensed covariance takes the Hessians {list(HESSIANS)}, not {hessian!r}")
     check_hessian(dyn, hessian)
@@ -151,26 +210,44 @@ def transcribe_condensed(problem: Problem, hessian=None, probe=None) -> Condense
                                      A0, C0, G0, A1, C1, G1, ca.DM(Sigma), h)
     step = ca.Function("covariance_step", [S0, y0, y1, r0, r1], [ca.vertcat(ca.vec(P1), ca.vec(D1))])
 
-    Z, Par = ca.MX.sym("Z", n, K), ca.MX.sym("P", node_model.size, K)
+    # S_k with an added E_k (0 where the NLP evaluates): ∂cost/∂E_k is the adjoint of S_k
+    E = ca.MX.sym("E", S0.shape[0])
+    shifted = ca.Function("shifted_step", [S0, E, y0, y1, r0, r1], [step(S0, y0, y1, r0, r1) + E])
+
+    Z, Par, Es = ca.MX.sym("Z", n, K), ca.MX.sym("P", node_model.size, K), ca.MX.sym("E", S0.shape[0], N)
     start = ca.DM(np.concatenate([np.asarray(problem.P0, float).ravel(order="F"), np.zeros(nx * p)]))
-    S = ca.horzcat(start, step.mapaccum("covariance_recursion", N)(start, Z[:, :-1], Z[:, 1:], Par[:, :-1], Par[:, 1:]))
-    moments_of = ca.Function("node_moments", [Z, Par], [S])
+    S = ca.horzcat(start, shifted.mapaccum("covariance_recursion", N)(start, Es, Z[:, :-1], Z[:, 1:], Par[:, :-1],
+                                                                      Par[:, 1:]))
 
     full = node_slices(nx, p, nu)  # the direct transcription's node, for its cost
     node_cost, _ = _node_cost(problem, full, [(1.0, node_model, full["m"], full["Pv"], full["Dv"])], "direct", p)
     lower = [i + j * nx for j in range(nx) for i in range(j, nx)]  # vech's rows of vec P
-    Zfull = ca.vertcat(Z[s["m"], :], S[lower, :], S[nx * nx:, :], Z[s["u"], :])
+
+    def full_nodes(Zn, Sn):
+        return ca.vertcat(Zn[s["m"], :], Sn[lower, :], Sn[nx * nx:, :], Zn[s["u"], :])
+
     weights = quadrature_weights(problem)
     ends = np.zeros(K)
     ends[-1] = 1.0
-    total = ca.sum2(node_cost.map(K)(Zfull, Par, ca.DM(weights).T, ca.DM(ends).T))
-    cost = ca.Function("condensed_cost", [Z, Par], [total])
-    gradient = ca.Function("condensed_gradient", [Z, Par], [ca.reshape(ca.gradient(total, Z), n, K)])
+    Q, Ee = ca.DM(weights).T, ca.DM(ends).T
+    total = ca.sum2(node_cost.map(K)(full_nodes(Z, S), Par, Q, Ee))
+    zero = ca.DM.zeros(*Es.shape)
+
+    def at_zero(name, expr):  # a function of (Z, P) alone, E = 0
+        return ca.Function(name, [Z, Par], [ca.Function(name + "_shifted", [Z, Par, Es], [expr])(Z, Par, zero)])
+
+    moments_of = at_zero("node_moments", S)
+    cost = at_zero("condensed_cost", total)
+    gradient = at_zero("condensed_gradient", ca.reshape(ca.gradient(total, Z), n, K))
+    curvature = None
+    if hessian == "taylor":
+        adjoint = at_zero("adjoint", ca.reshape(ca.gradient(total, Es), Es.shape[0], N))
+        curvature = FrozenCurvature(step, node_cost, full_nodes, moments_of, adjoint, n, K, Q, Ee)
 
     def parameters(Zn, second_order):
         return node_model.parameters(Zn[s["m"]].T, Zn[s["u"]].T, second_order)
 
-    nlp = CondensedNLP(interval, None, parameters, weights, cost, gradient, moments_of, nx)
+    nlp = CondensedNLP(interval, None, parameters, weights, cost, gradient, moments_of, nx, curvature)
     lo, hi = _bounds(problem, s, K, [s["m"]])
     for i, value in problem.terminal_mean.items():
         lo[-1, i] = hi[-1, i] = value

@@ -15,7 +15,7 @@ from . import gains, interrupt, moments
 from .dynamics import GAUSS_NEWTON, check_hessian
 from .problem import Gaussian, Problem, StationaryProblem
 from .solution import Copies, Solution, resample
-from .condensed import transcribe_condensed
+from .condensed import check_condensable, transcribe_condensed
 from .transcription import COVARIANCES as TRANSCRIBED_COVARIANCES
 from .transcription import MIXTURE_REFUSES, noise_free, transcribe, transcribe_mixture, transcribe_stationary
 
@@ -315,13 +315,15 @@ def solve(problem: Problem, *, warm_start: Optional[Solution] = None, guess=None
     the defects hold), "cholesky" (P's lower-triangular factor; P a covariance at every iterate) or
     "joint" (the factors of the joint covariance of (x, ξ), positive semidefinite at every
     iterate), `transcription.Transcription`; or "condensed", none: P and D are computed from the means
-    and commands, the NLP holds those alone (usooc_mj.condensed: its Hessian is "lbfgs", the default
-    there; no feedback, chance constraints or pulsed muscles).
+    and commands, the NLP holds those alone (usooc_mj.condensed: its Hessians are "taylor", the
+    default there, and "lbfgs"; no feedback, chance constraints or pulsed muscles).
     on_iterate(m, P, D, u): called with every iterate Ipopt accepts on the problem's grid. monitor:
     where the Ipopt log goes and who hears of each iteration (`Monitor`; the starting solves too).
     """
     dyn = problem.dynamics
-    hessian = check_hessian(dyn, "lbfgs" if hessian is None and covariance == "condensed" else hessian)
+    hessian = check_hessian(dyn, "taylor" if hessian is None and covariance == "condensed" else hessian)
+    if covariance == "condensed":
+        check_condensable(problem)
     open_loop, warm_start = _open_loop_start(solve, problem, warm_start, gain_start, guess=guess, max_iter=max_iter,
                                              tol=tol, hessian=hessian, verbose=verbose, info=info, ipopt=ipopt,
                                              coarse_nodes=coarse_nodes, covariance=covariance, monitor=monitor)

@@ -54,9 +54,9 @@ class Timings:
 
 
 def _sx_nonzeros(expr):
-    """(nonzeros as a dense column, rows, cols) of a sparse SX matrix."""
+    """(nonzeros as a dense column, rows, cols) of a sparse SX (or MX) matrix."""
     rows, cols = expr.sparsity().get_triplet()
-    return ca.vec(expr.nz[:]) if expr.nnz() else ca.SX(0, 1), np.array(rows, int), np.array(cols, int)
+    return ca.vec(expr.nz[:]) if expr.nnz() else type(expr)(0, 1), np.array(rows, int), np.array(cols, int)
 
 
 class _Scatter:

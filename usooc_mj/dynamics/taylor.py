@@ -169,5 +169,5 @@ class TaylorNodeModel:
         g, dg = self.layout.expansion(x, u, p[:self.layout.size])
         B, xi = dg[:nx, nx:nxu], slice(nxu, nz - self.channels)
         G = self.diffusion(x, u, B, dg[:nx, nz - self.channels:], p[self.layout.size])
-        return Linearization(f=g[:nx], A=dg[:nx, :nx], B=B, C=dg[:nx, xi], G=G, y=g[nx:], Cy=dg[nx:, :nx],
+        return Linearization(f=g[:nx, :], A=dg[:nx, :nx], B=B, C=dg[:nx, xi], G=G, y=g[nx:, :], Cy=dg[nx:, :nx],
                              Ey=dg[nx:, xi], Dy=dg[nx:, nx:nxu])
