@@ -1,7 +1,7 @@
 """How a solve's cost grows with the number of states n: today's transcription (P as NLP variables)
 and the condensed one (usooc_mj.condensed) side by side in one run (issue 40, item 5).
 
-    python benchmarks/scaling.py [--copies 1,2,4,9,19] [--direct-max 12] [--direct-iter 20]
+    python benchmarks/scaling.py [--copies 1,2,4,9,19] [--direct-max 8] [--direct-iter 20]
                                  [--max-iter 3000] [--timeout 900]
 
 The family: the tendon arm's reach (studies/tendon_reach.toml: two hinges, four MuJoCo <muscle>
@@ -110,7 +110,8 @@ def run_case(copies, covariance, max_iter, timeout):
         return {"n": n, "covariance": covariance, "status": f"over {timeout:g} s"}
     lines = [line for line in out.stdout.splitlines() if line.startswith("{")]
     if out.returncode or not lines:
-        return {"n": n, "covariance": covariance, "status": "failed: " + (out.stderr.strip().splitlines() or ["?"])[-1]}
+        why = (out.stderr.strip().splitlines() or [f"exit code {out.returncode} (−9: killed, out of memory)"])[-1]
+        return {"n": n, "covariance": covariance, "status": "failed: " + why}
     return json.loads(lines[-1])
 
 
@@ -127,7 +128,7 @@ def slope(records):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--copies", default="1,2,4,9,19", help="muscles per tendon: n = 4 + 4·copies")
-    parser.add_argument("--direct-max", type=int, default=12, help="solve today's transcription to the end up to "
+    parser.add_argument("--direct-max", type=int, default=8, help="solve today's transcription to the end up to "
                         "this many states, and for --direct-iter iterations above it")
     parser.add_argument("--direct-iter", type=int, default=20)
     parser.add_argument("--max-iter", type=int, default=3000)
