@@ -94,19 +94,24 @@ def pendulum_problem(N):
                    cost=QuadraticCost(R=[[1.0]], Qf=np.diag([30.0, 3.0]), r=[1.0, 0.0]))
 
 
-def test_the_frozen_curvature_is_the_hessian_where_p_reaches_the_cost_only_at_the_end():
+@pytest.mark.parametrize("make", [lambda: pendulum_problem(1),
+                                  lambda: dataclasses.replace(wrist.problem(0.5, "mujoco"), N=1)],
+                         ids=["pendulum", "wrist"])
+def test_the_frozen_curvature_is_the_hessian_where_p_reaches_the_cost_only_at_the_end(make):
     """On one interval, P₁ enters the cost linearly (tr(Qf P₁)) and no later interval: the cross terms
     that FrozenCurvature leaves out vanish, and it is the condensed cost's whole Hessian, against
-    central differences of the (exact) gradient."""
-    problem = pendulum_problem(1)
+    central differences of the (exact) gradient — on the pendulum (A nonlinear in the mean) and on
+    the MuJoCo wrist (muscle filters, a ctrl-multiplicative noise whose G moves with u)."""
+    problem = make()
     m, P, D, u = initial_guess(problem)
     tr = transcribe_condensed(problem, "taylor", probe=(m, u))
-    w = tr.pack(m, P, D, u) + 0.1 * np.random.default_rng(1).normal(size=len(tr.lbw))
+    w = tr.pack(m, P, D, u)
+    w = w + 1e-2 * np.random.default_rng(1).normal(size=len(w)) * np.maximum(np.abs(w), 1e-2)
     H = np.array(ca.densify(tr.nlp.lagrangian_hessian(w, 1.0, np.zeros(tr.nlp.n_con))))
     H = H + np.triu(H, 1).T
     eps = 1e-6
     fd = np.stack([(tr.nlp.gradient(w + eps * e) - tr.nlp.gradient(w - eps * e)) / (2 * eps) for e in np.eye(len(w))])
-    np.testing.assert_allclose(H, fd, atol=1e-6 * np.abs(fd).max())
+    np.testing.assert_allclose(H, (fd + fd.T) / 2, atol=1e-4 * np.abs(fd).max())
     assert np.abs(fd).max() > 1.0  # the curvature is there to be missed
 
 

@@ -100,34 +100,123 @@ class CondensedNLP(CollocationNLP):
 
 class FrozenCurvature:
     """The condensed cost's curvature with the covariance's adjoint held fixed: per interval the Hessian
-    in (z_k, z_{k+1}) of μ_{k+1}ᵀ S_{k+1}(S_k, z_k, z_{k+1}) (`moments.covariance_step`, S_k held),
+    in (z_k, z_{k+1}) of ℓ = ⟨μ_{k+1}, S_{k+1}(S_k, z_k, z_{k+1})⟩ (`moments.covariance_step`, S_k held),
     μ_{k+1} = ∂cost/∂S_{k+1} the adjoint, and per node the Hessian in z_k of its cost at S_k held
     — the direct transcription's Lagrangian Hessian in the means and commands, the adjoint in the
     covariance defects' multipliers' place. What it leaves out is the curvature that reaches the cost
     through P (the cross terms (∂S/∂z)ᵀ ∂²L/∂S∂z, dense over the nodes).
 
-    rows, cols: each block's upper-triangle nonzeros in the NLP's variables (lists per block);
+    ℓ is taken in closed form, in the augmented matrices of `moments.covariance_step` (c = h/2,
+    F = I + c Ā₀, M = (I − c Ā₁)⁻¹, R = F S Fᵀ + c (Ḡ₀Ḡ₀ᵀ + Ḡ₁Ḡ₁ᵀ), X = M R Mᵀ = S₁, W the adjoint
+    as a symmetric matrix, Λ = Mᵀ W M): ℓ = ⟨W, X⟩ = ⟨Λ, R⟩, and for directions a, b of (z_k, z_{k+1})
+    with K_a = c M ∂Ā₁/∂a (0 for a in z_k: those move no M) and R_a = ∂R/∂a,
+
+        ∂²ℓ/∂a∂b = 2(⟨K_aᵀ W X, K_b⟩ + ⟨K_bᵀ W X, K_a⟩ + ⟨W K_a X, K_b⟩
+                   + ⟨Mᵀ W K_a M, R_b⟩ + ⟨Mᵀ W K_b M, R_a⟩) + ⟨Λ, ∂²R/∂a∂b⟩ + ⟨∂ℓ/∂θ, ∂²θ/∂a∂b⟩,
+
+    θ = (A, C, G) of each node (the last term: what the model's own curvature adds, by CasADi). Every
+    term is a Frobenius product of stacks over the directions, so an interval costs
+    O(n_z (n + p)³ + n_z² (n + p)²) in dense products (n_z a node's variables), not CasADi's
+    per-direction graph (checked against it in tests/test_condensed.py).
+
+    rows, cols: each block's upper-triangle entries in the NLP's variables (lists per block);
     local(Z, P, σ): their values at the nodes' variables Z (n, K) and parameters P, one column."""
 
-    def __init__(self, step, node_cost, full_nodes, moments_of, adjoint, n, K, Q, E):
-        nS, npar = step.size1_in(0), step.size1_in(3)
-        S, mu = ca.MX.sym("S", nS), ca.MX.sym("mu", nS)
-        y0, y1, r0, r1 = ca.MX.sym("z0", n), ca.MX.sym("z1", n), ca.MX.sym("p0", npar), ca.MX.sym("p1", npar)
-        yy = ca.vertcat(y0, y1)
-        hi, hr, hc = _sx_nonzeros(ca.triu(ca.hessian(ca.dot(mu, step(S, y0, y1, r0, r1)), yy)[0]))
-        self._interval = ca.Function("frozen_interval_hessian", [S, mu, y0, y1, r0, r1], [hi]).map(K - 1)
-        y, Sn, par = ca.SX.sym("z", n), ca.SX.sym("S", nS), ca.SX.sym("p", npar)
-        q, e = ca.SX.sym("q"), ca.SX.sym("e")
-        hn, nr, nc = _sx_nonzeros(ca.triu(ca.hessian(node_cost(full_nodes(y, Sn), par, q, e), y)[0]))
-        self._node = ca.Function("frozen_node_hessian", [y, Sn, par, q, e], [hn]).map(K)
-        self.rows = [hr + k * n for k in range(K - 1)] + [nr + k * n for k in range(K)]
-        self.cols = [hc + k * n for k in range(K - 1)] + [nc + k * n for k in range(K)]
+    def __init__(self, linearisation, node_cost, full_nodes, moments_of, adjoint, n, nx, Sigma, K, Q, E, h):
+        npar = linearisation.size1_in(1)
+        z, q = ca.SX.sym("z", n), ca.SX.sym("p", npar)
+        A, C, G = linearisation(z, q)
+        self.nx, self.p, self.nw = nx, C.shape[1], G.shape[1]
+        theta = ca.vertcat(ca.vec(A), ca.vec(C), ca.vec(G))
+        self._theta = ca.Function("theta", [z, q], [theta, ca.jacobian(theta, z)]).map(K)
+        weights = ca.SX.sym("w", theta.shape[0])  # ∂ℓ/∂θ: the model's own curvature, weighted
+        self._curve = ca.Function("theta_curvature", [z, q, weights], [ca.hessian(ca.dot(weights, theta), z)[0]]).map(K)
+        Sn = ca.SX.sym("S", moments_of.size1_out(0))
+        qq, e = ca.SX.sym("q"), ca.SX.sym("e")
+        hn, nr, nc = _sx_nonzeros(ca.triu(ca.hessian(node_cost(full_nodes(z, Sn), q, qq, e), z)[0]))
+        self._node = ca.Function("frozen_node_hessian", [z, Sn, q, qq, e], [hn]).map(K)
+        self._tri = np.triu_indices(2 * n)
+        self.rows = [self._tri[0] + k * n for k in range(K - 1)] + [nr + k * n for k in range(K)]
+        self.cols = [self._tri[1] + k * n for k in range(K - 1)] + [nc + k * n for k in range(K)]
         self._moments, self._adjoint, self._Q, self._E = moments_of, adjoint, Q, E
+        self.n, self.K, self.c, self.Sigma = n, K, h / 2, np.asarray(Sigma, float)
+
+    def _augmented(self, Z, P):
+        """(Ā (K, n', n'), Ḡ (K, n', nw), ∂Ā (K, n, n', n'), ∂Ḡ (K, n, n', nw)) at the nodes, n' = nx + p,
+        the derivatives' first axis the node's variables."""
+        nx, p, nw, n, K = self.nx, self.p, self.nw, self.n, self.K
+        theta, J = (a.full() for a in self._theta(Z, P))
+        J = J.reshape(-1, K, n).transpose(1, 2, 0)  # (K, n, nθ): node, variable, θ
+        cut = np.cumsum([nx * nx, nx * p])
+
+        def blocks(v, lead):  # A, C, G from θ-shaped rows (…, nθ), each vec column-major
+            A, C, G = np.split(v, cut, axis=-1)
+            return (A.reshape(*lead, nx, nx).swapaxes(-1, -2), C.reshape(*lead, p, nx).swapaxes(-1, -2),
+                    G.reshape(*lead, nw, nx).swapaxes(-1, -2))
+
+        out = []
+        for lead, v in (((K,), theta.T), ((K, n), J)):
+            A, C, G = blocks(v.reshape(*lead, -1), lead)
+            Ab = np.zeros(lead + (nx + p, nx + p))
+            Ab[..., :nx, :nx], Ab[..., :nx, nx:] = A, C
+            Gb = np.zeros(lead + (nx + p, nw))
+            Gb[..., :nx, :] = G
+            out += [Ab, Gb]
+        return out[0], out[1], out[2], out[3]
 
     def local(self, Z, P, sigma):
-        S, mu = self._moments(Z, P), self._adjoint(Z, P)
-        blocks = self._interval(S[:, :-1], mu, Z[:, :-1], Z[:, 1:], P[:, :-1], P[:, 1:])
-        return sigma * ca.vertcat(ca.vec(blocks), ca.vec(self._node(Z, S, P, self._Q, self._E)))
+        nx, p, n, K, c = self.nx, self.p, self.n, self.K, self.c
+        S, mu = self._moments(Z, P).full(), self._adjoint(Z, P).full()
+        Ab, Gb, dAb, dGb = self._augmented(Z, P)
+        I = np.eye(nx + p)
+        blocks, weights = [], np.zeros((K, nx * nx + nx * p + nx * self.nw))
+
+        def ip(U, V):  # ⟨U_a, V_b⟩ for stacks U, V (d, …): (d, d)
+            return U.reshape(len(U), -1) @ V.reshape(len(V), -1).T
+
+        for k in range(K - 1):
+            Sk = np.zeros((nx + p, nx + p))
+            Sk[:nx, :nx] = S[:nx * nx, k].reshape(nx, nx, order="F")
+            Sk[:nx, nx:] = S[nx * nx:, k].reshape(nx, p, order="F")
+            Sk[nx:, :nx], Sk[nx:, nx:] = Sk[:nx, nx:].T, self.Sigma
+            F, M = I + c * Ab[k], np.linalg.inv(I - c * Ab[k + 1])
+            R = F @ Sk @ F.T + c * (Gb[k] @ Gb[k].T + Gb[k + 1] @ Gb[k + 1].T)
+            X = M @ R @ M.T
+            W = np.zeros_like(X)
+            WP = mu[:nx * nx, k].reshape(nx, nx, order="F")
+            W[:nx, :nx], W[:nx, nx:] = (WP + WP.T) / 2, mu[nx * nx:, k].reshape(nx, p, order="F")
+            W = (W + W.T) / 2
+            Lam = M.T @ W @ M
+            K1 = c * M @ dAb[k + 1]  # K_a for the directions of z_{k+1}; those of z_k move no M
+            T0 = dAb[k] @ Sk @ F.T
+            G0, G1 = dGb[k] @ Gb[k].T, dGb[k + 1] @ Gb[k + 1].T
+            Rst = np.concatenate([c * (T0 + T0.transpose(0, 2, 1)) + c * (G0 + G0.transpose(0, 2, 1)),
+                                  c * (G1 + G1.transpose(0, 2, 1))])
+            PK = ip(K1.transpose(0, 2, 1) @ (W @ X), K1)
+            TR = ip(M.T @ W @ K1 @ M, Rst)  # (z_{k+1}, both nodes)
+            H = np.zeros((2 * n, 2 * n))
+            H[n:, n:] = 2 * (PK + PK.T + ip(W @ K1 @ X, K1))
+            H[n:, :] += 2 * TR
+            H[:, n:] += 2 * TR.T
+            H[:n, :n] += 2 * c * c * ip(Lam @ dAb[k] @ Sk, dAb[k]) + 2 * c * ip(Lam @ dGb[k], dGb[k])
+            H[n:, n:] += 2 * c * ip(Lam @ dGb[k + 1], dGb[k + 1])
+            # ∂ℓ/∂θ of both nodes, for their own curvature: ∂ℓ/∂Ā₀ = 2c Λ F S, ∂ℓ/∂Ā₁ = 2c Mᵀ W X, ∂ℓ/∂Ḡ = 2c Λ Ḡ
+            for j, dA, dG in ((k, 2 * c * Lam @ F @ Sk, 2 * c * Lam @ Gb[k]),
+                              (k + 1, 2 * c * M.T @ W @ X, 2 * c * Lam @ Gb[k + 1])):
+                weights[j] += np.concatenate([dA[:nx, :nx].ravel(order="F"), dA[:nx, nx:].ravel(order="F"),
+                                              dG[:nx].ravel(order="F")])
+            blocks.append(H)
+        # the model's own curvature: node j's weighted Hessian, once, in the first interval that holds it
+        curve = self._curve(Z, P, ca.DM(weights.T)).full()
+        for j in range(K):
+            node = curve[:, j * n:(j + 1) * n]
+            if j < K - 1:
+                blocks[j][:n, :n] += node
+            else:
+                blocks[j - 1][n:, n:] += node
+        local = np.concatenate([H[self._tri] for H in blocks]) if blocks else np.zeros(0)
+        node = self._node(Z, ca.DM(S), P, self._Q, self._E).full().ravel(order="F")
+        return ca.DM(sigma * np.concatenate([local, node]))
 
 
 @dataclass
@@ -278,7 +367,7 @@ def transcribe_condensed(problem: Problem, hessian=None, probe=None) -> Condense
     curvature = None
     if hessian == "taylor":
         adjoint = at_zero("adjoint", ca.reshape(ca.gradient(total, Es), Es.shape[0], N))
-        curvature = FrozenCurvature(step, node_cost, full_nodes, moments_of, adjoint, n, K, Q, Ee)
+        curvature = FrozenCurvature(linearisation, node_cost, full_nodes, moments_of, adjoint, n, nx, Sigma, K, Q, Ee, h)
 
     def parameters(Zn, second_order):
         return node_model.parameters(Zn[s["m"]].T, Zn[s["u"]].T, second_order)
