@@ -2,7 +2,7 @@
 and the condensed one (usooc_mj.condensed) side by side in one run (issue 40, item 5).
 
     python benchmarks/scaling.py [--copies 1,2,4,9,19] [--direct-max 8] [--direct-iter 20]
-                                 [--max-iter 3000] [--timeout 900]
+                                 [--condensed-max 40] [--condensed-iter 5] [--max-iter 3000] [--timeout 900]
 
 The family: the tendon arm's reach (studies/tendon_reach.toml: two hinges, four MuJoCo <muscle>
 actuators on spatial tendons, tausmooth 0.2, a hand reach of 20 cm in 0.5 s, a joint torque with
@@ -14,8 +14,8 @@ as many variables as P) or "condensed".
 
 Each case is a cold solve in a process of its own, whose peak resident memory is read from the
 operating system. Today's transcription is solved to the end up to --direct-max states and above
-that for --direct-iter iterations only (its seconds per iteration measured, its iterations to
-converge not). Prints per case: n, nu, covariance, status, iterations, seconds, seconds per
+that for --direct-iter iterations only, the condensed one likewise (--condensed-max,
+--condensed-iter): there the seconds per iteration are measured, the iterations to converge not. Prints per case: n, nu, covariance, status, iterations, seconds, seconds per
 iteration (of which finite differences), peak memory, cost; then the log-log slope of seconds per
 iteration against n for each, fitted over the sizes it ran.
 """
@@ -131,6 +131,9 @@ def main(argv=None):
     parser.add_argument("--direct-max", type=int, default=8, help="solve today's transcription to the end up to "
                         "this many states, and for --direct-iter iterations above it")
     parser.add_argument("--direct-iter", type=int, default=20)
+    parser.add_argument("--condensed-max", type=int, default=40, help="solve the condensed NLP to the end up to "
+                        "this many states, and for --condensed-iter iterations above it")
+    parser.add_argument("--condensed-iter", type=int, default=5)
     parser.add_argument("--max-iter", type=int, default=3000)
     parser.add_argument("--timeout", type=float, default=900, help="seconds a case may take")
     parser.add_argument("--one", help=argparse.SUPPRESS)
@@ -146,7 +149,9 @@ def main(argv=None):
     for copies in (int(c) for c in args.copies.split(",")):
         n = 4 + 4 * copies
         for covariance in (TODAY, "condensed"):
-            limit = args.max_iter if covariance == "condensed" or n <= args.direct_max else args.direct_iter
+            full, capped = ((args.condensed_max, args.condensed_iter) if covariance == "condensed"
+                            else (args.direct_max, args.direct_iter))
+            limit = args.max_iter if n <= full else capped
             r = run_case(copies, covariance, limit, args.timeout)
             if "iterations" in r:
                 records[covariance].append(r)

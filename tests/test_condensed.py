@@ -145,11 +145,13 @@ def test_a_hessian_the_condensed_nlp_does_not_have_is_refused():
 
 
 @pytest.mark.parametrize("solver_table, extra, match", [
+    ('covariance = "condensed"\n', "", "pulsed muscles"),
     ('covariance = "condensed"\nmuscle_commands = "written"\ntranscription = "mixture"\n', "", "mixture"),
     ('covariance = "condensed"\n', '[feedback]\nstates = ["elbow"]\nnoise = 1e-6\n', "feedback"),
 ])
 def test_a_study_file_that_condenses_what_it_cannot_is_refused_naming_the_key(tmp_path, solver_table, extra, match):
-    """Each case is refused at read time, before any solve, naming [solver] covariance."""
+    """The six-muscle reach's muscles are pulsed by default: each case is refused at read time, before
+    any solve, naming [solver] covariance."""
     file = tmp_path / "reach.toml"
     text = SIX_MUSCLE_REACH.read_text() + extra + "\n[solver]\n" + solver_table
     file.write_text(text.replace('"../mjmodels/six_muscle_arm.xml"', f'"{path("six_muscle_arm")}"'))

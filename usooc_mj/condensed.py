@@ -21,19 +21,11 @@ banded like the mean's, exact but for the curvature that reaches the cost throug
 (`FrozenCurvature`) — or ("lbfgs") none, building its limited-memory quasi-Newton one. Either way
 the gradient is exact, so a converged solve is a KKT point of Problem 1; the Hessian only steers.
 Measured (docs/solver.md, "Condensed covariance"): the arm at α = 0.2061 in 53 iterations to the
-direct transcription's 93, the same cost to 10 digits; the tendon reach in 29 to its 281.
+direct transcription's 93, the same cost to 10 digits; the tendon reach in 40 to its 281.
 
-A backend whose moments are taken over the spread of some states, or whose commands are bounded by
-it (`dynamics.pulsed.PulsedMuscles`: the pulsed activations, MuJoCo's switch), declares them
-(`Dynamics.spread_states`): each such state's rows of A and C hold its own entry alone, so its
-variance v_i = P_ii follows a scalar equation of its own — the (i, i) entry of the Gillis–Diehl
-defect, (1 − h/2 A_ii,k+1)² v_i,k+1 = (1 + h/2 A_ii,k)² v_i,k + h/2 (‖G_i,k‖² + ‖G_i,k+1‖²) — and the
-node holds z_k = (m_k, v_k, u_k) with these as defects and the spread rows as path constraints,
-local as the mean's, the recursion's A, C, G taken at v. At a feasible point v is the recursion's
-own P_ii, so the feasible set is the direct transcription's again.
-
-It takes no feedback and no chance constraints or sd bounds (each would put all of P back into
-the constraints), nor a backend that reads other entries of P: ValueError names which.
+It takes what Problem 1's moments at the mean take: no feedback, no chance constraints or sd
+bounds (each would put all of P back into the constraints), and no backend whose moments are taken
+over the spread or bounded by it (`dynamics.pulsed.PulsedMuscles`): ValueError names which.
 """
 
 import time
@@ -57,12 +49,11 @@ class CondensedNLP(CollocationNLP):
     its gradient `gradient(Z, P)` (n, K); `moments(Z, P)` gives the moments the cost is taken over
     ((nx² + nx·p, K): vec P_k, then vec D_k, at every node), nx the number of states."""
 
-    def __init__(self, interval, terminal, parameters, weights, cost, gradient, moments_of, nx, frozen=None,
-                 path=None):
+    def __init__(self, interval, terminal, parameters, weights, cost, gradient, moments_of, nx, frozen=None):
         z, p = ca.SX.sym("z", interval.size1_in(0)), ca.SX.sym("p", interval.size1_in(2))
         q, e = ca.SX.sym("q"), ca.SX.sym("e")
         no_cost = ca.Function("no_node_cost", [z, p, q, e], [ca.SX(0)])
-        super().__init__(interval, no_cost, terminal, parameters, weights, path=path)
+        super().__init__(interval, no_cost, terminal, parameters, weights)
         self._cost, self._grad, self.moments_of, self.nx, self.frozen = cost, gradient, moments_of, nx, frozen
         if frozen is not None:  # Ipopt's Hessian: the mean defects' (the base's) and the frozen curvature's
             self._frozen_scatter = _Scatter((self.n_var, self.n_var), frozen.rows, frozen.cols)
@@ -221,21 +212,17 @@ class FrozenCurvature:
 
 @dataclass
 class CondensedTranscription(_Collocated):
-    """The condensed NLP of Problem 1 (module docstring); a node's z has the slices m, v (the variances
-    of the `spread` states, none but for a backend that declares some) and u.
+    """The condensed NLP of Problem 1 (module docstring); a node's z has the slices m and u.
 
     p = nxi, or 0 when Σ = 0 (α ∈ {0, 1}), as in `transcription.Transcription`."""
 
     p: int
-    spread: tuple = ()
     covariance: str = "condensed"
 
     def pack(self, m, P, D, u, K=None, lift=False):
-        """w from trajectories m (K, nx), the spread states' variances of P (K, nx, nx) and u (K, nu);
-        D, K and lift are those of `Transcription.pack`, which the condensed NLP computes or does
-        not have."""
-        v = np.asarray(P, float)[:, list(self.spread), list(self.spread)].reshape(len(m), -1)
-        return np.concatenate([np.asarray(m, float), v, np.asarray(u, float)], axis=1).ravel()
+        """w from trajectories m (K, nx) and u (K, nu); P, D, K and lift are those of
+        `Transcription.pack`, which the condensed NLP computes or does not have."""
+        return np.concatenate([np.asarray(m, float), np.asarray(u, float)], axis=1).ravel()
 
     def gains(self, w):
         return None
@@ -261,25 +248,19 @@ def check_condensable(problem: Problem):
                          "every node); use covariance 'direct'")
 
 
-def _refuse(problem: Problem, node_model, spread):
-    """ValueError for what the condensed NLP cannot hold (module docstring): feedback, chance
-    constraints, and moments over the spread (or bounds by it) of states other than the backend's
-    `spread_states`, or of spread states whose rows of A are not their own alone."""
+def _refuse(problem: Problem, node_model):
+    """ValueError for what the condensed NLP cannot hold (module docstring)."""
     check_condensable(problem)
     dyn = problem.dynamics
     x, u = ca.SX.sym("x", dyn.nx), ca.SX.sym("u", dyn.nu)
     P = ca.SX.sym("P", dyn.nx, dyn.nx)
-    others = [P[i, j] for i in range(dyn.nx) for j in range(dyn.nx) if not (i == j and i in spread)]
+    if dyn.spread_rows(x, u, P).numel():
+        raise ValueError(f"the {dyn.name} backend bounds its commands by the states' spread, which the condensed "
+                         "covariance cannot hold in its constraints; use covariance 'direct'")
     lin = node_model.expressions(x, u, ca.SX.sym("p", node_model.size))
-    seen = node_model.over_spread(x, u, P, lin)
-    read = ca.vertcat(dyn.spread_rows(x, u, P), ca.vec(seen.f), ca.vec(seen.A), ca.vec(seen.G))
-    if others and ca.depends_on(read, ca.vertcat(*others)):
-        raise ValueError(f"the {dyn.name} backend takes its moments over the spread of states it does not declare "
-                         "(Dynamics.spread_states), which the condensed covariance cannot hold; use covariance 'direct'")
-    coupled = [i for i in spread if any(not ca.SX(seen.A[i, j]).is_zero() for j in range(dyn.nx) if j != i)]
-    if coupled:
-        raise ValueError(f"the {dyn.name} backend's spread states {coupled} have rows of A with other states' "
-                         "entries: their variances are no equation of their own; use covariance 'direct'")
+    if node_model.over_spread(x, u, P, lin) is not lin:
+        raise ValueError(f"the {dyn.name} backend takes its moments over the spread of the states, which the "
+                         "condensed covariance cannot hold in its constraints; use covariance 'direct'")
 
 
 def transcribe_condensed(problem: Problem, hessian=None, probe=None) -> CondensedTranscription:
@@ -297,34 +278,16 @@ def transcribe_condensed(problem: Problem, hessian=None, probe=None) -> Condense
     p = dyn.nxi if np.any(Sigma) else 0
     Sigma = Sigma[:p, :p]
     node_model = dyn.node_model(problem.t, mu, hessian, probe)
-    spread = tuple(int(i) for i in dyn.spread_states)
-    _refuse(problem, node_model, spread)
-    s = _slices([("m", nx), ("v", len(spread)), ("u", nu)])
+    _refuse(problem, node_model)
+    s = _slices([("m", nx), ("u", nu)])
     n = _node_size(s)
-
-    def spread_covariance(z):
-        """P as a node's moments see it: the spread states' variances v on its diagonal, 0 elsewhere
-        (what over_spread and spread_rows read of it, `_refuse`)."""
-        P = ca.SX.zeros(nx, nx)
-        for k, i in enumerate(spread):
-            P[i, i] = z[s["v"]][k]
-        return P
 
     z0, z1 = ca.SX.sym("z0", n), ca.SX.sym("z1", n)
     q0, q1 = ca.SX.sym("p0", node_model.size), ca.SX.sym("p1", node_model.size)
-    lin0, lin1 = (node_model.over_spread(z[s["m"]], z[s["u"]], spread_covariance(z),
-                                         node_model.expressions(z[s["m"]], z[s["u"]], q))
-                  for z, q in ((z0, q0), (z1, q1)))
-    # each spread state's variance: the (i, i) entry of the Gillis–Diehl defect, its rows of A and C
-    # its own alone (`_refuse`; an activation's rate does not see ξ)
-    variance_defects = [(1 - h / 2 * lin1.A[i, i]) ** 2 * z1[s["v"]][k] - (1 + h / 2 * lin0.A[i, i]) ** 2 * z0[s["v"]][k]
-                        - h / 2 * (ca.sumsqr(lin0.G[i, :]) + ca.sumsqr(lin1.G[i, :])) for k, i in enumerate(spread)]
+    lin0, lin1 = (node_model.expressions(z[s["m"]], z[s["u"]], q) for z, q in ((z0, q0), (z1, q1)))
     interval = ca.Function("mean_defects", [z0, z1, q0, q1],
-                           [ca.vertcat(moments.mean_defect(z0[s["m"]], z1[s["m"]], lin0.f, lin1.f, h),
-                                       *variance_defects)])
+                           [moments.mean_defect(z0[s["m"]], z1[s["m"]], lin0.f, lin1.f, h)])
     linearisation = ca.Function("linearisation", [z0, q0], [lin0.A, lin0.C[:, :p], lin0.G])
-    rows = dyn.spread_rows(z0[s["m"]], z0[s["u"]], spread_covariance(z0))
-    path = ca.Function("spread_rows", [z0, q0], [rows]) if rows.numel() else None
 
     # one interval of the recursion, on S as (vec P; vec D)
     S0 = ca.MX.sym("S", nx * nx + nx * p)
@@ -372,13 +335,9 @@ def transcribe_condensed(problem: Problem, hessian=None, probe=None) -> Condense
     def parameters(Zn, second_order):
         return node_model.parameters(Zn[s["m"]].T, Zn[s["u"]].T, second_order)
 
-    nlp = CondensedNLP(interval, None, parameters, weights, cost, gradient, moments_of, nx, curvature, path)
+    nlp = CondensedNLP(interval, None, parameters, weights, cost, gradient, moments_of, nx, curvature)
     lo, hi = _bounds(problem, s, K, [s["m"]])
     for i, value in problem.terminal_mean.items():
         lo[-1, i] = hi[-1, i] = value
-    lo[:, s["v"]] = 0.0
-    lo[0, s["v"]] = hi[0, s["v"]] = np.diag(problem.P0)[list(spread)]
-    lbg, ubg = np.zeros(nlp.nd * N), np.zeros(nlp.nd * N)
-    if path is not None:  # the path rows follow the defects (`CollocationNLP`)
-        lbg, ubg = np.concatenate([lbg, np.zeros(K * nlp.nr)]), np.concatenate([ubg, np.full(K * nlp.nr, np.inf)])
-    return CondensedTranscription(nlp, lo.ravel(), hi.ravel(), lbg, ubg, s, problem, p=p, spread=spread)
+    g = np.zeros(nlp.nd * N)
+    return CondensedTranscription(nlp, lo.ravel(), hi.ravel(), g, g, s, problem, p=p)

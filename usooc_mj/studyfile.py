@@ -914,7 +914,7 @@ def _solver(table: _Table, system: MjSystem, model: Path, nodes: int, feedback, 
     """[solver]: (its keys as read, without tausmooth and muscle_commands, which StudySpec.study turns
     into the Study's settings; tausmooth, None when absent; muscle_commands after its default).
     constrained: whether the file has chance constraints or sd bounds (which covariance
-    "condensed" refuses, as it does feedback and the mixture)."""
+    "condensed" refuses, as it does pulses, feedback and the mixture)."""
     solver = {}
     for key, kinds, check, what in (
             ("tol", float, lambda v: 0 < v < 1, "a number in (0, 1)"),
@@ -940,6 +940,7 @@ def _solver(table: _Table, system: MjSystem, model: Path, nodes: int, feedback, 
     muscle_commands = _muscle_commands(table, system, model, tausmooth, feedback)
     if solver.get("covariance") == "condensed":
         held = [what for what, there in (
+            ("pulsed muscles (their moments are taken over the activations' spread)", muscle_commands == "pulsed"),
             ("[feedback] gains", feedback is not None), ("chance constraints or sd bounds", constrained),
             (f"the {solver.get('transcription')} transcription", solver.get("transcription", "usooc") != "usooc"))
             if there]

@@ -106,11 +106,6 @@ class Dynamics(Protocol):
     # Ipopt options under which this backend's problems solve better than under the engine's; the
     # solver applies them before a study's own (solver.ipopt_options); none by default
     ipopt_defaults: Mapping[str, Any] = MappingProxyType({})
-    # the states whose variances P_ii a node model's `over_spread` and `spread_rows` read, each one
-    # whose rows of A and C hold only its own entry (A_ii): its variance follows a scalar equation of
-    # its own (usooc_mj.condensed holds it as a node variable); none by default (`pulsed.PulsedMuscles`:
-    # the pulsed activations)
-    spread_states: Sequence[int] = ()
 
     def derivatives(self, t, x, u, xi) -> Linearization: ...
 

@@ -165,7 +165,6 @@ class PulsedMuscles(Dynamics):
         self.ctrl_hi = np.concatenate([inner.ctrl_hi, np.ones(2 * ns)])
         self.ctrl_lo[self.pulsed], self.ctrl_hi[self.pulsed] = 0.0, 1.0
         self.act_rows = inner.system.act_index[self.pulsed]
-        self.spread_states = tuple(int(i) for i in self.act_rows) if spread else ()  # Dynamics.spread_states
         self.smallest = inner.ctrl_lo[self.pulsed]
         self.hessians = HESSIANS
         self.ipopt_defaults = IPOPT_DEFAULTS
