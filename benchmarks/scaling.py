@@ -2,7 +2,8 @@
 and the condensed one (usooc_mj.condensed) side by side in one run (issue 40, item 5).
 
     python benchmarks/scaling.py [--copies 1,2,4,9,19] [--direct-max 8] [--direct-iter 20]
-                                 [--condensed-max 40] [--condensed-iter 5] [--max-iter 3000] [--timeout 900]
+                                 [--direct-limit 40] [--condensed-max 40] [--condensed-iter 5]
+                                 [--max-iter 3000] [--timeout 900]
 
 The family: the tendon arm's reach (studies/tendon_reach.toml: two hinges, four MuJoCo <muscle>
 actuators on spatial tendons, tausmooth 0.2, a hand reach of 20 cm in 0.5 s, a joint torque with
@@ -131,6 +132,8 @@ def main(argv=None):
     parser.add_argument("--direct-max", type=int, default=8, help="solve today's transcription to the end up to "
                         "this many states, and for --direct-iter iterations above it")
     parser.add_argument("--direct-iter", type=int, default=20)
+    parser.add_argument("--direct-limit", type=int, default=40, help="run today's transcription only up to this "
+                        "many states (at 40 it was killed for memory on 23 GB)")
     parser.add_argument("--condensed-max", type=int, default=40, help="solve the condensed NLP to the end up to "
                         "this many states, and for --condensed-iter iterations above it")
     parser.add_argument("--condensed-iter", type=int, default=5)
@@ -149,6 +152,9 @@ def main(argv=None):
     for copies in (int(c) for c in args.copies.split(",")):
         n = 4 + 4 * copies
         for covariance in (TODAY, "condensed"):
+            if covariance == TODAY and n > args.direct_limit:
+                print(f"{n:4d} {'':>4} | {covariance:>10} | not run (more than --direct-limit states)", flush=True)
+                continue
             full, capped = ((args.condensed_max, args.condensed_iter) if covariance == "condensed"
                             else (args.direct_max, args.direct_iter))
             limit = args.max_iter if n <= full else capped
