@@ -64,11 +64,11 @@ class CondensedNLP(CollocationNLP):
         return self._memo("f", w, False, lambda Z, P: float(self._cost(Z, P)))
 
     def gradient(self, w):
-        return self._memo("grad_f", w, True, lambda Z, P: np.array(self._grad(Z, P)).ravel(order="F"))
+        return self._memo("grad_f", w, True, lambda Z, P: self._grad(Z, P).full().ravel(order="F"))
 
     def lagrangian_hessian(self, w, sigma, lam, scale=None, weights=(1.0, 0.0)):
-        """The mean defects' σ-free part of the Lagrangian's Hessian (`CollocationNLP`) plus σ times the
-        cost's frozen curvature (`FrozenCurvature`), upper triangle, scaled as the base's."""
+        """The mean defects' part of the Lagrangian's Hessian (`CollocationNLP`'s, its node cost 0) plus
+        σ times the cost's frozen curvature (`FrozenCurvature`): upper triangle, scaled as the base's."""
         if self.frozen is None:
             raise ValueError("the condensed NLP was transcribed for L-BFGS: it has no Hessian")
         scale = np.ones(self.n_var) if scale is None else scale
@@ -83,7 +83,7 @@ class CondensedNLP(CollocationNLP):
     def node_moments(self, w):
         """(P (K, nx, nx), D (K, nx, p)) at w, from the parameters Ipopt's last evaluation there used."""
         Z, P, _ = self._point(np.asarray(w, float), False)
-        S = np.array(self.moments_of(Z, P))
+        S = self.moments_of(Z, P).full()
         nx = self.nx
         P = S[:nx * nx].T.reshape(-1, nx, nx, order="F")
         return P, S[nx * nx:].T.reshape(len(P), nx, -1, order="F")
