@@ -1,6 +1,7 @@
 """The condensed covariance (usooc_mj.condensed): its step against the Gillis–Diehl defect it solves,
 its moments against the closed-form moments of a linear system, its gradient against finite
-differences of its cost, its optimum against the direct transcription's, and what it refuses."""
+differences of its cost, its Hessian against finite differences of the gradient where it is exact,
+its optimum against the direct transcription's, and what it refuses."""
 
 import dataclasses
 from pathlib import Path
