@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from usooc_mj import moments
+from usooc_mj import moments, sweep
 from usooc_mj.condensed import transcribe_condensed
 from usooc_mj.dynamics.symbolic import SymbolicDynamics
 from usooc_mj.feedback import Feedback, SdBound
@@ -172,3 +172,15 @@ def test_a_study_file_condenses_its_covariance_on_request(tmp_path):
     m, P, D, u = initial_guess(problem)
     tr = transcribe_condensed(problem, probe=(m, u))
     assert len(tr.lbw) == 11 * (problem.dynamics.nx + problem.dynamics.nu)
+
+
+def test_a_sweep_that_would_condense_the_mixture_is_refused_before_any_solve(tmp_path):
+    """A study file that condenses its covariance, run with --transcription mixture: ValueError naming
+    both, and nothing written."""
+    file = tmp_path / "reach.toml"
+    text = SIX_MUSCLE_REACH.read_text() + '\n[solver]\ncovariance = "condensed"\nmuscle_commands = "written"\n'
+    file.write_text(text.replace('"../mjmodels/six_muscle_arm.xml"', f'"{path("six_muscle_arm")}"'))
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match="condenses its covariance.*mixture"):
+        sweep.run(read(file).study(), out, transcription="mixture", progress=lambda text: None)
+    assert not out.exists()

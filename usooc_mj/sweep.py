@@ -33,6 +33,7 @@ import numpy as np
 
 from . import __version__
 from .agreement import check as check_agreement
+from .condensed import check_condensable
 from .distributed import run_chains
 from .dynamics import check_hessian
 from .fingerprint import described_fields, file_sha256, plant_fingerprint, problem_fingerprint
@@ -244,6 +245,12 @@ def _prepare(study: Study, out, alphas=None, rollouts=None, seed: int = 0, model
     plant = study.plant(model_path)
     first = study.problem(alphas[0], backend, model_path, nodes, noise_free)
     plant.check_replay(first)  # e.g. a grid the model's timestep does not divide: fail now, not after a solve
+    if solver.cold_covariance == "condensed":  # what it cannot hold: fail now, not after a solve
+        if transcription != "usooc":
+            raise ValueError(f"the {study.name} study condenses its covariance, which the {transcription} "
+                             "transcription cannot: its copies hold their own (use the usooc transcription)")
+        check_condensable(first)
+        hessian = "taylor" if hessian is None else hessian  # the condensed NLP's default (usooc_mj.condensed)
     hessian = check_hessian(first.dynamics, hessian)
     mixture = {}
     if transcription == "mixture":  # a ξ or a problem it cannot take: fail now, not after a solve (the
