@@ -20,7 +20,7 @@ transcription would have with the adjoint in its covariance defects' multipliers
 banded like the mean's, exact but for the curvature that reaches the cost through P
 (`FrozenCurvature`) — or ("lbfgs") none, building its limited-memory quasi-Newton one. Either way
 the gradient is exact, so a converged solve is a KKT point of Problem 1; the Hessian only steers.
-Measured (docs/solver.md, "Condensed covariance"): the arm at α = 0.2061 in 53 iterations to the
+Measured (docs/solver.md, "Condensed covariance"): the arm at α = 0.2061 in 52 iterations to the
 direct transcription's 93, the same cost to 10 digits; the tendon reach in 40 to its 281.
 
 It takes what Problem 1's moments at the mean take: no feedback, no chance constraints or sd
